@@ -1,0 +1,3 @@
+fn main() {
+    println!("trilab {}", env!("CARGO_PKG_VERSION"));
+}
