@@ -1,1 +1,28 @@
+//! Triangulation: one method per file behind the [`Triangulator`] trait, selected by
+//! [`Method`] (stable string ids), with per-point diagnostics and batch processing.
+//!
+//! Every method takes [`View`]s (a camera and the pixel observed in it) and returns an
+//! [`Estimate`]; [`triangulate_point`] adds the diagnostics ([`PointResult`]) and
+//! [`triangulate_tracks`] runs many tracks against one camera set in parallel.
 
+mod batch;
+mod diagnostics;
+mod error;
+mod method;
+mod midpoint;
+mod options;
+mod triangulator;
+mod two_view;
+mod view;
+
+pub use batch::{Observation, PARALLEL_THRESHOLD, Track, triangulate_tracks};
+pub use diagnostics::{
+    PointResult, Status, ViewDiagnostics, diagnose, parallax_deg, triangulate_point,
+};
+pub use error::TriangulationError;
+pub use method::{Method, MethodInfo, UnknownMethod, ViewCount};
+pub use midpoint::Midpoint;
+pub use options::TriangulationOptions;
+pub use triangulator::{Estimate, Triangulator};
+pub use two_view::RelativeRays;
+pub use view::View;

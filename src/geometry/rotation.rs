@@ -1,0 +1,142 @@
+//! Rotation helpers: exponential and logarithm maps, quaternions, projection onto SO(3).
+
+use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
+
+/// Skew-symmetric matrix `[v]x` with `[v]x w = v x w`.
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rotation from a rotation vector (axis times angle in radians): `exp([w]x)` (Rodrigues).
+pub fn exp(rotation_vector: &Vector3<f64>) -> Matrix3<f64> {
+    Rotation3::new(*rotation_vector).into_inner()
+}
+
+/// Rotation vector of a rotation matrix: `log(R)`, angle in `[0, pi]`.
+///
+/// # Method
+/// `v = vee(R - R^T) / 2 = sin(theta) a` and `theta = atan2(|v|, (tr R - 1) / 2)`;
+/// `w = v theta / sin(theta)` (series near 0); near `pi` the axis is the largest column of
+/// `((R + R^T) / 2 - cos I) / (1 - cos) = a a^T`, its sign taken from `v`. `R` is re-orthonormalised first.
+pub fn log(rotation: &Matrix3<f64>) -> Vector3<f64> {
+    let r = project_to_so3(rotation);
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) / 2.0;
+    let sin = v.norm();
+    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let theta = sin.atan2(cos);
+    if theta < 1e-5 {
+        v * (1.0 + theta * theta / 6.0)
+    } else if theta < std::f64::consts::PI - 1e-3 {
+        v * (theta / sin)
+    } else {
+        // (R + R^T) / 2 = cos I + (1 - cos) a a^T: the skew part, large near pi, drops out.
+        let sym = ((r + r.transpose()) / 2.0 - Matrix3::identity() * cos) / (1.0 - cos);
+        let column = (0..3)
+            .map(|j| sym.column(j).into_owned())
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .unwrap_or_else(Vector3::x);
+        let axis = column.normalize();
+        let sign = if axis.dot(&v) < 0.0 { -1.0 } else { 1.0 };
+        axis * (sign * theta)
+    }
+}
+
+/// Rotation about a unit `axis` by `angle` radians.
+pub fn from_axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    Rotation3::from_axis_angle(&Unit::new_normalize(*axis), angle).into_inner()
+}
+
+/// Rotation of a quaternion `(w, x, y, z)`; the quaternion is normalised first.
+pub fn from_quaternion(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// Unit quaternion `(w, x, y, z)` with `w >= 0` of a rotation matrix.
+pub fn to_quaternion(rotation: &Matrix3<f64>) -> [f64; 4] {
+    let r = Rotation3::from_matrix_unchecked(project_to_so3(rotation));
+    let q = UnitQuaternion::from_rotation_matrix(&r);
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.w, s * q.i, s * q.j, s * q.k]
+}
+
+/// The rotation nearest to `m` in the Frobenius norm: `U diag(1, 1, det(U V^T)) V^T`.
+pub fn project_to_so3(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    let (u, v_t) = (svd.u.unwrap_or_default(), svd.v_t.unwrap_or_default());
+    let mut d = Matrix3::identity();
+    d[(2, 2)] = (u * v_t).determinant().signum();
+    u * d * v_t
+}
+
+/// Angle in radians of the relative rotation `a^T b`, robust near 0 and pi.
+pub fn angle_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    let relative = a.transpose() * b;
+    let cos = ((relative.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let skew_part = Vector3::new(
+        relative[(2, 1)] - relative[(1, 2)],
+        relative[(0, 2)] - relative[(2, 0)],
+        relative[(1, 0)] - relative[(0, 1)],
+    );
+    (skew_part.norm() / 2.0).atan2(cos)
+}
+
+/// Angle in radians between two non-zero vectors, accurate for tiny and near-pi angles.
+pub fn angle_between_vectors(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_and_log_are_inverse() {
+        for w in [
+            Vector3::new(0.1, -0.2, 0.3),
+            Vector3::new(1e-9, 0.0, 0.0),
+            Vector3::new(0.0, 3.0, 0.0),
+            Vector3::new(0.0, 0.0, std::f64::consts::PI - 1e-4),
+            Vector3::new(-1.0, 2.0, 0.5).normalize() * (std::f64::consts::PI - 1e-7),
+        ] {
+            assert!((log(&exp(&w)) - w).norm() < 1e-12, "{w}");
+        }
+        assert!(log(&Matrix3::identity()).norm() == 0.0);
+    }
+
+    #[test]
+    fn quaternion_round_trip() {
+        let r = exp(&Vector3::new(0.4, 0.5, -0.6));
+        let [w, x, y, z] = to_quaternion(&r);
+        assert!(w >= 0.0);
+        assert!((from_quaternion(w, x, y, z) - r).norm() < 1e-14);
+        // A quarter turn about z: q = (cos 45, 0, 0, sin 45).
+        let q = to_quaternion(&from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2));
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((q[0] - h).abs() < 1e-15 && (q[3] - h).abs() < 1e-15);
+    }
+
+    #[test]
+    fn angles_are_accurate() {
+        let a = exp(&Vector3::new(0.1, 0.2, 0.3));
+        let b = a * from_axis_angle(&Vector3::new(1.0, 1.0, 0.0), 1e-7);
+        assert!((angle_between(&a, &b) - 1e-7).abs() < 1e-15);
+        let v = Vector3::new(1.0, 0.0, 0.0);
+        assert!((angle_between_vectors(&v, &-v) - std::f64::consts::PI).abs() < 1e-15);
+    }
+
+    #[test]
+    fn projection_fixes_reflections_and_noise() {
+        let r = exp(&Vector3::new(0.3, 0.1, 0.2));
+        let noisy = r + Matrix3::repeat(1e-4);
+        let p = project_to_so3(&noisy);
+        assert!((p.determinant() - 1.0).abs() < 1e-12);
+        assert!((p.transpose() * p - Matrix3::identity()).norm() < 1e-12);
+        assert!(angle_between(&p, &r) < 1e-3);
+    }
+}

@@ -1,0 +1,126 @@
+use nalgebra::Vector2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    Method, PointResult, TriangulationError, TriangulationOptions, View, triangulate_point,
+};
+use crate::geometry::Camera;
+
+/// Below this many tracks a batch runs on the calling thread (rayon's overhead would
+/// dominate); above it, on rayon's pool.
+pub const PARALLEL_THRESHOLD: usize = 512;
+
+/// A pixel observation of a track in one camera of a camera set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Index into the camera set.
+    pub camera: usize,
+    pub pixel: Vector2<f64>,
+}
+
+/// All observations of one 3D point, in any subset of the cameras.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Track {
+    pub observations: Vec<Observation>,
+}
+
+/// Triangulates every track against one camera set; results are in input order.
+///
+/// Runs in parallel (rayon) above [`PARALLEL_THRESHOLD`] tracks.
+pub fn triangulate_tracks<'c>(
+    cameras: &'c [Camera],
+    tracks: &[Track],
+    method: Method,
+    options: &TriangulationOptions,
+) -> Vec<Result<PointResult, TriangulationError>> {
+    let one = |views: &mut Vec<View<'c>>, track: &Track| {
+        collect_views(cameras, track, views)?;
+        triangulate_point(method, views, options)
+    };
+    if tracks.len() < PARALLEL_THRESHOLD {
+        let mut views = Vec::new();
+        tracks.iter().map(|track| one(&mut views, track)).collect()
+    } else {
+        tracks
+            .par_iter()
+            .map_init(Vec::new, |views, track| one(views, track))
+            .collect()
+    }
+}
+
+/// Fills `views` with the observations of `track`, checking the camera indices.
+fn collect_views<'c>(
+    cameras: &'c [Camera],
+    track: &Track,
+    views: &mut Vec<View<'c>>,
+) -> Result<(), TriangulationError> {
+    views.clear();
+    for (view, observation) in track.observations.iter().enumerate() {
+        let camera = cameras
+            .get(observation.camera)
+            .ok_or(TriangulationError::UnknownCamera {
+                view,
+                camera: observation.camera,
+                cameras: cameras.len(),
+            })?;
+        views.push(View::new(camera, observation.pixel));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Intrinsics, Pose};
+    use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn parallel_and_sequential_batches_agree_and_keep_input_order() {
+        let k = Intrinsics::new(100.0, 100.0, 50.0, 50.0);
+        let cameras: Vec<Camera> = (0..3)
+            .map(|i| {
+                Camera::new(
+                    k,
+                    Pose::from_center(Matrix3::identity(), Vector3::new(i as f64, 0.0, 0.0)),
+                )
+                .unwrap()
+            })
+            .collect();
+        let tracks: Vec<Track> = (0..2 * PARALLEL_THRESHOLD)
+            .map(|i| {
+                let point = Vector3::new(0.001 * i as f64, 0.5, 5.0);
+                let observations = (0..=(i % 2 + 1))
+                    .map(|c| Observation {
+                        camera: c,
+                        pixel: cameras[c].project(&point).unwrap(),
+                    })
+                    .collect();
+                Track { observations }
+            })
+            .collect();
+        let options = TriangulationOptions::default();
+        let all = triangulate_tracks(&cameras, &tracks, Method::Midpoint, &options);
+        let first = triangulate_tracks(&cameras, &tracks[..10], Method::Midpoint, &options);
+        assert_eq!(&all[..10], &first[..]);
+        for (i, result) in all.iter().enumerate() {
+            let position = result.as_ref().unwrap().position.unwrap();
+            assert!((position.x - 0.001 * i as f64).abs() < 1e-9);
+        }
+        let bad = Track {
+            observations: vec![Observation {
+                camera: 7,
+                pixel: Vector2::zeros(),
+            }],
+        };
+        let result = triangulate_tracks(&cameras, &[bad], Method::Midpoint, &options);
+        assert_eq!(
+            result[0],
+            Err(TriangulationError::UnknownCamera {
+                view: 0,
+                camera: 7,
+                cameras: 3
+            })
+        );
+    }
+}

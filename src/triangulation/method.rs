@@ -1,0 +1,132 @@
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Estimate, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View};
+
+/// How many views a method takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViewCount {
+    Exactly(usize),
+    AtLeast(usize),
+}
+
+impl ViewCount {
+    pub fn accepts(self, views: usize) -> bool {
+        match self {
+            ViewCount::Exactly(n) => views == n,
+            ViewCount::AtLeast(n) => views >= n,
+        }
+    }
+}
+
+impl fmt::Display for ViewCount {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ViewCount::Exactly(n) => write!(f, "exactly {n} views"),
+            ViewCount::AtLeast(n) => write!(f, "{n} or more views"),
+        }
+    }
+}
+
+/// Static description of a method, for users and the `/v1/methods` listing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MethodInfo {
+    pub id: &'static str,
+    pub name: &'static str,
+    /// The cost the method minimises, in plain text.
+    pub cost: &'static str,
+    pub views: ViewCount,
+    pub reference: &'static str,
+}
+
+/// Every triangulation method, with a stable string id (`midpoint`, `l2`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Method {
+    #[serde(rename = "midpoint")]
+    Midpoint,
+}
+
+impl Method {
+    /// Every method, in the order used by listings and figures.
+    pub const ALL: &'static [Method] = &[Method::Midpoint];
+
+    pub fn id(self) -> &'static str {
+        self.info().id
+    }
+
+    pub fn info(self) -> MethodInfo {
+        match self {
+            Method::Midpoint => MethodInfo {
+                id: "midpoint",
+                name: "mid-point",
+                cost: "sum of squared 3D distances from the point to the rays",
+                views: ViewCount::AtLeast(2),
+                reference: "Nasiri, Hosseini, Moradi, eq. (2); Hartley & Sturm, CVIU 1997, section 5.3",
+            },
+        }
+    }
+
+    /// Triangulates one point with this method (view count and pixels checked first).
+    pub fn triangulate(
+        self,
+        views: &[View<'_>],
+        options: &TriangulationOptions,
+    ) -> Result<Estimate, TriangulationError> {
+        let _ = options;
+        match self {
+            Method::Midpoint => Midpoint.triangulate(views),
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+/// The id was not one of [`Method::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method '{0}' (known: {known})", known = Method::ALL.iter().map(|m| m.id()).collect::<Vec<_>>().join(", "))]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for Method {
+    type Err = UnknownMethod;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .iter()
+            .copied()
+            .find(|m| m.id() == s)
+            .ok_or_else(|| UnknownMethod(s.to_owned()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_round_trip_through_strings_and_serde() {
+        for &method in Method::ALL {
+            assert_eq!(method.id().parse::<Method>().unwrap(), method);
+            let json = serde_json::to_string(&method).unwrap();
+            assert_eq!(json, format!("\"{}\"", method.id()));
+            assert_eq!(serde_json::from_str::<Method>(&json).unwrap(), method);
+        }
+        let err = "l3".parse::<Method>().unwrap_err().to_string();
+        assert!(
+            err.starts_with("unknown method 'l3' (known: midpoint"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn view_counts_describe_themselves() {
+        assert_eq!(ViewCount::Exactly(2).to_string(), "exactly 2 views");
+        assert!(ViewCount::AtLeast(2).accepts(10) && !ViewCount::AtLeast(2).accepts(1));
+    }
+}

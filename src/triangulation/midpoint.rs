@@ -1,0 +1,114 @@
+use nalgebra::{Matrix3, Vector3};
+
+use super::{Estimate, Method, TriangulationError, Triangulator, View};
+
+/// Mid-point triangulation: the point nearest, in the least-squares sense, to every ray.
+///
+/// # Method
+/// Minimises `sum_i |(I - d_i d_i^T)(X - c_i)|^2` over `X`, with `c_i` the centre and `d_i`
+/// the unit world direction of ray `i`. The normal equations are
+/// `(sum_i A_i) X = sum_i A_i c_i` with `A_i = I - d_i d_i^T`, a 3x3 symmetric solve.
+/// For two views this is the midpoint of the common perpendicular of the two rays.
+///
+/// # Reference
+/// Nasiri, Hosseini, Moradi, eq. (2); Hartley & Sturm, "Triangulation", CVIU 1997, 5.3.
+///
+/// # Degenerate cases
+/// All rays parallel (or coincident centres on one line of sight): the system is singular,
+/// `det(sum A_i) <= 1e-15 tr(sum A_i)^3` (a parallax of about 1e-7 rad), giving
+/// [`TriangulationError::ParallelRays`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Midpoint;
+
+impl Triangulator for Midpoint {
+    fn method(&self) -> Method {
+        Method::Midpoint
+    }
+
+    fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+        let mut a = Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        for view in views {
+            let d = view.camera.direction_in_world(&view.pixel);
+            let a_i = Matrix3::identity() - d * d.transpose();
+            b += a_i * view.camera.center();
+            a += a_i;
+        }
+        solve_normal_equations(&a, &b).map(Estimate::converged)
+    }
+}
+
+/// Solves `A X = b` for a symmetric positive semi-definite `A = sum_i w_i (I - d_i d_i^T)`,
+/// reporting parallel rays when `A` is numerically singular.
+pub(crate) fn solve_normal_equations(
+    a: &Matrix3<f64>,
+    b: &Vector3<f64>,
+) -> Result<Vector3<f64>, TriangulationError> {
+    let det = a.determinant();
+    let trace = a.trace();
+    if !(det > 1e-15 * trace * trace * trace) {
+        return Err(TriangulationError::ParallelRays);
+    }
+    let inverse = a.try_inverse().ok_or(TriangulationError::ParallelRays)?;
+    Ok(inverse * b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Camera, Intrinsics, Pose};
+    use nalgebra::Vector2;
+
+    fn camera_at(center: Vector3<f64>) -> Camera {
+        Camera::look_at(
+            Intrinsics::new(300.0, 300.0, 320.0, 240.0),
+            center,
+            Vector3::zeros(),
+            Vector3::z(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn midpoint_of_two_skew_rays_is_the_midpoint_of_their_common_perpendicular() {
+        // Ray 0 along x through (0, 0, -1); ray 1 along y through (0, 0, 1): the common
+        // perpendicular is the z axis between z = -1 and z = 1, so the midpoint is 0.
+        let k = Intrinsics::new(100.0, 100.0, 0.0, 0.0);
+        let c0 = Camera::new(
+            k,
+            Pose::from_center(
+                Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0),
+                Vector3::new(-5.0, 0.0, -1.0),
+            ),
+        )
+        .unwrap();
+        let c1 = Camera::new(
+            k,
+            Pose::from_center(
+                Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0),
+                Vector3::new(0.0, -5.0, 1.0),
+            ),
+        )
+        .unwrap();
+        assert!((c0.direction_in_world(&Vector2::zeros()) - Vector3::x()).norm() < 1e-15);
+        assert!((c1.direction_in_world(&Vector2::zeros()) - Vector3::y()).norm() < 1e-15);
+        let views = [
+            View::new(&c0, Vector2::zeros()),
+            View::new(&c1, Vector2::zeros()),
+        ];
+        let estimate = Midpoint.triangulate(&views).unwrap();
+        assert!(estimate.point.norm() < 1e-14, "{}", estimate.point);
+    }
+
+    #[test]
+    fn parallel_rays_are_reported() {
+        let c0 = camera_at(Vector3::new(-5.0, 0.0, 0.0));
+        let c1 = camera_at(Vector3::new(-10.0, 0.0, 0.0));
+        let centre = Vector2::new(320.0, 240.0);
+        let views = [View::new(&c0, centre), View::new(&c1, centre)];
+        assert_eq!(
+            Midpoint.triangulate(&views),
+            Err(TriangulationError::ParallelRays)
+        );
+    }
+}

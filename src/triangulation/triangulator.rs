@@ -1,0 +1,61 @@
+use nalgebra::Vector3;
+
+use super::{Method, TriangulationError, View};
+
+/// What a method returns for one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The point in world coordinates.
+    pub point: Vector3<f64>,
+    /// `false` when an iterative method stopped at its iteration cap.
+    pub converged: bool,
+}
+
+impl Estimate {
+    pub fn converged(point: Vector3<f64>) -> Self {
+        Self {
+            point,
+            converged: true,
+        }
+    }
+}
+
+/// A triangulation method.
+///
+/// Implementors write [`Triangulator::estimate`], which may assume the view count is one
+/// the method takes and every pixel is finite; callers use [`Triangulator::triangulate`],
+/// which checks both first.
+pub trait Triangulator {
+    /// The method's stable identity.
+    fn method(&self) -> Method;
+
+    /// Triangulates from views already checked by [`Triangulator::triangulate`].
+    fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError>;
+
+    /// Checks the view count and the pixels, then estimates.
+    fn triangulate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+        let method = self.method();
+        let expected = method.info().views;
+        if !expected.accepts(views.len()) {
+            return Err(TriangulationError::WrongViewCount {
+                method,
+                expected,
+                got: views.len(),
+            });
+        }
+        if let Some(view) = views
+            .iter()
+            .position(|v| !(v.pixel.x.is_finite() && v.pixel.y.is_finite()))
+        {
+            return Err(TriangulationError::NonFiniteInput { view });
+        }
+        let estimate = self.estimate(views)?;
+        if estimate.point.iter().all(|x| x.is_finite()) {
+            Ok(estimate)
+        } else {
+            Err(TriangulationError::Degenerate {
+                reason: "the solution is not finite",
+            })
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! Helpers shared by the integration tests: seeded random scenes and brute-force oracles.
+#![allow(dead_code)]
+
+pub mod pencil;
+pub mod scenes;
