@@ -1,5 +1,6 @@
 //! Subcommands of the `trilab` binary; one file per subcommand.
 
+mod healthcheck;
 mod methods;
 
 use clap::{Parser, Subcommand};
@@ -16,6 +17,8 @@ pub struct Cli {
 enum Command {
     /// List the triangulation methods with their cost, views and reference.
     Methods(methods::Args),
+    /// Exit 0 when a running server answers GET /health (for container healthchecks).
+    Healthcheck(healthcheck::Args),
 }
 
 /// Errors of the CLI are reported as text; library errors convert into it.
@@ -24,5 +27,6 @@ pub type CliError = Box<dyn std::error::Error + Send + Sync>;
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Methods(args) => methods::run(args),
+        Command::Healthcheck(args) => healthcheck::run(args),
     }
 }
