@@ -12,3 +12,5 @@
 
 pub mod geometry;
 pub mod triangulation;
+pub mod features;
+pub mod datasets;
