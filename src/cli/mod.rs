@@ -1,5 +1,6 @@
 //! Subcommands of the `trilab` binary; one file per subcommand.
 
+mod dataset;
 mod healthcheck;
 mod methods;
 
@@ -19,6 +20,8 @@ enum Command {
     Methods(methods::Args),
     /// Exit 0 when a running server answers GET /health (for container healthchecks).
     Healthcheck(healthcheck::Args),
+    /// List the bundled real datasets, or build one from its images and cameras.
+    Dataset(dataset::Args),
 }
 
 /// Errors of the CLI are reported as text; library errors convert into it.
@@ -28,5 +31,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Methods(args) => methods::run(args),
         Command::Healthcheck(args) => healthcheck::run(args),
+        Command::Dataset(args) => dataset::run(args),
     }
 }

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::DatasetError;
-use crate::features::PinholeCamera;
+use crate::geometry::{Camera, Intrinsics, Pose, rotation};
 
 /// Largest accepted `|R^T R - I|` (Frobenius) and `|det R - 1|` of a file's rotation: a
 /// hundred times the rounding error of 6 printed digits.
@@ -13,7 +13,7 @@ pub const ROTATION_TOLERANCE: f64 = 1e-4;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StrechaCamera {
     /// The camera, `x_cam = R X + t`.
-    pub camera: PinholeCamera,
+    pub camera: Camera,
     /// Image columns.
     pub width: usize,
     /// Image rows.
@@ -28,7 +28,7 @@ pub struct StrechaCamera {
 /// (`x_cam = R^T (X - C)`), so trilab's `cam_from_world` is `R^T` and `t = -R^T C`.
 /// The files print `R` to 6 significant digits (`|R^T R - I|` about 1e-6), so `R` is
 /// accepted within [`ROTATION_TOLERANCE`] and replaced by the nearest rotation
-/// `U V^T` (`R = U S V^T`, the orthogonal Procrustes solution).
+/// ([`rotation::project_to_so3`]).
 ///
 /// # Reference
 /// Strecha, von Hansen, Van Gool, Fua, Thoennessen, CVPR 2008; the format is described in
@@ -63,10 +63,11 @@ pub fn parse_strecha_camera(name: &str, text: &str) -> Result<StrechaCamera, Dat
         rows.push(values);
     }
     let m = |r: usize| Matrix3::from_fn(|i, j| rows[r + i][j]);
-    let intrinsics = m(0);
-    if intrinsics[(2, 0)] != 0.0 || intrinsics[(2, 1)] != 0.0 || intrinsics[(2, 2)] != 1.0 {
-        return Err(err(3, "last row of k must be 0 0 1".into()));
+    let k = m(0);
+    if k[(1, 0)] != 0.0 || k[(2, 0)] != 0.0 || k[(2, 1)] != 0.0 || k[(2, 2)] != 1.0 {
+        return Err(err(1, "k must be upper triangular with k33 = 1".into()));
     }
+    let intrinsics = Intrinsics::from_matrix(&k).map_err(|e| err(1, e.to_string()))?;
     if rows[3][..3].iter().any(|d| *d != 0.0) {
         return Err(err(4, "non-zero distortion is not supported".into()));
     }
@@ -84,17 +85,11 @@ pub fn parse_strecha_camera(name: &str, text: &str) -> Result<StrechaCamera, Dat
     if !(width >= 1.0 && height >= 1.0 && width.fract() == 0.0 && height.fract() == 0.0) {
         return Err(err(9, format!("bad image size {width} x {height}")));
     }
-    let svd = world_from_cam.svd(true, true);
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(err(5, "rotation svd failed".into()));
-    };
-    let rotation = (u * v_t).transpose();
+    let cam_from_world = rotation::project_to_so3(&world_from_cam).transpose();
+    let camera = Camera::new(intrinsics, Pose::from_center(cam_from_world, center))
+        .map_err(|e| err(5, e.to_string()))?;
     Ok(StrechaCamera {
-        camera: PinholeCamera {
-            intrinsics,
-            rotation_cam_from_world: rotation,
-            translation_cam_from_world: -(rotation * center),
-        },
+        camera,
         width: width as usize,
         height: height as usize,
     })
@@ -112,11 +107,11 @@ mod tests {
         let parsed = parse_strecha_camera("a.camera", FILE).unwrap();
         assert_eq!((parsed.width, parsed.height), (3072, 2048));
         let camera = parsed.camera;
-        assert!((camera.center_in_world() - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
+        assert!((camera.center() - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
         // The file's first column (0, 0, -1) is the camera x axis in the world: a world
         // point one unit along it from the centre has camera coordinates (1, 0, 0).
         let point = Vector3::new(1.0, 2.0, 2.0);
-        let in_cam = camera.rotation_cam_from_world * point + camera.translation_cam_from_world;
+        let in_cam = camera.point_in_cam(&point);
         assert!((in_cam - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
     }
 

@@ -2,37 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// A pinhole camera in trilab's convention, `x_cam = R X + t`, `u ~ K x_cam`.
-///
-/// Kept minimal on purpose: it is the form the dataset files store, and the form the
-/// ground-truth epipolar checks need.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PinholeCamera {
-    /// Calibration matrix (upper triangular, `K[2][2] = 1`).
-    pub intrinsics: Matrix3<f64>,
-    /// Rotation `R` of `cam_from_world`.
-    pub rotation_cam_from_world: Matrix3<f64>,
-    /// Translation `t` of `cam_from_world`.
-    pub translation_cam_from_world: Vector3<f64>,
-}
-
-impl PinholeCamera {
-    /// Camera centre in world coordinates, `c = -R^T t`.
-    pub fn center_in_world(&self) -> Vector3<f64> {
-        -(self.rotation_cam_from_world.transpose() * self.translation_cam_from_world)
-    }
-
-    /// Pixel of a world point, or `None` when it lies on or behind the image plane.
-    pub fn project(&self, point_in_world: &Vector3<f64>) -> Option<[f64; 2]> {
-        let point_in_cam =
-            self.rotation_cam_from_world * point_in_world + self.translation_cam_from_world;
-        if point_in_cam.z <= 0.0 {
-            return None;
-        }
-        let uvw = self.intrinsics * point_in_cam;
-        Some([uvw.x / uvw.z, uvw.y / uvw.z])
-    }
-}
+use crate::geometry::Camera;
 
 /// Fundamental matrix `F` with `x2^T F x1 = 0` for pixels `x1` in camera 1 and `x2` in camera 2.
 ///
@@ -44,19 +14,16 @@ impl PinholeCamera {
 /// Hartley & Zisserman, Multiple View Geometry, 2nd ed., eq. (9.2) and result 9.19.
 ///
 /// # Degenerate cases
-/// Coincident centres (`t21 = 0`) give `F = 0`; singular intrinsics give `None`.
+/// Coincident centres (`t21 = 0`) give `F = 0` and `None`.
 pub fn fundamental_from_cameras(
-    camera1: &PinholeCamera,
-    camera2: &PinholeCamera,
+    camera1: &Camera,
+    camera2: &Camera,
 ) -> Option<Matrix3<f64>> {
-    let cam2_from_cam1 =
-        camera2.rotation_cam_from_world * camera1.rotation_cam_from_world.transpose();
-    let t21 =
-        camera2.translation_cam_from_world - cam2_from_cam1 * camera1.translation_cam_from_world;
-    let essential = t21.cross_matrix() * cam2_from_cam1;
-    let k1_inv = camera1.intrinsics.try_inverse()?;
-    let k2_inv = camera2.intrinsics.try_inverse()?;
-    let fundamental = k2_inv.transpose() * essential * k1_inv;
+    let cam2_from_cam1 = camera2
+        .cam_from_world()
+        .compose(&camera1.cam_from_world().inverse());
+    let essential = cam2_from_cam1.translation.cross_matrix() * cam2_from_cam1.rotation;
+    let fundamental = camera2.k_inv().transpose() * essential * camera1.k_inv();
     let norm = fundamental.norm();
     if !(norm.is_finite() && norm > 0.0) {
         return None;
@@ -98,15 +65,20 @@ pub fn sampson_residual(fundamental: &Matrix3<f64>, x1: [f64; 2], x2: [f64; 2]) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Rotation3;
+    use crate::geometry::{Intrinsics, Pose, rotation};
+    use nalgebra::Vector2;
 
-    fn camera(axis_angle: Vector3<f64>, center: Vector3<f64>) -> PinholeCamera {
-        let rotation = Rotation3::new(axis_angle).into_inner();
-        PinholeCamera {
-            intrinsics: Matrix3::new(800.0, 0.0, 320.0, 0.0, 820.0, 240.0, 0.0, 0.0, 1.0),
-            rotation_cam_from_world: rotation,
-            translation_cam_from_world: -(rotation * center),
-        }
+    fn camera(axis_angle: Vector3<f64>, center: Vector3<f64>) -> Camera {
+        Camera::new(
+            Intrinsics::new(800.0, 820.0, 320.0, 240.0),
+            Pose::from_center(rotation::exp(&axis_angle), center),
+        )
+        .unwrap()
+    }
+
+    fn pixel(camera: &Camera, point: &Vector3<f64>) -> [f64; 2] {
+        let p: Vector2<f64> = camera.project(point).unwrap();
+        [p.x, p.y]
     }
 
     #[test]
@@ -119,7 +91,7 @@ mod tests {
             Vector3::new(-0.5, 0.4, 1.0),
             Vector3::new(0.7, -0.3, -0.2),
         ] {
-            let r = sampson_residual(&f, c1.project(&point).unwrap(), c2.project(&point).unwrap());
+            let r = sampson_residual(&f, pixel(&c1, &point), pixel(&c2, &point));
             assert!(r.abs() < 1e-9, "residual {r}");
         }
     }
@@ -132,8 +104,8 @@ mod tests {
         let c2 = camera(Vector3::new(0.0, 0.1, 0.0), Vector3::new(1.0, 0.0, -5.0));
         let f = fundamental_from_cameras(&c1, &c2).unwrap();
         let point = Vector3::new(0.2, -0.1, 0.5);
-        let x1 = c1.project(&point).unwrap();
-        let x2 = c2.project(&point).unwrap();
+        let x1 = pixel(&c1, &point);
+        let x2 = pixel(&c2, &point);
         let line = f * Vector3::new(x1[0], x1[1], 1.0);
         let ft_x2 = f.transpose() * Vector3::new(x2[0], x2[1], 1.0);
         let g2 = line.x.hypot(line.y);

@@ -14,7 +14,7 @@ pub mod matching;
 pub mod sift;
 pub mod tracks;
 
-pub use epipolar::{PinholeCamera, fundamental_from_cameras, sampson_residual};
+pub use epipolar::{fundamental_from_cameras, sampson_residual};
 pub use error::FeatureError;
 #[cfg(feature = "features")]
 pub use image::GrayImage;

@@ -5,6 +5,9 @@ use kornia_imgproc::features::{
 };
 
 use super::FeatureError;
+
+/// Length of a SIFT descriptor (4 x 4 cells x 8 orientations).
+pub const DESCRIPTOR_LEN: usize = DESCR_LEN;
 use super::image::{GrayImage, full_resolution_coordinate};
 
 /// How features are extracted from one image.

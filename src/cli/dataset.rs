@@ -1,0 +1,185 @@
+//! `trilab dataset`: list the bundled datasets, build one from its source images.
+
+use std::path::PathBuf;
+
+use trilab::datasets::{FOUNTAIN_P11_ID, bundled, bundled_ids};
+
+use super::CliError;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Command {
+    /// List the bundled datasets with their views and tracks.
+    List,
+    /// Build a dataset's tracks and reference points from its images and cameras (needs
+    /// the `features` cargo feature).
+    Build(BuildArgs),
+    /// Write a small downscaled test pair with its cameras (the committed test fixture;
+    /// needs the `features` cargo feature).
+    Fixture(FixtureArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct FixtureArgs {
+    /// Folder with the images.
+    #[arg(long)]
+    images: PathBuf,
+    /// Folder with the ground-truth cameras.
+    #[arg(long)]
+    cameras: PathBuf,
+    /// The two views.
+    #[arg(long, value_delimiter = ',', default_value = "0005,0006")]
+    views: Vec<String>,
+    /// Integer box-downscale factor.
+    #[arg(long, default_value_t = 4)]
+    downscale: usize,
+    /// Output folder (pair.json and one PNG per view).
+    #[arg(long, default_value = "tests/fixtures/fountain-pair")]
+    out: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+struct BuildArgs {
+    /// Dataset id (only `fountain-p11`).
+    id: String,
+    /// Folder with the images (NNNN.jpg or NNNN.png).
+    #[arg(long)]
+    images: PathBuf,
+    /// Folder with the ground-truth cameras (NNNN.jpg.camera or NNNN.png.camera).
+    #[arg(long)]
+    cameras: PathBuf,
+    /// Output folder; dataset.json and tracks.json are written there.
+    #[arg(long, default_value = "data/fountain-p11")]
+    out: PathBuf,
+    /// Method of the reference points.
+    #[arg(long, default_value = "l2")]
+    reference_method: String,
+    /// Integer downscale factor applied before SIFT.
+    #[arg(long, default_value_t = 2)]
+    downscale: usize,
+    /// Largest |Sampson residual| (pixels) of a kept match under the ground-truth cameras.
+    #[arg(long, default_value_t = 2.0)]
+    sampson_threshold_px: f64,
+    /// Largest reprojection error (pixels) of a kept track's observations.
+    #[arg(long, default_value_t = 2.0)]
+    reprojection_threshold_px: f64,
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    match args.command {
+        Command::List => {
+            for id in bundled_ids() {
+                let dataset = bundled(id)?;
+                println!(
+                    "{id:<14} {} views, {} tracks: {}",
+                    dataset.cameras.len(),
+                    dataset.tracks.len(),
+                    dataset.info.name
+                );
+            }
+            Ok(())
+        }
+        Command::Build(build) => run_build(build),
+        Command::Fixture(fixture) => run_fixture(fixture),
+    }
+}
+
+#[cfg(feature = "features")]
+fn run_build(args: BuildArgs) -> Result<(), CliError> {
+    use trilab::datasets::build::BuildOptions;
+    use trilab::datasets::fountain::build_fountain_p11;
+    use trilab::features::{LOWE_RATIO, SiftOptions};
+
+    if args.id != FOUNTAIN_P11_ID {
+        return Err(format!("unknown dataset {} (known: {FOUNTAIN_P11_ID})", args.id).into());
+    }
+    let options = BuildOptions {
+        sift: SiftOptions {
+            downscale: args.downscale,
+            ..SiftOptions::default()
+        },
+        ratio: LOWE_RATIO,
+        sampson_threshold_px: args.sampson_threshold_px,
+        reprojection_threshold_px: args.reprojection_threshold_px,
+        reference_method: args.reference_method.parse()?,
+        pixel_decimals: 3,
+    };
+    let (dataset, tracks) = build_fountain_p11(&args.images, &args.cameras, &options, &mut |m| {
+        eprintln!("{m}")
+    })?;
+    std::fs::create_dir_all(&args.out)?;
+    let dataset_path = args.out.join("dataset.json");
+    std::fs::write(&dataset_path, serde_json::to_string_pretty(&dataset)? + "\n")?;
+    let tracks_path = args.out.join("tracks.json");
+    std::fs::write(&tracks_path, trilab::datasets::format::tracks_to_json(&tracks)?)?;
+    eprintln!(
+        "wrote {} and {} ({} tracks)",
+        dataset_path.display(),
+        tracks_path.display(),
+        tracks.tracks.len()
+    );
+    Ok(())
+}
+
+#[cfg(feature = "features")]
+fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
+    use trilab::datasets::fixture::{FixtureView, PairFixture, downscaled_intrinsics};
+    use trilab::datasets::format::ViewRecord;
+    use trilab::datasets::fountain::{image_path, read_camera};
+    use trilab::features::GrayImage;
+    use trilab::geometry::Camera;
+
+    std::fs::create_dir_all(&args.out)?;
+    let mut views = Vec::new();
+    let mut image_size = [0, 0];
+    for name in &args.views {
+        let full = read_camera(&args.cameras, name)?.camera;
+        let small = GrayImage::open(&image_path(&args.images, name)?)?.downscaled(args.downscale)?;
+        image_size = [small.width, small.height];
+        let file = format!("{name}.png");
+        small.save_png(&args.out.join(&file))?;
+        let camera = Camera::new(
+            downscaled_intrinsics(full.intrinsics(), args.downscale),
+            *full.cam_from_world(),
+        )?;
+        views.push(FixtureView {
+            image: file,
+            camera: ViewRecord::from_camera(name, &camera),
+        });
+    }
+    let fixture = PairFixture {
+        source: format!(
+            "Fountain-P11 (Strecha et al., CVPR 2008) views {}, grey, box-downscaled by {}; \
+            written by `trilab dataset fixture`",
+            args.views.join(" and "),
+            args.downscale
+        ),
+        downscale: args.downscale,
+        image_size,
+        views,
+    };
+    let path = args.out.join("pair.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&fixture)? + "\n")?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
+#[cfg(not(feature = "features"))]
+fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
+    let _ = args;
+    Err("writing a fixture needs image decoding: rebuild with `cargo build --features features`".into())
+}
+
+#[cfg(not(feature = "features"))]
+fn run_build(args: BuildArgs) -> Result<(), CliError> {
+    let _ = args;
+    Err(format!(
+        "building {FOUNTAIN_P11_ID} needs feature extraction: rebuild with `cargo build --features features`"
+    )
+    .into())
+}
