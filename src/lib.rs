@@ -10,7 +10,7 @@
 //!
 //! Dependencies point one way: `api -> jobs -> experiments, sfm -> triangulation -> geometry`.
 
+pub mod datasets;
+pub mod features;
 pub mod geometry;
 pub mod triangulation;
-pub mod features;
-pub mod datasets;

@@ -114,9 +114,15 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
     })?;
     std::fs::create_dir_all(&args.out)?;
     let dataset_path = args.out.join("dataset.json");
-    std::fs::write(&dataset_path, serde_json::to_string_pretty(&dataset)? + "\n")?;
+    std::fs::write(
+        &dataset_path,
+        serde_json::to_string_pretty(&dataset)? + "\n",
+    )?;
     let tracks_path = args.out.join("tracks.json");
-    std::fs::write(&tracks_path, trilab::datasets::format::tracks_to_json(&tracks)?)?;
+    std::fs::write(
+        &tracks_path,
+        trilab::datasets::format::tracks_to_json(&tracks)?,
+    )?;
     eprintln!(
         "wrote {} and {} ({} tracks)",
         dataset_path.display(),
@@ -139,7 +145,8 @@ fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
     let mut image_size = [0, 0];
     for name in &args.views {
         let full = read_camera(&args.cameras, name)?.camera;
-        let small = GrayImage::open(&image_path(&args.images, name)?)?.downscaled(args.downscale)?;
+        let small =
+            GrayImage::open(&image_path(&args.images, name)?)?.downscaled(args.downscale)?;
         image_size = [small.width, small.height];
         let file = format!("{name}.png");
         small.save_png(&args.out.join(&file))?;
@@ -172,7 +179,10 @@ fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
 #[cfg(not(feature = "features"))]
 fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
     let _ = args;
-    Err("writing a fixture needs image decoding: rebuild with `cargo build --features features`".into())
+    Err(
+        "writing a fixture needs image decoding: rebuild with `cargo build --features features`"
+            .into(),
+    )
 }
 
 #[cfg(not(feature = "features"))]

@@ -124,9 +124,14 @@ pub fn build_dataset_tracks(
     for view in views {
         let t = Instant::now();
         let image = GrayImage::open(view.image).map_err(|e| io(view.image, e.to_string()))?;
-        let found = extract_sift(&image, &options.sift).map_err(|e| io(view.image, e.to_string()))?;
+        let found =
+            extract_sift(&image, &options.sift).map_err(|e| io(view.image, e.to_string()))?;
         let seconds = t.elapsed().as_secs_f64();
-        progress(&format!("view {}: {} keypoints in {seconds:.1} s", view.name, found.len()));
+        progress(&format!(
+            "view {}: {} keypoints in {seconds:.1} s",
+            view.name,
+            found.len()
+        ));
         view_reports.push(ViewReport {
             name: view.name.clone(),
             keypoints: found.len(),
@@ -232,8 +237,11 @@ pub fn build_dataset_tracks(
         let Some(point) = result.position.filter(|_| result.status == Status::Ok) else {
             continue;
         };
-        let errors: Option<Vec<f64>> =
-            result.views.iter().map(|v| v.reprojection_error_px).collect();
+        let errors: Option<Vec<f64>> = result
+            .views
+            .iter()
+            .map(|v| v.reprojection_error_px)
+            .collect();
         let Some(errors) = errors.filter(|e| {
             e.iter()
                 .all(|x| x.is_finite() && *x <= options.reprojection_threshold_px)

@@ -111,6 +111,22 @@ pub struct TrackRecord {
     pub observations: Vec<(usize, f64, f64)>,
 }
 
+/// What `GET /v1/datasets` and `GET /v1/datasets/{id}` show of a dataset.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DatasetSummary {
+    pub id: String,
+    pub name: String,
+    pub description: String,
+    pub citation: String,
+    /// View names, in view order.
+    pub views: Vec<String>,
+    pub image_size: [usize; 2],
+    pub tracks: usize,
+    /// `track_length_histogram[n]` = number of tracks seen in `n` views.
+    pub track_length_histogram: Vec<usize>,
+    pub provenance: Provenance,
+}
+
 /// A loaded, validated dataset.
 #[derive(Debug, Clone)]
 pub struct Dataset {
@@ -172,7 +188,11 @@ impl Dataset {
         let file: TracksFile = serde_json::from_str(tracks_json)
             .map_err(|e| invalid(&id, "tracks.json".into(), e.to_string()))?;
         if file.format != FORMAT {
-            return Err(invalid(&id, "tracks.json/format".into(), format!("expected {FORMAT}")));
+            return Err(invalid(
+                &id,
+                "tracks.json/format".into(),
+                format!("expected {FORMAT}"),
+            ));
         }
         if file.dataset != id {
             return Err(invalid(
@@ -186,7 +206,11 @@ impl Dataset {
         for (t, record) in file.tracks.iter().enumerate() {
             let field = |rest: &str| format!("tracks.json/tracks/{t}{rest}");
             if record.observations.len() < 2 {
-                return Err(invalid(&id, field("/observations"), "fewer than 2 views".into()));
+                return Err(invalid(
+                    &id,
+                    field("/observations"),
+                    "fewer than 2 views".into(),
+                ));
             }
             if !record.point.iter().all(|x| x.is_finite()) {
                 return Err(invalid(&id, field("/point"), "not finite".into()));
@@ -200,9 +224,14 @@ impl Dataset {
                 if observations.last().is_some_and(|(prev, _)| *prev >= view) {
                     return Err(invalid(&id, at, "views not strictly increasing".into()));
                 }
-                let inside = (-0.5..=width - 0.5).contains(&u) && (-0.5..=height - 0.5).contains(&v);
+                let inside =
+                    (-0.5..=width - 0.5).contains(&u) && (-0.5..=height - 0.5).contains(&v);
                 if !inside {
-                    return Err(invalid(&id, at, format!("pixel ({u}, {v}) outside the image")));
+                    return Err(invalid(
+                        &id,
+                        at,
+                        format!("pixel ({u}, {v}) outside the image"),
+                    ));
                 }
                 observations.push((view, Vector2::new(u, v)));
             }
@@ -216,6 +245,25 @@ impl Dataset {
             cameras,
             tracks,
         })
+    }
+
+    /// The dataset's description for listings.
+    pub fn summary(&self) -> DatasetSummary {
+        let mut histogram = vec![0; self.cameras.len() + 1];
+        for track in &self.tracks {
+            histogram[track.observations.len()] += 1;
+        }
+        DatasetSummary {
+            id: self.info.id.clone(),
+            name: self.info.name.clone(),
+            description: self.info.description.clone(),
+            citation: self.info.citation.clone(),
+            views: self.info.views.iter().map(|v| v.name.clone()).collect(),
+            image_size: self.info.image_size,
+            tracks: self.tracks.len(),
+            track_length_histogram: histogram,
+            provenance: self.info.provenance.clone(),
+        }
     }
 
     /// Indices of the tracks seen in every one of `views`.
@@ -247,4 +295,107 @@ pub fn tracks_to_json(file: &TracksFile) -> Result<String, serde_json::Error> {
     }
     out.push_str("\n]}\n");
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Intrinsics;
+
+    fn files() -> (String, String) {
+        let camera = |x: f64| ViewRecord {
+            name: format!("v{x}"),
+            intrinsics: Intrinsics::new(100.0, 100.0, 50.0, 40.0),
+            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            translation: [-x, 0.0, 0.0],
+            center: [x, 0.0, 0.0],
+        };
+        let dataset = DatasetFile {
+            format: FORMAT.into(),
+            id: "toy".into(),
+            name: "Toy".into(),
+            description: "two cameras".into(),
+            citation: "none".into(),
+            provenance: Provenance {
+                source: "made up".into(),
+                detector: "none".into(),
+                matching: "none".into(),
+                verification: "none".into(),
+                tracks: "none".into(),
+                reference_points: "exact".into(),
+                built_by: "test".into(),
+                report: serde_json::Value::Null,
+            },
+            image_size: [100, 80],
+            views: vec![camera(0.0), camera(1.0)],
+        };
+        let tracks = TracksFile {
+            format: FORMAT.into(),
+            dataset: "toy".into(),
+            tracks: vec![TrackRecord {
+                point: [0.5, 0.0, 10.0],
+                observations: vec![(0, 55.0, 40.0), (1, 45.0, 40.0)],
+            }],
+        };
+        (
+            serde_json::to_string(&dataset).unwrap(),
+            tracks_to_json(&tracks).unwrap(),
+        )
+    }
+
+    #[test]
+    fn a_valid_pair_of_files_round_trips() {
+        let (dataset, tracks) = files();
+        let loaded = Dataset::from_json(&dataset, &tracks).unwrap();
+        assert_eq!(loaded.cameras.len(), 2);
+        let track = &loaded.tracks[0];
+        for (view, pixel) in &track.observations {
+            let projected = loaded.cameras[*view].project(&track.point).unwrap();
+            assert!((projected - pixel).norm() < 1e-12);
+        }
+        assert_eq!(loaded.tracks_seen_in_all(&[0, 1]), vec![0]);
+        assert_eq!(track.pixel_in(1), Some(Vector2::new(45.0, 40.0)));
+        assert_eq!(track.pixel_in(2), None);
+    }
+
+    #[test]
+    fn invalid_files_name_the_field() {
+        let (dataset, tracks) = files();
+        let cases = [
+            (
+                dataset.clone(),
+                tracks.replace("[0,55.0,40.0],", ""),
+                "dataset toy: tracks.json/tracks/0/observations: fewer than 2 views",
+            ),
+            (
+                dataset.clone(),
+                tracks.replace("[1,45.0,40.0]", "[0,45.0,40.0]"),
+                "dataset toy: tracks.json/tracks/0/observations/1: views not strictly increasing",
+            ),
+            (
+                dataset.clone(),
+                tracks.replace("[1,45.0,40.0]", "[2,45.0,40.0]"),
+                "dataset toy: tracks.json/tracks/0/observations/1: view 2 out of range",
+            ),
+            (
+                dataset.clone(),
+                tracks.replace("[1,45.0,40.0]", "[1,145.0,40.0]"),
+                "dataset toy: tracks.json/tracks/0/observations/1: pixel (145, 40) outside the image",
+            ),
+            (
+                dataset.clone(),
+                tracks.replace("\"dataset\":\"toy\"", "\"dataset\":\"other\""),
+                "dataset toy: tracks.json/dataset: names dataset other",
+            ),
+            (
+                dataset.replace("[0.0,0.0,1.0]]", "[0.0,0.0,-1.0]]"),
+                tracks.clone(),
+                "dataset toy: /views/0: not a rotation: det = -1.000",
+            ),
+        ];
+        for (dataset, tracks, expected) in cases {
+            let err = Dataset::from_json(&dataset, &tracks).unwrap_err();
+            assert_eq!(err.to_string(), expected);
+        }
+    }
 }

@@ -108,7 +108,11 @@ pub fn build_fountain_p11(
             to full-resolution pixels (u_full = {} u + {}). SURF, the paper's detector, is \
             patented and not available",
             sift.downscale,
-            if sift.upsample_first_octave { "upsampled 2x" } else { "at input resolution" },
+            if sift.upsample_first_octave {
+                "upsampled 2x"
+            } else {
+                "at input resolution"
+            },
             sift.contrast_threshold,
             sift.edge_threshold,
             sift.downscale,

@@ -11,6 +11,6 @@ pub mod strecha_camera;
 
 pub use bundled::{bundled, bundled_ids};
 pub use error::DatasetError;
-pub use format::{Dataset, DatasetFile, DatasetTrack, TrackRecord, TracksFile};
+pub use format::{Dataset, DatasetFile, DatasetSummary, DatasetTrack, TrackRecord, TracksFile};
 pub use fountain::{FOUNTAIN_P11_ID, FOUNTAIN_P11_VIEWS};
 pub use strecha_camera::{StrechaCamera, parse_strecha_camera};

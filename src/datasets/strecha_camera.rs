@@ -55,7 +55,10 @@ pub fn parse_strecha_camera(name: &str, text: &str) -> Result<StrechaCamera, Dat
     for (i, (line, &n)) in lines.iter().zip(expected.iter()).enumerate() {
         let values: Vec<f64> = line
             .split_whitespace()
-            .map(|v| v.parse::<f64>().map_err(|_| err(i + 1, format!("not a number: {v}"))))
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| err(i + 1, format!("not a number: {v}")))
+            })
             .collect::<Result<_, _>>()?;
         if values.len() < n || values.iter().any(|v| !v.is_finite()) {
             return Err(err(i + 1, format!("expected {n} finite numbers")));
@@ -118,7 +121,10 @@ mod tests {
     #[test]
     fn bad_files_name_the_line_and_reason() {
         let err = parse_strecha_camera("a.camera", "1 2 3\n").unwrap_err();
-        assert_eq!(err.to_string(), "camera file a.camera, line 2: expected 9 lines, got 1");
+        assert_eq!(
+            err.to_string(),
+            "camera file a.camera, line 2: expected 9 lines, got 1"
+        );
         let bad = FILE.replace("0 0 0\n", "0.1 0 0\n");
         let err = parse_strecha_camera("a.camera", &bad).unwrap_err();
         assert_eq!(
@@ -130,6 +136,9 @@ mod tests {
         assert!(err.to_string().contains("line 5: not a rotation"), "{err}");
         let bad = FILE.replace("2764.16", "x");
         let err = parse_strecha_camera("a.camera", &bad).unwrap_err();
-        assert_eq!(err.to_string(), "camera file a.camera, line 2: not a number: x");
+        assert_eq!(
+            err.to_string(),
+            "camera file a.camera, line 2: not a number: x"
+        );
     }
 }

@@ -15,10 +15,7 @@ use crate::geometry::Camera;
 ///
 /// # Degenerate cases
 /// Coincident centres (`t21 = 0`) give `F = 0` and `None`.
-pub fn fundamental_from_cameras(
-    camera1: &Camera,
-    camera2: &Camera,
-) -> Option<Matrix3<f64>> {
+pub fn fundamental_from_cameras(camera1: &Camera, camera2: &Camera) -> Option<Matrix3<f64>> {
     let cam2_from_cam1 = camera2
         .cam_from_world()
         .compose(&camera1.cam_from_world().inverse());
@@ -83,7 +80,10 @@ mod tests {
 
     #[test]
     fn exact_projections_have_zero_sampson_residual() {
-        let c1 = camera(Vector3::new(0.01, -0.02, 0.03), Vector3::new(0.0, 0.0, -5.0));
+        let c1 = camera(
+            Vector3::new(0.01, -0.02, 0.03),
+            Vector3::new(0.0, 0.0, -5.0),
+        );
         let c2 = camera(Vector3::new(-0.05, 0.2, 0.0), Vector3::new(1.0, 0.1, -5.0));
         let f = fundamental_from_cameras(&c1, &c2).unwrap();
         for point in [
@@ -114,6 +114,9 @@ mod tests {
         let moved = [x2[0] + d * line.x / g2, x2[1] + d * line.y / g2];
         let expected = d * g2 / (g1 * g1 + g2 * g2).sqrt();
         let r = sampson_residual(&f, x1, moved);
-        assert!((r - expected).abs() < 1e-6, "residual {r}, expected {expected}");
+        assert!(
+            (r - expected).abs() < 1e-6,
+            "residual {r}, expected {expected}"
+        );
     }
 }

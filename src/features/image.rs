@@ -124,7 +124,10 @@ mod tests {
             assert_eq!(small.width, width / factor);
             for (j, v) in small.pixels[..small.width].iter().enumerate() {
                 let centre = full_resolution_coordinate(j as f64, factor);
-                assert!((f64::from(*v) - centre).abs() < 1e-5, "factor {factor} col {j}");
+                assert!(
+                    (f64::from(*v) - centre).abs() < 1e-5,
+                    "factor {factor} col {j}"
+                );
             }
         }
     }

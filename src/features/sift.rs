@@ -154,9 +154,11 @@ mod tests {
     /// wrong coordinate mapping would leave).
     #[test]
     fn a_blob_is_located_at_its_centre_in_full_resolution_pixels() {
-        let (u0, v0) = (61.3, 47.8);
-        let image = blob(128, 96, u0, v0, 4.0);
-        for (downscale, upsample_first_octave) in [(1, true), (1, false), (2, true), (4, true)] {
+        for (downscale, upsample_first_octave) in [(1, true), (1, false), (2, true), (3, true)] {
+            // The blob keeps a 4 px std and the image a 128 x 96 size after downscaling.
+            let s = downscale as f64;
+            let (u0, v0) = (61.3 * s, 47.8 * s);
+            let image = blob(128 * downscale, 96 * downscale, u0, v0, 4.0 * s);
             let options = SiftOptions {
                 downscale,
                 upsample_first_octave,

@@ -182,7 +182,11 @@ mod tests {
 
     #[test]
     fn chains_of_matches_join_into_one_track() {
-        let pairs = [pair(0, 1, &[(3, 5)]), pair(1, 2, &[(5, 0)]), pair(2, 3, &[(0, 7)])];
+        let pairs = [
+            pair(0, 1, &[(3, 5)]),
+            pair(1, 2, &[(5, 0)]),
+            pair(2, 3, &[(0, 7)]),
+        ];
         let (tracks, stats) = build_tracks(&[4, 6, 1, 8], &pairs).unwrap();
         assert_eq!(stats.inconsistent, 0);
         assert_eq!(tracks.len(), 1);
@@ -225,7 +229,10 @@ mod tests {
     #[test]
     fn unknown_views_and_keypoints_are_rejected() {
         let err = build_tracks(&[2, 2], &[pair(0, 2, &[(0, 0)])]).unwrap_err();
-        assert_eq!(err.to_string(), "matches name view 2, but there are 2 views");
+        assert_eq!(
+            err.to_string(),
+            "matches name view 2, but there are 2 views"
+        );
         let err = build_tracks(&[2, 2], &[pair(0, 1, &[(0, 5)])]).unwrap_err();
         assert_eq!(
             err.to_string(),
