@@ -13,6 +13,7 @@
 mod camera;
 mod error;
 mod intrinsics;
+pub mod polynomial;
 mod pose;
 mod ray;
 pub mod rotation;

@@ -3,7 +3,9 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Estimate, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View};
+use super::{
+    Estimate, L1, L2, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View,
+};
 
 /// How many views a method takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -47,11 +49,15 @@ pub struct MethodInfo {
 pub enum Method {
     #[serde(rename = "midpoint")]
     Midpoint,
+    #[serde(rename = "l2")]
+    L2,
+    #[serde(rename = "l1")]
+    L1,
 }
 
 impl Method {
     /// Every method, in the order used by listings and figures.
-    pub const ALL: &'static [Method] = &[Method::Midpoint];
+    pub const ALL: &'static [Method] = &[Method::Midpoint, Method::L2, Method::L1];
 
     pub fn id(self) -> &'static str {
         self.info().id
@@ -66,6 +72,20 @@ impl Method {
                 views: ViewCount::AtLeast(2),
                 reference: "Nasiri, Hosseini, Moradi, eq. (2); Hartley & Sturm, CVIU 1997, section 5.3",
             },
+            Method::L2 => MethodInfo {
+                id: "l2",
+                name: "optimal L2 (Hartley-Sturm; Levenberg-Marquardt for more views)",
+                cost: "sum of squared pixel reprojection errors (global minimum for two views, local minimum for more)",
+                views: ViewCount::AtLeast(2),
+                reference: "Hartley & Sturm, CVIU 68(2) 1997, section 5.2; Hartley & Zisserman, 2nd ed., 12.5 and A6.2",
+            },
+            Method::L1 => MethodInfo {
+                id: "l1",
+                name: "optimal L1 (Hartley-Sturm)",
+                cost: "sum of pixel reprojection errors, Euclidean in each view",
+                views: ViewCount::Exactly(2),
+                reference: "Hartley & Sturm, CVIU 68(2) 1997, section 5.4",
+            },
         }
     }
 
@@ -75,9 +95,10 @@ impl Method {
         views: &[View<'_>],
         options: &TriangulationOptions,
     ) -> Result<Estimate, TriangulationError> {
-        let _ = options;
         match self {
             Method::Midpoint => Midpoint.triangulate(views),
+            Method::L2 => L2 { options: *options }.triangulate(views),
+            Method::L1 => L1.triangulate(views),
         }
     }
 }

@@ -7,7 +7,12 @@
 
 mod batch;
 mod diagnostics;
+mod epipolar_pencil;
 mod error;
+mod l1;
+mod l2;
+mod l2_n_view;
+mod l2_two_view;
 mod method;
 mod midpoint;
 mod options;
@@ -20,6 +25,8 @@ pub use diagnostics::{
     PointResult, Status, ViewDiagnostics, diagnose, parallax_deg, triangulate_point,
 };
 pub use error::TriangulationError;
+pub use l1::L1;
+pub use l2::L2;
 pub use method::{Method, MethodInfo, UnknownMethod, ViewCount};
 pub use midpoint::Midpoint;
 pub use options::TriangulationOptions;
