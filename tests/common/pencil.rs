@@ -32,10 +32,17 @@ pub struct Pencil {
 
 impl Pencil {
     pub fn new(views: &[View<'_>]) -> Self {
-        let (p0, p1) = (views[0].camera.cam_from_world(), views[1].camera.cam_from_world());
+        let (p0, p1) = (
+            views[0].camera.cam_from_world(),
+            views[1].camera.cam_from_world(),
+        );
         let r01 = p1.rotation * p0.rotation.transpose();
         let t01 = (p1.translation - r01 * p0.translation).normalize();
-        let helper = if t01.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let helper = if t01.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         let e1 = t01.cross(&helper).normalize();
         let e2 = t01.cross(&e1);
         let pixel = |i: usize| Vector3::new(views[i].pixel.x, views[i].pixel.y, 1.0);
@@ -43,7 +50,10 @@ impl Pencil {
             e1,
             e2,
             r01,
-            k_inv_t: [views[0].camera.k_inv().transpose(), views[1].camera.k_inv().transpose()],
+            k_inv_t: [
+                views[0].camera.k_inv().transpose(),
+                views[1].camera.k_inv().transpose(),
+            ],
             pixels: [pixel(0), pixel(1)],
             bearings_in_cam1: [
                 r01 * views[0].camera.bearing_in_cam(&views[0].pixel),
@@ -65,7 +75,11 @@ impl Pencil {
         for i in 0..2 {
             let line = self.k_inv_t[i] * normals[i];
             pixel[i] = line.dot(&self.pixels[i]).abs() / line.xy().norm();
-            angle[i] = n_in_cam1.dot(&self.bearings_in_cam1[i]).abs().clamp(0.0, 1.0).asin();
+            angle[i] = n_in_cam1
+                .dot(&self.bearings_in_cam1[i])
+                .abs()
+                .clamp(0.0, 1.0)
+                .asin();
         }
         PlaneResiduals { pixel, angle }
     }
@@ -74,11 +88,15 @@ impl Pencil {
     /// angles, then golden-section refinement around the best few local minima.
     pub fn minimum(&self, samples: usize, cost: impl Fn(&PlaneResiduals) -> f64) -> f64 {
         let step = std::f64::consts::PI / samples as f64;
-        let values: Vec<f64> =
-            (0..samples).map(|k| cost(&self.residuals(k as f64 * step))).collect();
+        let values: Vec<f64> = (0..samples)
+            .map(|k| cost(&self.residuals(k as f64 * step)))
+            .collect();
         let mut best = f64::INFINITY;
         for k in 0..samples {
-            let (prev, next) = (values[(k + samples - 1) % samples], values[(k + 1) % samples]);
+            let (prev, next) = (
+                values[(k + samples - 1) % samples],
+                values[(k + 1) % samples],
+            );
             if values[k] <= prev && values[k] <= next {
                 let phi = k as f64 * step;
                 best = best.min(golden(|p| cost(&self.residuals(p)), phi - step, phi + step));

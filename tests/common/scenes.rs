@@ -25,19 +25,31 @@ pub fn unit_vector(rng: &mut impl Rng) -> Vector3<f64> {
 /// camera, the baseline spans a parallax of roughly 5 to 60 degrees, each camera looks near
 /// the point with a random roll, focal lengths 300 to 1500 px.
 pub fn random_scene(rng: &mut impl Rng, views: usize) -> (Vec<Camera>, Vector3<f64>) {
-    let point = Vector3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+    let point = Vector3::new(
+        rng.random_range(-5.0..5.0),
+        rng.random_range(-5.0..5.0),
+        rng.random_range(-5.0..5.0),
+    );
     let depth = 2f64 * 25f64.powf(rng.random::<f64>());
     let spread = rng.random_range(0.1..1.0);
     let axis = unit_vector(rng);
     let cameras = (0..views)
-        .map(|_| loop {
-            let direction = (axis + unit_vector(rng) * spread).normalize();
-            let center = point + direction * depth * rng.random_range(0.7..1.3);
-            let f = rng.random_range(300.0..1500.0);
-            let k = Intrinsics { fx: f, fy: f * rng.random_range(0.95..1.05), cx: 320.0, cy: 240.0, skew: 0.0 };
-            let target = point + unit_vector(rng) * depth * 0.05;
-            if let Ok(camera) = Camera::look_at(k, center, target, unit_vector(rng)) {
-                if camera.depth(&point) > 0.0 {
+        .map(|_| {
+            loop {
+                let direction = (axis + unit_vector(rng) * spread).normalize();
+                let center = point + direction * depth * rng.random_range(0.7..1.3);
+                let f = rng.random_range(300.0..1500.0);
+                let k = Intrinsics {
+                    fx: f,
+                    fy: f * rng.random_range(0.95..1.05),
+                    cx: 320.0,
+                    cy: 240.0,
+                    skew: 0.0,
+                };
+                let target = point + unit_vector(rng) * depth * 0.05;
+                if let Ok(camera) = Camera::look_at(k, center, target, unit_vector(rng))
+                    && camera.depth(&point) > 0.0
+                {
                     return camera;
                 }
             }
@@ -47,7 +59,12 @@ pub fn random_scene(rng: &mut impl Rng, views: usize) -> (Vec<Camera>, Vector3<f
 }
 
 /// The exact pixels of `point`, plus isotropic Gaussian noise of `sigma` pixels.
-pub fn observe(rng: &mut impl Rng, cameras: &[Camera], point: &Vector3<f64>, sigma: f64) -> Vec<Vector2<f64>> {
+pub fn observe(
+    rng: &mut impl Rng,
+    cameras: &[Camera],
+    point: &Vector3<f64>,
+    sigma: f64,
+) -> Vec<Vector2<f64>> {
     cameras
         .iter()
         .map(|camera| {
