@@ -1,4 +1,4 @@
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 use super::{Method, TriangulationError, TriangulationOptions, View};
@@ -41,6 +41,10 @@ pub struct PointResult {
     pub status: Status,
     pub views: Vec<ViewDiagnostics>,
     pub parallax_deg: Option<f64>,
+    /// First-order covariance of `position` (world units squared), when
+    /// `options.covariance` is set and it exists.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Matrix3<f64>>,
 }
 
 /// Triangulates one point and computes its diagnostics.
@@ -59,6 +63,14 @@ pub fn triangulate_point(
             if !estimate.converged {
                 result.status = Status::NotConverged;
             }
+            if options.covariance {
+                result.covariance = super::covariance::optional_point_covariance(
+                    method,
+                    views,
+                    options,
+                    &estimate.point,
+                )?;
+            }
             Ok(result)
         }
         Err(TriangulationError::ParallelRays) => Ok(failed(Status::LowParallax)),
@@ -73,6 +85,7 @@ fn failed(status: Status) -> PointResult {
         status,
         views: Vec::new(),
         parallax_deg: None,
+        covariance: None,
     }
 }
 
@@ -110,6 +123,7 @@ pub fn diagnose(
         status,
         views: diagnostics,
         parallax_deg: Some(parallax),
+        covariance: None,
     }
 }
 

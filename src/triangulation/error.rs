@@ -23,4 +23,10 @@ pub enum TriangulationError {
     ParallelRays,
     #[error("degenerate configuration: {reason}")]
     Degenerate { reason: &'static str },
+    #[error("observation {view}: {field} {reason}")]
+    InvalidUncertainty {
+        view: usize,
+        field: &'static str,
+        reason: &'static str,
+    },
 }

@@ -4,7 +4,8 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Estimate, L1, L2, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View,
+    Estimate, L1, L2, Midpoint, TriangulationError, TriangulationOptions, Triangulator,
+    Uncertainty, View,
 };
 
 /// How many views a method takes.
@@ -53,11 +54,18 @@ pub enum Method {
     L2,
     #[serde(rename = "l1")]
     L1,
+    #[serde(rename = "uncertainty")]
+    Uncertainty,
 }
 
 impl Method {
     /// Every method, in the order used by listings and figures.
-    pub const ALL: &'static [Method] = &[Method::Midpoint, Method::L2, Method::L1];
+    pub const ALL: &'static [Method] = &[
+        Method::Midpoint,
+        Method::L2,
+        Method::L1,
+        Method::Uncertainty,
+    ];
 
     pub fn id(self) -> &'static str {
         self.info().id
@@ -86,6 +94,13 @@ impl Method {
                 views: ViewCount::Exactly(2),
                 reference: "Hartley & Sturm, CVIU 68(2) 1997, section 5.4",
             },
+            Method::Uncertainty => MethodInfo {
+                id: "uncertainty",
+                name: "uncertainty-weighted (maximum likelihood under pose and pixel noise)",
+                cost: "sum of ray offsets r_i^T S_i^-1 r_i, S_i the linearised covariance of pixel, orientation and centre noise (default 1 px pixel noise)",
+                views: ViewCount::AtLeast(2),
+                reference: "trilab docs/uncertainty.md (first-order derivation, issue 9); Lee & Civera, ICCV 2019 (angular L2 special case)",
+            },
         }
     }
 
@@ -99,6 +114,7 @@ impl Method {
             Method::Midpoint => Midpoint.triangulate(views),
             Method::L2 => L2 { options: *options }.triangulate(views),
             Method::L1 => L1.triangulate(views),
+            Method::Uncertainty => Uncertainty::from_options(options).triangulate(views),
         }
     }
 }

@@ -6,6 +6,7 @@
 //! [`triangulate_tracks`] runs many tracks against one camera set in parallel.
 
 mod batch;
+mod covariance;
 mod diagnostics;
 mod epipolar_pencil;
 mod error;
@@ -15,12 +16,15 @@ mod l2_n_view;
 mod l2_two_view;
 mod method;
 mod midpoint;
+pub mod noise;
 mod options;
 mod triangulator;
 mod two_view;
+mod uncertainty;
 mod view;
 
 pub use batch::{Observation, PARALLEL_THRESHOLD, Track, triangulate_tracks};
+pub use covariance::{point_covariance, propagated_covariance};
 pub use diagnostics::{
     PointResult, Status, ViewDiagnostics, diagnose, parallax_deg, triangulate_point,
 };
@@ -32,4 +36,5 @@ pub use midpoint::Midpoint;
 pub use options::TriangulationOptions;
 pub use triangulator::{Estimate, Triangulator};
 pub use two_view::RelativeRays;
+pub use uncertainty::{Uncertainty, cost as uncertainty_cost, fisher_covariance};
 pub use view::View;

@@ -11,6 +11,9 @@ pub struct TriangulationOptions {
     /// A point whose largest ray-pair angle is below this is flagged `low_parallax`
     /// (its position is still reported). Default 0.01 degrees.
     pub min_parallax_deg: f64,
+    /// Attach a first-order 3x3 point covariance to each result (from the views'
+    /// uncertainties; see `point_covariance`). Default false.
+    pub covariance: bool,
 }
 
 impl Default for TriangulationOptions {
@@ -19,6 +22,7 @@ impl Default for TriangulationOptions {
             max_iterations: 50,
             tolerance: 1e-12,
             min_parallax_deg: 0.01,
+            covariance: false,
         }
     }
 }
