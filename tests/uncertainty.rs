@@ -2,6 +2,7 @@
 //! closed forms and costs they reduce to, stationarity of the estimate, and calibration of
 //! the covariances by Monte Carlo under the stated noise model.
 
+#[allow(clippy::collapsible_if)]
 mod common;
 
 use common::scenes::{random_scene, unit_vector};
@@ -430,17 +431,20 @@ enum PoseDraw {
     Protocol,
 }
 
+/// Per camera: the pixel covariance and the pose covariance of a trial.
+type ViewModels = dyn Fn(
+    &mut ChaCha8Rng,
+    &[Camera],
+    &[Vector2<f64>],
+) -> Vec<(Matrix2<f64>, Option<Matrix6<f64>>)>;
+
 /// Fraction of trials whose true point lies inside the reported 95 % ellipsoid.
 fn coverage(
     seed: u64,
     trials: usize,
     method: Method,
     draw: PoseDraw,
-    make_views: &dyn Fn(
-        &mut ChaCha8Rng,
-        &[Camera],
-        &[Vector2<f64>],
-    ) -> Vec<(Matrix2<f64>, Option<Matrix6<f64>>)>,
+    make_views: &ViewModels,
 ) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let truths = paper_cameras();
