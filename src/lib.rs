@@ -13,4 +13,5 @@
 pub mod datasets;
 pub mod features;
 pub mod geometry;
+pub mod sfm;
 pub mod triangulation;

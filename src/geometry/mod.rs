@@ -10,6 +10,7 @@
 //! - A bearing is the unit vector `normalize(K^-1 [u, v, 1]^T)` in camera coordinates; the
 //!   world ray of a pixel starts at the centre with direction `R^T bearing`.
 
+pub mod alignment;
 mod camera;
 mod error;
 mod intrinsics;

@@ -1,11 +1,11 @@
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Method, TriangulationError, TriangulationOptions, View};
 use crate::geometry::rotation::angle_between_vectors;
 
 /// The outcome of triangulating one point.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// In front of every camera with enough parallax.
@@ -21,7 +21,7 @@ pub enum Status {
 }
 
 /// Residuals of a triangulated point in one view.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ViewDiagnostics {
     /// `|project(X) - pixel|` in pixels; `None` when the point is in the camera's plane.
     pub reprojection_error_px: Option<f64>,
@@ -35,7 +35,7 @@ pub struct ViewDiagnostics {
 ///
 /// `position` is `None` exactly when the method could not produce a finite point; then
 /// `views` is empty and `parallax_deg` is `None`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PointResult {
     pub position: Option<Vector3<f64>>,
     pub status: Status,

@@ -1,0 +1,33 @@
+//! Calibrated structure from motion: essential matrices (eight-point), robust estimation
+//! (MSAC), relative poses, the viewing graph (rotation and translation averaging) and the
+//! reconstruction pipeline with its evaluation against ground truth.
+//!
+//! Epipolar convention: `x1^T E x0 = 0` for normalised coordinates `x = K^-1 [u, v, 1]^T`,
+//! `E = [t]x R` for the relative pose `x_cam1 = R x_cam0 + t`.
+
+mod eight_point;
+mod epipolar;
+mod error;
+mod pipeline;
+mod ransac;
+mod relative_pose;
+mod rotation_averaging;
+mod solver;
+mod translation_averaging;
+mod viewing_graph;
+
+pub use eight_point::{EIGHT_POINT_MIN, eight_point, project_to_essential};
+pub use epipolar::{Correspondences, sampson_error_px};
+pub use error::SfmError;
+pub use pipeline::{
+    CameraError, EstimatedCamera, GroundTruth, MethodResult, PointEvaluation, Reconstruction,
+    ReconstructionInput, ReconstructionOptions, camera_errors, evaluate_points, reconstruct,
+};
+pub use ransac::{EstimationOptions, RansacOptions, TwoViewEstimate, estimate_two_view};
+pub use relative_pose::{
+    RelativePose, count_in_front, decompose_essential, ray_depths, relative_pose_from_essential,
+};
+pub use rotation_averaging::{RelativeRotation, RotationAveraging, average_rotations};
+pub use solver::EssentialSolver;
+pub use translation_averaging::{CenterDirection, centers_from_directions};
+pub use viewing_graph::{PairEdge, SkippedPair, estimate_pairs, global_poses, unreached_from_first};

@@ -1,0 +1,320 @@
+//! The calibrated reconstruction pipeline: tracks -> relative poses -> global cameras ->
+//! points per triangulation method -> evaluation against ground truth.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    EstimationOptions, PairEdge, RotationAveraging, SfmError, SkippedPair, estimate_pairs,
+    global_poses,
+};
+use crate::geometry::alignment::{ErrorStats, Similarity, point_errors_after_alignment};
+use crate::geometry::rotation::{angle_between, angle_between_vectors};
+use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
+use crate::triangulation::{
+    Method, PointResult, Track, TriangulationOptions, triangulate_tracks,
+};
+
+/// What to reconstruct: cameras (by their intrinsics), tracks, methods, optional truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReconstructionInput {
+    /// One entry per camera; track observations index into it.
+    pub intrinsics: Vec<Intrinsics>,
+    pub tracks: Vec<Track>,
+    /// Triangulation methods to run on the estimated cameras (may be empty).
+    pub methods: Vec<Method>,
+    #[serde(default)]
+    pub ground_truth: Option<GroundTruth>,
+}
+
+/// Ground truth to evaluate against: points (one per track) and / or camera poses.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundTruth {
+    #[serde(default)]
+    pub points: Option<Vec<Vector3<f64>>>,
+    /// `cam_from_world` poses, one per camera.
+    #[serde(default)]
+    pub cameras: Option<Vec<Pose>>,
+}
+
+/// Settings of the pipeline; every field has a documented default.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReconstructionOptions {
+    /// Solver, inlier threshold and RANSAC on / off (default: all points, no RANSAC).
+    pub estimation: EstimationOptions,
+    /// Cost of the rotation averaging (three or more cameras). Default chordal L2.
+    pub rotation_averaging: RotationAveraging,
+    /// Seed of the RANSAC streams (pair `(i, j)` uses stream `i * N + j`). Default 0.
+    pub seed: u64,
+    pub triangulation: TriangulationOptions,
+}
+
+/// An estimated camera: the given intrinsics and the estimated `cam_from_world` pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EstimatedCamera {
+    pub intrinsics: Intrinsics,
+    pub cam_from_world: Pose,
+}
+
+impl EstimatedCamera {
+    pub fn camera(&self) -> Result<Camera, GeometryError> {
+        Camera::new(self.intrinsics, self.cam_from_world)
+    }
+}
+
+/// The points of one triangulation method, and their evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodResult {
+    pub method: Method,
+    /// One per track, in input order.
+    pub points: Vec<PointResult>,
+    /// With ground-truth points: errors after similarity alignment.
+    pub evaluation: Option<PointEvaluation>,
+    /// Why the evaluation is missing although ground-truth points were given.
+    pub evaluation_error: Option<String>,
+}
+
+/// Point errors after aligning a method's points onto the true points (Umeyama).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointEvaluation {
+    /// Maps the estimated points onto the truth: `truth ~ s R x + t`.
+    pub alignment: Similarity,
+    /// Per track: `|s R x + t - truth|`, `None` for tracks the method could not triangulate.
+    pub errors: Vec<Option<f64>>,
+    /// Over the triangulated tracks.
+    pub stats: ErrorStats,
+}
+
+/// Camera errors relative to camera 0 (the gauge of the estimate).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraError {
+    pub camera: usize,
+    /// Angle of `R_0i_est^T R_0i_true`, `R_0i = R_i R_0^T`, degrees.
+    pub rotation_error_deg: f64,
+    /// Angle between the relative translations `t_0i = t_i - R_0i t_0`, degrees.
+    pub translation_direction_error_deg: f64,
+}
+
+/// The output of [`reconstruct`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reconstruction {
+    /// Gauge: camera 0 is `[I | 0]`; unit scale (two cameras: `|t_1| = 1`).
+    pub cameras: Vec<EstimatedCamera>,
+    pub pairs: Vec<PairEdge>,
+    pub skipped_pairs: Vec<SkippedPair>,
+    pub methods: Vec<MethodResult>,
+    /// With ground-truth cameras: errors of cameras 1..N relative to camera 0.
+    pub camera_errors: Option<Vec<CameraError>>,
+}
+
+/// Reconstructs calibrated cameras and points from tracks and evaluates them.
+///
+/// # Method
+/// 1. Every camera pair sharing enough tracks gets an essential matrix and a relative pose
+///    ([`estimate_pairs`]: RANSAC or all points, solutions chosen by cheirality and
+///    residual). 2. Two cameras: `[I | 0]`, `[R | t]`, `|t| = 1`; more: rotation averaging
+///    and centres from the translation directions ([`global_poses`]). 3. Every track is
+///    triangulated with every requested method. 4. With ground-truth points, each method's
+///    points are aligned onto them by a least-squares similarity (Umeyama) and the
+///    per-point errors summarised; with ground-truth cameras, the rotation and
+///    translation-direction errors relative to camera 0 are reported.
+///
+/// # Reference
+/// Nasiri, Hosseini, Moradi, section 5.2; Hartley & Zisserman, 2nd ed., chapters 9 to 12.
+///
+/// # Errors
+/// Invalid input (field and reason named), a disconnected viewing graph, undetermined
+/// centres, a method that does not take the tracks' view count.
+pub fn reconstruct(
+    input: &ReconstructionInput,
+    options: &ReconstructionOptions,
+) -> Result<Reconstruction, SfmError> {
+    validate(input)?;
+    options.estimation.validate()?;
+    let n = input.intrinsics.len();
+    let (pairs, skipped_pairs) =
+        estimate_pairs(&input.intrinsics, &input.tracks, &options.estimation, options.seed);
+    if n == 2 && pairs.is_empty() {
+        if let Some(skipped) = skipped_pairs.first() {
+            return Err(SfmError::PairFailed {
+                first: skipped.first,
+                second: skipped.second,
+                reason: skipped.reason.clone(),
+            });
+        }
+    }
+    let poses = global_poses(n, &pairs, options.rotation_averaging)?;
+    let cameras: Vec<EstimatedCamera> = input
+        .intrinsics
+        .iter()
+        .zip(&poses)
+        .map(|(k, pose)| EstimatedCamera {
+            intrinsics: *k,
+            cam_from_world: *pose,
+        })
+        .collect();
+    let built: Vec<Camera> = cameras
+        .iter()
+        .map(EstimatedCamera::camera)
+        .collect::<Result<_, _>>()
+        .map_err(|_| SfmError::RotationAveraging {
+            reason: "an estimated rotation is not orthonormal",
+        })?;
+    let truth_points = input.ground_truth.as_ref().and_then(|g| g.points.as_deref());
+    let mut methods = Vec::with_capacity(input.methods.len());
+    for &method in &input.methods {
+        let points = triangulate_tracks(&built, &input.tracks, method, &options.triangulation)
+            .into_iter()
+            .enumerate()
+            .map(|(track, result)| {
+                result.map_err(|source| SfmError::Triangulation {
+                    method,
+                    track,
+                    source,
+                })
+            })
+            .collect::<Result<Vec<PointResult>, SfmError>>()?;
+        let (evaluation, evaluation_error) = match truth_points {
+            None => (None, None),
+            Some(truth) => match evaluate_points(&points, truth) {
+                Ok(evaluation) => (Some(evaluation), None),
+                Err(error) => (None, Some(error.to_string())),
+            },
+        };
+        methods.push(MethodResult {
+            method,
+            points,
+            evaluation,
+            evaluation_error,
+        });
+    }
+    let camera_errors = input
+        .ground_truth
+        .as_ref()
+        .and_then(|g| g.cameras.as_deref())
+        .map(|truth| camera_errors(&poses, truth));
+    Ok(Reconstruction {
+        cameras,
+        pairs,
+        skipped_pairs,
+        methods,
+        camera_errors,
+    })
+}
+
+/// Aligns the triangulated points onto the truth and measures each point's error.
+pub fn evaluate_points(
+    points: &[PointResult],
+    truth: &[Vector3<f64>],
+) -> Result<PointEvaluation, SfmError> {
+    let (estimated, matched): (Vec<Vector3<f64>>, Vec<Vector3<f64>>) = points
+        .iter()
+        .zip(truth)
+        .filter_map(|(p, t)| p.position.map(|x| (x, *t)))
+        .unzip();
+    let (alignment, values) = point_errors_after_alignment(&estimated, &matched)?;
+    let mut values_iter = values.iter();
+    let errors = points
+        .iter()
+        .map(|p| p.position.and_then(|_| values_iter.next().copied()))
+        .collect();
+    let stats = ErrorStats::from_values(&values).ok_or(SfmError::Alignment(
+        crate::geometry::alignment::AlignmentError::TooFewPoints { got: 0 },
+    ))?;
+    Ok(PointEvaluation {
+        alignment,
+        errors,
+        stats,
+    })
+}
+
+/// Rotation and translation-direction errors of cameras 1.. relative to camera 0.
+pub fn camera_errors(estimated: &[Pose], truth: &[Pose]) -> Vec<CameraError> {
+    let relative = |poses: &[Pose], i: usize| {
+        let r = poses[i].rotation * poses[0].rotation.transpose();
+        (r, poses[i].translation - r * poses[0].translation)
+    };
+    (1..estimated.len().min(truth.len()))
+        .map(|camera| {
+            let (r_est, t_est) = relative(estimated, camera);
+            let (r_true, t_true) = relative(truth, camera);
+            CameraError {
+                camera,
+                rotation_error_deg: angle_between(&r_est, &r_true).to_degrees(),
+                translation_direction_error_deg: angle_between_vectors(&t_est, &t_true)
+                    .to_degrees(),
+            }
+        })
+        .collect()
+}
+
+fn validate(input: &ReconstructionInput) -> Result<(), SfmError> {
+    let n = input.intrinsics.len();
+    if n < 2 {
+        return Err(SfmError::TooFewCameras { got: n });
+    }
+    for (camera, k) in input.intrinsics.iter().enumerate() {
+        k.validate()
+            .map_err(|source| SfmError::InvalidIntrinsics { camera, source })?;
+    }
+    for (track, t) in input.tracks.iter().enumerate() {
+        if t.observations.len() < 2 {
+            return Err(SfmError::ShortTrack {
+                track,
+                got: t.observations.len(),
+            });
+        }
+        let mut seen = vec![false; n];
+        for (observation, o) in t.observations.iter().enumerate() {
+            if o.camera >= n {
+                return Err(SfmError::UnknownCamera {
+                    track,
+                    observation,
+                    camera: o.camera,
+                    cameras: n,
+                });
+            }
+            if std::mem::replace(&mut seen[o.camera], true) {
+                return Err(SfmError::DuplicateObservation {
+                    track,
+                    observation,
+                    camera: o.camera,
+                });
+            }
+            if !(o.pixel.x.is_finite() && o.pixel.y.is_finite()) {
+                return Err(SfmError::NonFiniteObservation { track, observation });
+            }
+        }
+    }
+    if let Some(truth) = &input.ground_truth {
+        if let Some(points) = &truth.points {
+            if points.len() != input.tracks.len() {
+                return Err(SfmError::GroundTruthLength {
+                    field: "points",
+                    expected: input.tracks.len(),
+                    got: points.len(),
+                });
+            }
+            if let Some(index) = points.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+                return Err(SfmError::NonFiniteGroundTruthPoint { index });
+            }
+        }
+        if let Some(cameras) = &truth.cameras {
+            if cameras.len() != n {
+                return Err(SfmError::GroundTruthLength {
+                    field: "cameras",
+                    expected: n,
+                    got: cameras.len(),
+                });
+            }
+            for (camera, pose) in cameras.iter().enumerate() {
+                pose.validate()
+                    .map_err(|source| SfmError::InvalidGroundTruthCamera { camera, source })?;
+            }
+        }
+    }
+    Ok(())
+}
