@@ -66,6 +66,19 @@ fn noise_free_scenes_are_recovered_exactly_by_the_eight_point_pipeline() {
 }
 
 #[test]
+fn noise_free_scenes_are_recovered_exactly_by_the_five_point_pipeline() {
+    let mut seed = 100;
+    for cameras in 2..=8 {
+        for points in [6, 7, 20, 150] {
+            check_exact(cameras, points, seed, EssentialSolver::FivePoint);
+            seed += 1;
+        }
+    }
+    check_exact(2, 1000, 199, EssentialSolver::FivePoint);
+    check_exact(5, 1000, 198, EssentialSolver::FivePoint);
+}
+
+#[test]
 fn two_camera_gauge_is_identity_and_unit_baseline() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let scene = scene(&mut rng, 2, 20, 1.0);
@@ -106,7 +119,10 @@ fn invalid_input_is_rejected_with_the_field_named() {
     };
     let mut input = base.clone();
     input.intrinsics.pop();
-    assert_eq!(run(&input), "a reconstruction needs at least 2 cameras, got 1");
+    assert_eq!(
+        run(&input),
+        "a reconstruction needs at least 2 cameras, got 1"
+    );
     let mut input = base.clone();
     input.intrinsics[1].fx = -1.0;
     assert_eq!(
@@ -139,10 +155,13 @@ fn invalid_input_is_rejected_with_the_field_named() {
         points: Some(vec![]),
         cameras: None,
     });
-    assert_eq!(run(&input), "ground_truth.points: expected 1 entries, got 0");
+    assert_eq!(
+        run(&input),
+        "ground_truth.points: expected 1 entries, got 0"
+    );
     assert_eq!(
         run(&base),
-        "cameras 0 and 1: cameras 0 and 1 share 1 tracks, 8 are needed for a relative pose"
+        "cameras 0 and 1: cameras 0 and 1 share 1 tracks, 5 are needed for a relative pose"
     );
     let mut options = ReconstructionOptions::default();
     options.estimation.threshold_px = 0.0;
@@ -163,5 +182,10 @@ fn disconnected_and_collinear_camera_sets_are_reported() {
         t.observations.retain(|o| keep.contains(&o.camera));
     }
     let error = reconstruct(&input, &ReconstructionOptions::default()).unwrap_err();
-    assert_eq!(error, SfmError::DisconnectedGraph { unreached: vec![2, 3] });
+    assert_eq!(
+        error,
+        SfmError::DisconnectedGraph {
+            unreached: vec![2, 3]
+        }
+    );
 }

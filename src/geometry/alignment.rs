@@ -157,7 +157,7 @@ impl ErrorStats {
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
         let mid = sorted.len() / 2;
-        let median = if sorted.len() % 2 == 0 {
+        let median = if sorted.len().is_multiple_of(2) {
             (sorted[mid - 1] + sorted[mid]) / 2.0
         } else {
             sorted[mid]
@@ -236,10 +236,7 @@ mod tests {
     #[test]
     fn rejects_degenerate_and_bad_input() {
         let line: Vec<_> = (0..5).map(|i| Vector3::x() * i as f64).collect();
-        assert_eq!(
-            umeyama(&line, &line, None),
-            Err(AlignmentError::Degenerate)
-        );
+        assert_eq!(umeyama(&line, &line, None), Err(AlignmentError::Degenerate));
         let two = &cloud()[..2];
         assert_eq!(
             umeyama(two, two, None),
@@ -260,9 +257,15 @@ mod tests {
     #[test]
     fn statistics_of_known_values() {
         let stats = ErrorStats::from_values(&[4.0, 1.0, 3.0, 2.0]).unwrap();
-        assert_eq!((stats.mean, stats.median, stats.min, stats.max), (2.5, 2.5, 1.0, 4.0));
+        assert_eq!(
+            (stats.mean, stats.median, stats.min, stats.max),
+            (2.5, 2.5, 1.0, 4.0)
+        );
         assert!((stats.std - 1.25f64.sqrt()).abs() < 1e-15);
         assert_eq!(ErrorStats::from_values(&[]), None);
-        assert_eq!(ErrorStats::from_values(&[1.0, 7.0, 2.0]).unwrap().median, 2.0);
+        assert_eq!(
+            ErrorStats::from_values(&[1.0, 7.0, 2.0]).unwrap().median,
+            2.0
+        );
     }
 }

@@ -34,7 +34,10 @@ pub fn eight_point(x0: &[Vector3<f64>], x1: &[Vector3<f64>]) -> Result<Matrix3<f
             got: n,
         });
     }
-    let (t0, t1) = (normalizing_transform(&x0[..n]), normalizing_transform(&x1[..n]));
+    let (t0, t1) = (
+        normalizing_transform(&x0[..n]),
+        normalizing_transform(&x1[..n]),
+    );
     let mut a = DMatrix::zeros(n.max(9), 9);
     for i in 0..n {
         let (p, q) = (t0 * x0[i], t1 * x1[i]);
@@ -44,10 +47,9 @@ pub fn eight_point(x0: &[Vector3<f64>], x1: &[Vector3<f64>]) -> Result<Matrix3<f
             }
         }
     }
-    let v_t = a
-        .svd(false, true)
-        .v_t
-        .ok_or(SfmError::NoEssentialMatrix { reason: "svd failed" })?;
+    let v_t = a.svd(false, true).v_t.ok_or(SfmError::NoEssentialMatrix {
+        reason: "svd failed",
+    })?;
     let smallest = v_t.row(8);
     let e_normalized = Matrix3::from_fn(|r, c| smallest[3 * r + c]);
     project_to_essential(&(t1.transpose() * e_normalized * t0))
@@ -59,7 +61,11 @@ pub fn project_to_essential(m: &Matrix3<f64>) -> Result<Matrix3<f64>, SfmError> 
     let svd = m.svd(true, true);
     let (u, v_t) = match (svd.u, svd.v_t) {
         (Some(u), Some(v_t)) => (u, v_t),
-        _ => return Err(SfmError::NoEssentialMatrix { reason: "svd failed" }),
+        _ => {
+            return Err(SfmError::NoEssentialMatrix {
+                reason: "svd failed",
+            });
+        }
     };
     let mut order = [0, 1, 2];
     order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
@@ -90,7 +96,17 @@ fn normalizing_transform(points: &[Vector3<f64>]) -> Matrix3<f64> {
     } else {
         1.0
     };
-    Matrix3::new(s, 0.0, -s * centroid.x, 0.0, s, -s * centroid.y, 0.0, 0.0, 1.0)
+    Matrix3::new(
+        s,
+        0.0,
+        -s * centroid.x,
+        0.0,
+        s,
+        -s * centroid.y,
+        0.0,
+        0.0,
+        1.0,
+    )
 }
 
 #[cfg(test)]
@@ -116,7 +132,11 @@ mod tests {
         assert!(error < 1e-10, "{error}");
         assert!(matches!(
             eight_point(&x0[..7], &x1[..7]),
-            Err(SfmError::TooFewCorrespondences { needed: 8, got: 7, .. })
+            Err(SfmError::TooFewCorrespondences {
+                needed: 8,
+                got: 7,
+                ..
+            })
         ));
     }
 }

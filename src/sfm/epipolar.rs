@@ -137,7 +137,9 @@ mod tests {
         let k = Intrinsics::new(500.0, 500.0, 0.0, 0.0);
         let p = Vector2::new(1.0, 2.0);
         assert_eq!(
-            Correspondences::new([k, k], vec![p], vec![]).unwrap_err().to_string(),
+            Correspondences::new([k, k], vec![p], vec![])
+                .unwrap_err()
+                .to_string(),
             "correspondences: 1 pixels in the first image but 0 in the second"
         );
         assert_eq!(

@@ -14,14 +14,18 @@ pub enum SfmError {
         camera: usize,
         source: GeometryError,
     },
-    #[error("tracks[{track}].observations[{observation}]: camera index {camera} out of range (there are {cameras} cameras)")]
+    #[error(
+        "tracks[{track}].observations[{observation}]: camera index {camera} out of range (there are {cameras} cameras)"
+    )]
     UnknownCamera {
         track: usize,
         observation: usize,
         camera: usize,
         cameras: usize,
     },
-    #[error("tracks[{track}].observations[{observation}]: camera {camera} is observed twice in one track")]
+    #[error(
+        "tracks[{track}].observations[{observation}]: camera {camera} is observed twice in one track"
+    )]
     DuplicateObservation {
         track: usize,
         observation: usize,
@@ -41,7 +45,9 @@ pub enum SfmError {
         needed: usize,
         got: usize,
     },
-    #[error("cameras {first} and {second} share {got} tracks, {needed} are needed for a relative pose")]
+    #[error(
+        "cameras {first} and {second} share {got} tracks, {needed} are needed for a relative pose"
+    )]
     TooFewSharedTracks {
         first: usize,
         second: usize,
@@ -60,9 +66,13 @@ pub enum SfmError {
         second: usize,
         reason: String,
     },
-    #[error("viewing graph is disconnected: cameras {unreached:?} share no estimated pair with camera 0")]
+    #[error(
+        "viewing graph is disconnected: cameras {unreached:?} share no estimated pair with camera 0"
+    )]
     DisconnectedGraph { unreached: Vec<usize> },
-    #[error("camera centres are not determined by the translation directions (collinear or too few directions; singular value ratio {ratio:.1e})")]
+    #[error(
+        "camera centres are not determined by the translation directions (collinear or too few directions; singular value ratio {ratio:.1e})"
+    )]
     UndeterminedCenters { ratio: f64 },
     #[error("rotation averaging failed: {reason}")]
     RotationAveraging { reason: &'static str },

@@ -1,4 +1,4 @@
-//! Calibrated structure from motion: essential matrices (eight-point), robust estimation
+//! Calibrated structure from motion: essential matrices (five-point, eight-point), robust estimation
 //! (MSAC), relative poses, the viewing graph (rotation and translation averaging) and the
 //! reconstruction pipeline with its evaluation against ground truth.
 //!
@@ -8,6 +8,7 @@
 mod eight_point;
 mod epipolar;
 mod error;
+mod five_point;
 mod pipeline;
 mod ransac;
 mod relative_pose;
@@ -19,6 +20,7 @@ mod viewing_graph;
 pub use eight_point::{EIGHT_POINT_MIN, eight_point, project_to_essential};
 pub use epipolar::{Correspondences, sampson_error_px};
 pub use error::SfmError;
+pub use five_point::{FIVE_POINT_MIN, five_point};
 pub use pipeline::{
     CameraError, EstimatedCamera, GroundTruth, MethodResult, PointEvaluation, Reconstruction,
     ReconstructionInput, ReconstructionOptions, camera_errors, evaluate_points, reconstruct,
@@ -30,4 +32,6 @@ pub use relative_pose::{
 pub use rotation_averaging::{RelativeRotation, RotationAveraging, average_rotations};
 pub use solver::EssentialSolver;
 pub use translation_averaging::{CenterDirection, centers_from_directions};
-pub use viewing_graph::{PairEdge, SkippedPair, estimate_pairs, global_poses, unreached_from_first};
+pub use viewing_graph::{
+    PairEdge, SkippedPair, estimate_pairs, global_poses, unreached_from_first,
+};

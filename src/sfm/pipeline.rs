@@ -11,9 +11,7 @@ use super::{
 use crate::geometry::alignment::{ErrorStats, Similarity, point_errors_after_alignment};
 use crate::geometry::rotation::{angle_between, angle_between_vectors};
 use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
-use crate::triangulation::{
-    Method, PointResult, Track, TriangulationOptions, triangulate_tracks,
-};
+use crate::triangulation::{Method, PointResult, Track, TriangulationOptions, triangulate_tracks};
 
 /// What to reconstruct: cameras (by their intrinsics), tracks, methods, optional truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -135,16 +133,20 @@ pub fn reconstruct(
     validate(input)?;
     options.estimation.validate()?;
     let n = input.intrinsics.len();
-    let (pairs, skipped_pairs) =
-        estimate_pairs(&input.intrinsics, &input.tracks, &options.estimation, options.seed);
-    if n == 2 && pairs.is_empty() {
-        if let Some(skipped) = skipped_pairs.first() {
-            return Err(SfmError::PairFailed {
-                first: skipped.first,
-                second: skipped.second,
-                reason: skipped.reason.clone(),
-            });
-        }
+    let (pairs, skipped_pairs) = estimate_pairs(
+        &input.intrinsics,
+        &input.tracks,
+        &options.estimation,
+        options.seed,
+    );
+    if n == 2
+        && let Some(skipped) = skipped_pairs.first()
+    {
+        return Err(SfmError::PairFailed {
+            first: skipped.first,
+            second: skipped.second,
+            reason: skipped.reason.clone(),
+        });
     }
     let poses = global_poses(n, &pairs, options.rotation_averaging)?;
     let cameras: Vec<EstimatedCamera> = input
@@ -163,7 +165,10 @@ pub fn reconstruct(
         .map_err(|_| SfmError::RotationAveraging {
             reason: "an estimated rotation is not orthonormal",
         })?;
-    let truth_points = input.ground_truth.as_ref().and_then(|g| g.points.as_deref());
+    let truth_points = input
+        .ground_truth
+        .as_ref()
+        .and_then(|g| g.points.as_deref());
     let mut methods = Vec::with_capacity(input.methods.len());
     for &method in &input.methods {
         let points = triangulate_tracks(&built, &input.tracks, method, &options.triangulation)

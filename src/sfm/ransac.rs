@@ -220,7 +220,11 @@ fn adaptive_iterations(inliers: usize, n: usize, s: usize, confidence: f64) -> u
         return usize::MAX;
     }
     let k = (1.0 - confidence).ln() / (1.0 - all_inliers).ln();
-    if k.is_finite() { k.ceil().max(0.0) as usize } else { usize::MAX }
+    if k.is_finite() {
+        k.ceil().max(0.0) as usize
+    } else {
+        usize::MAX
+    }
 }
 
 /// `s` distinct indices in `0..n`, uniformly (rejection of repeats; `s` is small).

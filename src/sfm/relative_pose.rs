@@ -18,6 +18,9 @@ pub struct RelativePose {
     pub tested: usize,
 }
 
+/// A candidate `(R, t)` of a decomposition.
+pub type PoseCandidate = (Matrix3<f64>, Vector3<f64>);
+
 /// The four `(R, t)` with `E ~ [t]x R`, `det R = +1`, `|t| = 1`.
 ///
 /// # Method
@@ -27,11 +30,15 @@ pub struct RelativePose {
 ///
 /// # Reference
 /// Hartley & Zisserman, Multiple View Geometry, 2nd ed., result 9.19.
-pub fn decompose_essential(essential: &Matrix3<f64>) -> Result<[(Matrix3<f64>, Vector3<f64>); 4], SfmError> {
+pub fn decompose_essential(essential: &Matrix3<f64>) -> Result<[PoseCandidate; 4], SfmError> {
     let svd = essential.svd(true, true);
     let (mut u, mut v_t) = match (svd.u, svd.v_t) {
         (Some(u), Some(v_t)) => (u, v_t),
-        _ => return Err(SfmError::NoEssentialMatrix { reason: "svd failed" }),
+        _ => {
+            return Err(SfmError::NoEssentialMatrix {
+                reason: "svd failed",
+            });
+        }
     };
     // nalgebra sorts singular values in decreasing order: the null vector is column 2.
     let smallest = svd.singular_values.imin();
@@ -115,7 +122,8 @@ pub fn relative_pose_from_essential(
             });
         }
     }
-    best.filter(|b| b.in_front > 0).ok_or(SfmError::NoPointInFront)
+    best.filter(|b| b.in_front > 0)
+        .ok_or(SfmError::NoPointInFront)
 }
 
 #[cfg(test)]

@@ -58,7 +58,10 @@ pub fn average_rotations(
     edges: &[RelativeRotation],
     method: RotationAveraging,
 ) -> Result<Vec<Matrix3<f64>>, SfmError> {
-    if edges.iter().any(|e| e.first >= cameras || e.second >= cameras || e.first == e.second) {
+    if edges
+        .iter()
+        .any(|e| e.first >= cameras || e.second >= cameras || e.first == e.second)
+    {
         return Err(SfmError::RotationAveraging {
             reason: "an edge names a camera out of range or the same camera twice",
         });
@@ -183,7 +186,9 @@ mod tests {
             second,
             rotation: Matrix3::identity(),
         };
-        assert!(average_rotations(4, &[edge(0, 1), edge(2, 3)], RotationAveraging::ChordalL2).is_err());
+        assert!(
+            average_rotations(4, &[edge(0, 1), edge(2, 3)], RotationAveraging::ChordalL2).is_err()
+        );
         assert!(average_rotations(2, &[edge(0, 2)], RotationAveraging::ChordalL2).is_err());
     }
 }

@@ -85,7 +85,11 @@ pub fn centers_from_directions(
     let null = eigen.eigenvectors.column(order[0]) * ((cameras - 1) as f64).sqrt();
     let mut centers = vec![Vector3::zeros(); cameras];
     for (i, center) in centers.iter_mut().enumerate().skip(1) {
-        *center = Vector3::new(null[3 * (i - 1)], null[3 * (i - 1) + 1], null[3 * (i - 1) + 2]);
+        *center = Vector3::new(
+            null[3 * (i - 1)],
+            null[3 * (i - 1) + 1],
+            null[3 * (i - 1) + 2],
+        );
     }
     let forward: f64 = edges
         .iter()

@@ -123,7 +123,10 @@ pub fn global_poses(
     }
     if cameras == 2 {
         let pose = &edges[0].estimate.pose;
-        return Ok(vec![Pose::identity(), Pose::new(pose.rotation, pose.translation)]);
+        return Ok(vec![
+            Pose::identity(),
+            Pose::new(pose.rotation, pose.translation),
+        ]);
     }
     let relative: Vec<RelativeRotation> = edges
         .iter()

@@ -36,14 +36,16 @@ pub fn random_unit(rng: &mut impl Rng) -> Vector3<f64> {
 pub fn scene(rng: &mut impl Rng, cameras: usize, points: usize, sigma: f64) -> Scene {
     let axis = random_unit(rng);
     let cams: Vec<Camera> = (0..cameras)
-        .map(|_| loop {
-            let direction = (axis + random_unit(rng) * 0.6).normalize();
-            let center = direction * rng.random_range(8.0..14.0);
-            let f = rng.random_range(400.0..900.0);
-            let k = Intrinsics::new(f, f * rng.random_range(0.98..1.02), 320.0, 240.0);
-            let target = random_unit(rng) * 0.5;
-            if let Ok(camera) = Camera::look_at(k, center, target, random_unit(rng)) {
-                return camera;
+        .map(|_| {
+            loop {
+                let direction = (axis + random_unit(rng) * 0.6).normalize();
+                let center = direction * rng.random_range(8.0..14.0);
+                let f = rng.random_range(400.0..900.0);
+                let k = Intrinsics::new(f, f * rng.random_range(0.98..1.02), 320.0, 240.0);
+                let target = random_unit(rng) * 0.5;
+                if let Ok(camera) = Camera::look_at(k, center, target, random_unit(rng)) {
+                    return camera;
+                }
             }
         })
         .collect();
@@ -58,9 +60,8 @@ pub fn scene(rng: &mut impl Rng, cameras: usize, points: usize, sigma: f64) -> S
         let pixels: Option<Vec<Vector2<f64>>> = cams
             .iter()
             .map(|c| {
-                c.project(&p).filter(|u| {
-                    (-0.5..639.5).contains(&u.x) && (-0.5..479.5).contains(&u.y)
-                })
+                c.project(&p)
+                    .filter(|u| (-0.5..639.5).contains(&u.x) && (-0.5..479.5).contains(&u.y))
             })
             .collect();
         let Some(pixels) = pixels else { continue };
