@@ -12,6 +12,7 @@
 
 pub mod datasets;
 pub mod features;
+pub mod experiments;
 pub mod geometry;
 pub mod sfm;
 pub mod triangulation;

@@ -3,6 +3,8 @@
 mod dataset;
 mod healthcheck;
 mod methods;
+mod presets;
+mod run;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +24,10 @@ enum Command {
     Healthcheck(healthcheck::Args),
     /// List the bundled real datasets, or build one from its images and cameras.
     Dataset(dataset::Args),
+    /// List the experiment presets (one per paper figure) with their captions.
+    Presets(presets::Args),
+    /// Run an experiment preset or spec file locally, with a progress bar.
+    Run(run::Args),
 }
 
 /// Errors of the CLI are reported as text; library errors convert into it.
@@ -32,5 +38,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Methods(args) => methods::run(args),
         Command::Healthcheck(args) => healthcheck::run(args),
         Command::Dataset(args) => dataset::run(args),
+        Command::Presets(args) => presets::run(args),
+        Command::Run(args) => run::run(args),
     }
 }

@@ -1,0 +1,124 @@
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use trilab::experiments::{self, ExperimentSpec, Progress, SpecOverrides, figures, preset};
+
+use super::CliError;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A preset id (see `trilab presets`) or the path of a spec JSON file.
+    experiment: String,
+    /// Where to write the result JSON.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Where to write the experiment's main figure (SVG).
+    #[arg(long)]
+    figure: Option<PathBuf>,
+    /// A directory to write every figure of the result into, as NAME.svg.
+    #[arg(long)]
+    figures_dir: Option<PathBuf>,
+    /// Replace the number of trials (or runs).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Replace the seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// An indicatif progress bar as a [`Progress`] sink.
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn set_total(&self, total: u64) {
+        self.0.set_length(total);
+    }
+    fn advance(&self, done: u64) {
+        self.0.inc(done);
+    }
+    fn is_cancelled(&self) -> bool {
+        false
+    }
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let (spec, figure_name) = load(&args.experiment)?;
+    let spec = spec.with_overrides(&SpecOverrides {
+        trials: args.trials,
+        seed: args.seed,
+        ..SpecOverrides::default()
+    })?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0)
+    };
+    bar.set_style(ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})",
+    )?);
+    let progress = Bar(bar);
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = args.threads {
+        pool = pool.num_threads(threads);
+    }
+    let started = Instant::now();
+    let result = pool
+        .build()?
+        .install(|| experiments::run(&spec, &progress))?;
+    let elapsed = started.elapsed();
+    progress.0.finish_and_clear();
+    let drawn = figures(&result);
+    if let Some(path) = &args.out {
+        std::fs::write(path, serde_json::to_string_pretty(&result)? + "\n")?;
+    }
+    if let Some(path) = &args.figure {
+        let figure = figure_name
+            .and_then(|name| drawn.iter().find(|f| f.name == name))
+            .or(drawn.first())
+            .ok_or("this experiment draws no figure")?;
+        std::fs::write(path, &figure.svg)?;
+    }
+    if let Some(dir) = &args.figures_dir {
+        std::fs::create_dir_all(dir)?;
+        for figure in &drawn {
+            std::fs::write(dir.join(format!("{}.svg", figure.name)), &figure.svg)?;
+        }
+    }
+    if !args.quiet {
+        eprintln!(
+            "{}: {} series in {:.3} s",
+            args.experiment,
+            result.series.len(),
+            elapsed.as_secs_f64()
+        );
+    }
+    if args.out.is_none() && args.figure.is_none() && args.figures_dir.is_none() {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    }
+    Ok(())
+}
+
+/// A preset by id, or a spec file; with the preset's main figure name.
+fn load(experiment: &str) -> Result<(ExperimentSpec, Option<String>), CliError> {
+    if let Some(preset) = preset(experiment) {
+        return Ok((preset.spec, Some(preset.figure_name)));
+    }
+    let path = Path::new(experiment);
+    if !path.exists() {
+        return Err(format!(
+            "'{experiment}' is neither a preset id (see `trilab presets`) nor a spec file"
+        )
+        .into());
+    }
+    let text = std::fs::read_to_string(path)?;
+    let spec: ExperimentSpec =
+        serde_json::from_str(&text).map_err(|e| format!("{experiment}: {e}"))?;
+    Ok((spec, None))
+}

@@ -1,0 +1,38 @@
+//! Experiments: the paper's synthetic sweeps (figs 3 to 11) and custom ones, as serde
+//! specs run deterministically in parallel, with JSON results and SVG figures.
+//!
+//! [`run`] takes an [`ExperimentSpec`] (tagged by `kind`) and a [`Progress`] sink and
+//! returns an [`ExperimentResult`]; [`presets`] lists one spec per paper figure;
+//! [`figures`] draws a result as SVG.
+
+mod error;
+pub mod figures;
+mod noise;
+mod presets;
+mod progress;
+mod result;
+mod run;
+mod scene;
+mod sensitivity;
+mod spec;
+mod statistics;
+mod stream;
+
+pub use error::{ExperimentError, SpecError};
+pub use figures::{Figure, figures};
+pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
+pub use presets::{Preset, preset, presets};
+pub use progress::{AtomicProgress, NoProgress, Progress};
+pub use result::{ExperimentResult, SCHEMA_VERSION, Series};
+pub use run::run;
+pub use scene::{
+    CameraSpec, CustomRig, IntrinsicsSpec, PAPER_IMAGE_SIZE, PAPER_INTRINSICS, Region, Rig,
+    RigCamera,
+};
+pub use sensitivity::metric_error;
+pub use spec::{
+    ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_TRIALS, Metric, SensitivitySpec,
+    SpecOverrides, default_methods,
+};
+pub use statistics::Statistics;
+pub use stream::trial_rng;

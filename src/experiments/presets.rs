@@ -1,0 +1,140 @@
+//! One preset per paper figure (and extra noise-source variants), with stable ids.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{ExperimentSpec, Metric, NoiseSpec, SensitivitySpec};
+
+/// A named, captioned spec reproducing one figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Preset {
+    /// Stable id, e.g. `fig3-position`.
+    pub id: String,
+    /// The paper figure it reproduces or extends, e.g. `3`.
+    pub figure: u32,
+    /// True for the paper's own figures, false for the extra variants.
+    pub paper: bool,
+    /// The figure's caption (the paper's, for the paper's figures).
+    pub caption: String,
+    /// Name of the figure of `figures(result)` that shows it.
+    pub figure_name: String,
+    /// The spec, defaults filled in (the methods are every one that fits the rig).
+    pub spec: ExperimentSpec,
+}
+
+/// Pixel noise per level of the pixel-only variants: 0.5 px, the image-plane size of the
+/// paper's 0.1 degree rotation step at f = 300 px (0.1 deg x pi / 180 x 300 = 0.52 px).
+pub const PIXEL_ONLY_SIGMA_PX: f64 = 0.5;
+
+/// Every preset, in figure order.
+pub fn presets() -> Vec<Preset> {
+    let mut all = Vec::new();
+    for (figure, metric, equation) in [
+        (3, Metric::Position, "err_t"),
+        (4, Metric::Distance, "err_d"),
+        (5, Metric::Angle, "err_a"),
+    ] {
+        let base = format!("fig{figure}-{}", metric.id());
+        let sensitivity = |noise: NoiseSpec| {
+            ExperimentSpec::Sensitivity(SensitivitySpec {
+                metric,
+                noise,
+                ..SensitivitySpec::default()
+            })
+            .with_defaults()
+        };
+        let configurations = if figure == 3 {
+            "configurations"
+        } else {
+            "Configurations"
+        };
+        all.push(Preset {
+            id: base.clone(),
+            figure,
+            paper: true,
+            caption: format!(
+                "The {} error ({equation}) sensitivity of different methods in - from top to \
+                 bottom - {configurations} 1, 2, 3.",
+                metric.id()
+            ),
+            figure_name: "sensitivity".into(),
+            spec: sensitivity(NoiseSpec::PAPER),
+        });
+        let variants = [
+            (
+                "centre-only",
+                "camera-centre noise only (sigma_c = 0.01 L, no rotation or pixel noise)",
+                NoiseSpec {
+                    rotation_sigma_deg: 0.0,
+                    ..NoiseSpec::PAPER
+                },
+            ),
+            (
+                "rotation-only",
+                "camera-rotation noise only (sigma_r = 0.1 L degrees, no centre or pixel noise)",
+                NoiseSpec {
+                    position_sigma: 0.0,
+                    ..NoiseSpec::PAPER
+                },
+            ),
+            (
+                "pixel-only",
+                "pixel noise only, exact cameras (sigma_px = 0.5 L pixels)",
+                NoiseSpec {
+                    position_sigma: 0.0,
+                    rotation_sigma_deg: 0.0,
+                    pixel_sigma_px: PIXEL_ONLY_SIGMA_PX,
+                },
+            ),
+        ];
+        for (suffix, what, noise) in variants {
+            all.push(Preset {
+                id: format!("{base}-{suffix}"),
+                figure,
+                paper: false,
+                caption: format!(
+                    "Variant of fig. {figure}: the {} error sensitivity of different methods \
+                     under {what}, configurations 1, 2, 3 from top to bottom.",
+                    metric.id()
+                ),
+                figure_name: "sensitivity".into(),
+                spec: sensitivity(noise),
+            });
+        }
+    }
+    all
+}
+
+/// The preset with this id.
+pub fn preset(id: &str) -> Option<Preset> {
+    presets().into_iter().find(|p| p.id == id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn preset_ids_are_unique_and_specs_valid() {
+        let all = presets();
+        for (i, p) in all.iter().enumerate() {
+            assert!(all[i + 1..].iter().all(|q| q.id != p.id), "{}", p.id);
+            assert_eq!(p.spec.validate(), Ok(()), "{}", p.id);
+            assert_eq!(
+                p.spec,
+                p.spec.with_defaults(),
+                "{} has its defaults filled",
+                p.id
+            );
+        }
+        for id in [
+            "fig3-position",
+            "fig4-distance",
+            "fig5-angle",
+            "fig3-position-pixel-only",
+        ] {
+            assert!(preset(id).is_some(), "{id}");
+        }
+        assert!(preset("fig99").is_none());
+    }
+}

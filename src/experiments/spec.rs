@@ -1,0 +1,436 @@
+//! Experiment specs: what to sweep, with documented defaults and validation whose errors
+//! point at the offending field.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{NoiseSpec, Region, Rig, SpecError};
+use crate::triangulation::Method;
+
+/// Most trials (per configuration and level, or runs) one spec may ask for.
+pub const MAX_TRIALS: usize = 100_000;
+/// Most noise levels of one sensitivity spec.
+pub const MAX_LEVELS: usize = 1000;
+/// Most configurations (rigs) of one sensitivity spec.
+pub const MAX_CONFIGURATIONS: usize = 64;
+
+/// An experiment, tagged by `kind`. New kinds are added as new variants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ExperimentSpec {
+    /// Sensitivity of the triangulation error to camera-pose (and pixel) noise, figs 3-5.
+    Sensitivity(SensitivitySpec),
+}
+
+/// Which error a sensitivity experiment measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// `|p^ - p|` for one point, world units (paper eq. err_t).
+    #[default]
+    Position,
+    /// `| |p1 - p2| - |p1^ - p2^| |` for two points, world units (eq. err_d).
+    Distance,
+    /// `| angle(p2^ - p1^, p3^ - p1^) - angle(p2 - p1, p3 - p1) |` for three points,
+    /// degrees (eq. err_a).
+    Angle,
+}
+
+impl Metric {
+    /// Points drawn per trial.
+    pub fn points(self) -> usize {
+        match self {
+            Metric::Position => 1,
+            Metric::Distance => 2,
+            Metric::Angle => 3,
+        }
+    }
+
+    /// Unit of the error.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Metric::Position | Metric::Distance => "world units",
+            Metric::Angle => "degrees",
+        }
+    }
+
+    pub fn id(self) -> &'static str {
+        match self {
+            Metric::Position => "position",
+            Metric::Distance => "distance",
+            Metric::Angle => "angle",
+        }
+    }
+}
+
+/// A sensitivity sweep: per configuration and noise level, `trials` random scenes whose
+/// cameras are perturbed, triangulated by every method from exact (or noisy) pixels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensitivitySpec {
+    /// Default `position`.
+    pub metric: Metric,
+    /// The camera rigs, one panel each. Default `["conf1", "conf2", "conf3"]`.
+    pub configurations: Vec<Rig>,
+    /// Where the points are drawn. Default: the ball of radius 0.25 at the origin.
+    pub points: Region,
+    /// Noise levels `L` (the x axis). Default 1, 2, ..., 10.
+    pub levels: Vec<f64>,
+    /// Standard deviations at level 1 (multiplied by `L`). Default 0.01 world units,
+    /// 0.1 degrees, 0 pixels.
+    pub noise: NoiseSpec,
+    /// Trials per configuration and level. Default 100.
+    pub trials: usize,
+    /// Method ids. Default (empty): every method that takes the rigs' view counts.
+    pub methods: Vec<String>,
+    /// Seed of the random streams. Default 1.
+    pub seed: u64,
+}
+
+impl Default for SensitivitySpec {
+    fn default() -> Self {
+        Self {
+            metric: Metric::Position,
+            configurations: vec![Rig::Conf1, Rig::Conf2, Rig::Conf3],
+            points: Region::PAPER_BALL,
+            levels: (1..=10).map(f64::from).collect(),
+            noise: NoiseSpec::PAPER,
+            trials: 100,
+            methods: Vec::new(),
+            seed: 1,
+        }
+    }
+}
+
+/// Replacements for some fields of a spec (e.g. a preset run with fewer trials).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpecOverrides {
+    pub trials: Option<usize>,
+    pub seed: Option<u64>,
+    /// Sensitivity specs only.
+    pub levels: Option<Vec<f64>>,
+    pub methods: Option<Vec<String>>,
+}
+
+impl ExperimentSpec {
+    /// The `kind` tag.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ExperimentSpec::Sensitivity(_) => "sensitivity",
+        }
+    }
+
+    /// Checks every field; the error's pointer is relative to the spec object.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        match self {
+            ExperimentSpec::Sensitivity(spec) => spec.validate(),
+        }
+    }
+
+    /// The spec with its defaults made explicit (the method list filled in).
+    pub fn with_defaults(&self) -> ExperimentSpec {
+        match self {
+            ExperimentSpec::Sensitivity(spec) => {
+                let mut spec = spec.clone();
+                if spec.methods.is_empty() {
+                    spec.methods = default_methods(&spec.view_counts());
+                }
+                ExperimentSpec::Sensitivity(spec)
+            }
+        }
+    }
+
+    pub fn seed(&self) -> u64 {
+        match self {
+            ExperimentSpec::Sensitivity(spec) => spec.seed,
+        }
+    }
+
+    /// Units of work `run` reports to its progress (trials or runs).
+    pub fn work(&self) -> u64 {
+        match self {
+            ExperimentSpec::Sensitivity(spec) => {
+                (spec.configurations.len() * spec.levels.len() * spec.trials) as u64
+            }
+        }
+    }
+
+    /// The spec with `overrides` applied, validated.
+    ///
+    /// # Errors
+    /// An override this kind has no field for, or a spec that no longer validates.
+    pub fn with_overrides(&self, overrides: &SpecOverrides) -> Result<ExperimentSpec, SpecError> {
+        let mut spec = self.clone();
+        match &mut spec {
+            ExperimentSpec::Sensitivity(s) => {
+                if let Some(trials) = overrides.trials {
+                    s.trials = trials;
+                }
+                if let Some(seed) = overrides.seed {
+                    s.seed = seed;
+                }
+                if let Some(levels) = &overrides.levels {
+                    s.levels = levels.clone();
+                }
+                if let Some(methods) = &overrides.methods {
+                    s.methods = methods.clone();
+                }
+            }
+        }
+        spec.validate()?;
+        Ok(spec)
+    }
+}
+
+impl SensitivitySpec {
+    /// Camera count of each configuration.
+    pub fn view_counts(&self) -> Vec<usize> {
+        self.configurations.iter().map(Rig::len).collect()
+    }
+
+    pub fn validate(&self) -> Result<(), SpecError> {
+        if self.configurations.is_empty() || self.configurations.len() > MAX_CONFIGURATIONS {
+            return Err(SpecError::new(
+                "/configurations",
+                format!(
+                    "needs 1 to {MAX_CONFIGURATIONS} configurations, got {}",
+                    self.configurations.len()
+                ),
+            ));
+        }
+        self.points.validate().map_err(|e| e.under("/points"))?;
+        for (i, rig) in self.configurations.iter().enumerate() {
+            let pointer = format!("/configurations/{i}");
+            let cameras = rig.cameras().map_err(|e| e.under(&pointer))?;
+            let centre = self.points.center();
+            if let Some(j) = cameras.iter().position(|c| c.observe(&centre).is_none()) {
+                return Err(SpecError::new(
+                    pointer,
+                    format!("camera {j} does not see the centre of the point region"),
+                ));
+            }
+        }
+        validate_levels(&self.levels)?;
+        self.noise.validate().map_err(|e| e.under("/noise"))?;
+        validate_trials("/trials", self.trials)?;
+        validate_methods(&self.methods, &self.view_counts())
+    }
+}
+
+fn validate_levels(levels: &[f64]) -> Result<(), SpecError> {
+    if levels.is_empty() || levels.len() > MAX_LEVELS {
+        return Err(SpecError::new(
+            "/levels",
+            format!("needs 1 to {MAX_LEVELS} levels, got {}", levels.len()),
+        ));
+    }
+    if let Some(i) = levels.iter().position(|l| !(l.is_finite() && *l >= 0.0)) {
+        return Err(SpecError::new(
+            format!("/levels/{i}"),
+            format!("must be a finite number >= 0, got {}", levels[i]),
+        ));
+    }
+    Ok(())
+}
+
+pub(super) fn validate_trials(pointer: &str, trials: usize) -> Result<(), SpecError> {
+    if trials == 0 || trials > MAX_TRIALS {
+        return Err(SpecError::new(
+            pointer,
+            format!("must be between 1 and {MAX_TRIALS}, got {trials}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks each id names a method of [`Method::ALL`] taking every view count, once.
+pub(super) fn validate_methods(methods: &[String], view_counts: &[usize]) -> Result<(), SpecError> {
+    for (i, id) in methods.iter().enumerate() {
+        let pointer = format!("/methods/{i}");
+        let method: Method = id
+            .parse()
+            .map_err(|e: crate::triangulation::UnknownMethod| {
+                SpecError::new(&pointer, e.to_string())
+            })?;
+        let takes = method.info().views;
+        if let Some(&views) = view_counts.iter().find(|&&n| !takes.accepts(n)) {
+            return Err(SpecError::new(
+                pointer,
+                format!("method {method} takes {takes}, but a rig has {views} cameras"),
+            ));
+        }
+        if methods[..i].contains(id) {
+            return Err(SpecError::new(
+                pointer,
+                format!("method {id} is listed twice"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every method of [`Method::ALL`] that takes all of the view counts, by id.
+pub fn default_methods(view_counts: &[usize]) -> Vec<String> {
+    Method::ALL
+        .iter()
+        .filter(|m| view_counts.iter().all(|&n| m.info().views.accepts(n)))
+        .map(|m| m.id().to_owned())
+        .collect()
+}
+
+/// Parses method ids already checked by [`validate_methods`].
+pub(super) fn parse_methods(ids: &[String]) -> Vec<Method> {
+    ids.iter().filter_map(|id| id.parse().ok()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::{CameraSpec, CustomRig};
+
+    fn sensitivity(json: &str) -> ExperimentSpec {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn defaults_are_the_paper_protocol() {
+        let ExperimentSpec::Sensitivity(spec) = sensitivity(r#"{"kind": "sensitivity"}"#);
+        assert_eq!(spec, SensitivitySpec::default());
+        assert_eq!(spec.levels, (1..=10).map(f64::from).collect::<Vec<_>>());
+        assert_eq!((spec.trials, spec.noise), (100, NoiseSpec::PAPER));
+        let filled = sensitivity(r#"{"kind": "sensitivity"}"#).with_defaults();
+        let ExperimentSpec::Sensitivity(filled) = filled;
+        assert!(filled.methods.contains(&"midpoint".to_owned()));
+    }
+
+    #[test]
+    fn unknown_fields_and_kinds_are_rejected() {
+        let err = serde_json::from_str::<ExperimentSpec>(r#"{"kind": "sensitivity", "trails": 3}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown field `trails`"), "{err}");
+        assert!(serde_json::from_str::<ExperimentSpec>(r#"{"kind": "nope"}"#).is_err());
+    }
+
+    #[test]
+    fn bad_fields_are_reported_with_a_pointer_and_a_reason() {
+        let cases = [
+            (
+                r#"{"kind": "sensitivity", "levels": [1, 2, -3]}"#,
+                "/levels/2: must be a finite number >= 0, got -3",
+            ),
+            (
+                r#"{"kind": "sensitivity", "levels": []}"#,
+                "/levels: needs 1 to 1000 levels, got 0",
+            ),
+            (
+                r#"{"kind": "sensitivity", "trials": 0}"#,
+                "/trials: must be between 1 and 100000, got 0",
+            ),
+            (
+                r#"{"kind": "sensitivity", "noise": {"rotation_sigma_deg": -1}}"#,
+                "/noise/rotation_sigma_deg: must be a finite number >= 0, got -1",
+            ),
+            (
+                r#"{"kind": "sensitivity", "points": {"shape": "box", "center": [0, 0, 0], "size": [1, 0, 1]}}"#,
+                "/points/size/1: must be a finite number > 0, got 0",
+            ),
+            (
+                r#"{"kind": "sensitivity", "methods": ["midpoint", "midpoint"]}"#,
+                "/methods/1: method midpoint is listed twice",
+            ),
+            (
+                r#"{"kind": "sensitivity", "configurations": []}"#,
+                "/configurations: needs 1 to 64 configurations, got 0",
+            ),
+        ];
+        for (json, message) in cases {
+            assert_eq!(
+                sensitivity(json).validate().unwrap_err().to_string(),
+                message
+            );
+        }
+        let err = sensitivity(r#"{"kind": "sensitivity", "methods": ["midpoint", "l3"]}"#)
+            .validate()
+            .unwrap_err();
+        assert_eq!(err.pointer, "/methods/1");
+        assert!(
+            err.reason
+                .starts_with("unknown method 'l3' (known: midpoint"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_method_must_take_the_rig_view_count() {
+        let two_view: Vec<&Method> = Method::ALL
+            .iter()
+            .filter(|m| !m.info().views.accepts(3))
+            .collect();
+        let three = CustomRig {
+            name: "three".into(),
+            cameras: vec![
+                CameraSpec::looking_at([-5.0, -1.0, 0.0], [0.0; 3]),
+                CameraSpec::looking_at([-5.0, 1.0, 0.0], [0.0; 3]),
+                CameraSpec::looking_at([-5.0, 0.0, 1.0], [0.0; 3]),
+            ],
+        };
+        let spec = SensitivitySpec {
+            configurations: vec![Rig::Conf1, Rig::Custom(three)],
+            methods: two_view.iter().map(|m| m.id().to_owned()).collect(),
+            ..SensitivitySpec::default()
+        };
+        match two_view.first() {
+            Some(method) => assert_eq!(
+                spec.validate().unwrap_err().to_string(),
+                format!(
+                    "/methods/0: method {method} takes exactly 2 views, but a rig has 3 cameras"
+                )
+            ),
+            None => assert_eq!(spec.validate(), Ok(())),
+        }
+        let defaults = default_methods(&spec.view_counts());
+        assert!(
+            defaults
+                .iter()
+                .all(|id| id.parse::<Method>().unwrap().info().views.accepts(3))
+        );
+    }
+
+    #[test]
+    fn a_rig_that_cannot_see_the_points_is_rejected() {
+        let away = CustomRig {
+            name: "away".into(),
+            cameras: vec![
+                CameraSpec::looking_at([-5.0, 0.0, 0.0], [-10.0, 0.0, 0.0]),
+                CameraSpec::looking_at([-5.0, 1.0, 0.0], [0.0; 3]),
+            ],
+        };
+        let spec = SensitivitySpec {
+            configurations: vec![Rig::Custom(away)],
+            ..SensitivitySpec::default()
+        };
+        assert_eq!(
+            spec.validate().unwrap_err().to_string(),
+            "/configurations/0: camera 0 does not see the centre of the point region"
+        );
+    }
+
+    #[test]
+    fn overrides_replace_fields_and_are_validated() {
+        let spec = sensitivity(r#"{"kind": "sensitivity"}"#);
+        let overrides = SpecOverrides {
+            trials: Some(7),
+            levels: Some(vec![0.0, 1.0]),
+            ..SpecOverrides::default()
+        };
+        let ExperimentSpec::Sensitivity(s) = spec.with_overrides(&overrides).unwrap();
+        assert_eq!((s.trials, s.levels), (7, vec![0.0, 1.0]));
+        let bad = SpecOverrides {
+            trials: Some(0),
+            ..SpecOverrides::default()
+        };
+        assert_eq!(spec.with_overrides(&bad).unwrap_err().pointer, "/trials");
+    }
+}
