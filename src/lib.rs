@@ -11,8 +11,8 @@
 //! Dependencies point one way: `api -> jobs -> experiments, sfm -> triangulation -> geometry`.
 
 pub mod datasets;
-pub mod features;
 pub mod experiments;
+pub mod features;
 pub mod geometry;
 pub mod sfm;
 pub mod triangulation;

@@ -7,9 +7,10 @@ use super::noise::{perturb_camera, perturb_pixel};
 use super::scene::{RigCamera, sample_visible};
 use super::spec::parse_methods;
 use super::stream::trial_rng;
-use super::{ExperimentError, Metric, Progress, SensitivitySpec, Series, Statistics};
+use super::{ExperimentError, Metric, NoiseSpec, Progress, SensitivitySpec, Series, Statistics};
 use crate::geometry::Camera;
 use crate::geometry::rotation::angle_between_vectors;
+use crate::triangulation::noise::rotation_sigma_per_axis;
 use crate::triangulation::{Method, TriangulationOptions, View};
 
 /// Runs a validated sensitivity spec (methods filled in); one series per (configuration,
@@ -123,6 +124,10 @@ fn run_trial(
         })
         .collect();
     let options = TriangulationOptions::default();
+    let told = spec
+        .uncertainty_noise
+        .unwrap_or(spec.noise)
+        .at_level(spec.levels[level]);
     let mut views = Vec::with_capacity(perturbed.len());
     let errors = methods
         .iter()
@@ -131,12 +136,14 @@ fn run_trial(
                 .iter()
                 .map(|point_pixels| {
                     views.clear();
-                    views.extend(
-                        perturbed
-                            .iter()
-                            .zip(point_pixels)
-                            .map(|(c, p)| View::new(c, *p)),
-                    );
+                    views.extend(perturbed.iter().zip(point_pixels).map(|(c, p)| {
+                        let view = View::new(c, *p);
+                        if method == Method::Uncertainty {
+                            told_uncertainty(view, &told)
+                        } else {
+                            view
+                        }
+                    }));
                     method.triangulate(&views, &options).ok().map(|e| e.point)
                 })
                 .collect();
@@ -144,6 +151,19 @@ fn run_trial(
         })
         .collect();
     Ok(errors)
+}
+
+/// A view carrying the noise model told to the `uncertainty` method: isotropic centre
+/// noise, the protocol's rotation noise as `s_r / sqrt(3)` per axis of the rotation vector
+/// ([`rotation_sigma_per_axis`]), and the pixel noise. With every sigma zero the view is
+/// left as it is (the method's default model), the noise-free case being exact anyway.
+fn told_uncertainty<'a>(view: View<'a>, told: &NoiseSpec) -> View<'a> {
+    let rotation = rotation_sigma_per_axis(told.rotation_sigma_deg.to_radians());
+    if told.position_sigma == 0.0 && rotation == 0.0 && told.pixel_sigma_px == 0.0 {
+        return view;
+    }
+    view.with_pose_sigmas(told.position_sigma, rotation)
+        .with_pixel_sigma(told.pixel_sigma_px)
 }
 
 /// The metric's error of estimated points against the true ones (`None` if not finite).

@@ -79,6 +79,11 @@ pub struct SensitivitySpec {
     /// Standard deviations at level 1 (multiplied by `L`). Default 0.01 world units,
     /// 0.1 degrees, 0 pixels.
     pub noise: NoiseSpec,
+    /// The level-1 noise the `uncertainty` method is told it faces (it is multiplied by
+    /// `L` too). Default (absent): the true `noise`. Set it to study a mis-specified
+    /// model; the other methods ignore it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncertainty_noise: Option<NoiseSpec>,
     /// Trials per configuration and level. Default 100.
     pub trials: usize,
     /// Method ids. Default (empty): every method that takes the rigs' view counts.
@@ -95,6 +100,7 @@ impl Default for SensitivitySpec {
             points: Region::PAPER_BALL,
             levels: (1..=10).map(f64::from).collect(),
             noise: NoiseSpec::PAPER,
+            uncertainty_noise: None,
             trials: 100,
             methods: Vec::new(),
             seed: 1,
@@ -136,6 +142,7 @@ impl ExperimentSpec {
                 if spec.methods.is_empty() {
                     spec.methods = default_methods(&spec.view_counts());
                 }
+                spec.uncertainty_noise.get_or_insert(spec.noise);
                 ExperimentSpec::Sensitivity(spec)
             }
         }
@@ -213,6 +220,9 @@ impl SensitivitySpec {
         }
         validate_levels(&self.levels)?;
         self.noise.validate().map_err(|e| e.under("/noise"))?;
+        if let Some(told) = &self.uncertainty_noise {
+            told.validate().map_err(|e| e.under("/uncertainty_noise"))?;
+        }
         validate_trials("/trials", self.trials)?;
         validate_methods(&self.methods, &self.view_counts())
     }
