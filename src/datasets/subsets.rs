@@ -176,6 +176,51 @@ mod tests {
         assert_eq!(again, sample, "same seed, same draw");
     }
 
+    /// The stored method reproduces the stored points (up to their 1e-6 rounding); another
+    /// method moves them, but little: a 0.25 px residual at f = 2760 px and 10 m depth is
+    /// about 1 mm across the ray, and parallax above 10 degrees stretches it less than 6x
+    /// along it, so a median shift above 5 cm would mean a broken recomputation.
+    #[test]
+    fn reference_points_can_be_recomputed_with_another_method() {
+        use crate::triangulation::Method;
+        let dataset = bundled(FOUNTAIN_P11_ID).unwrap();
+        let stored: Method = dataset
+            .info
+            .provenance
+            .reference_points
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
+        let same = dataset.with_reference_method(stored).unwrap();
+        let worst_same = same
+            .tracks
+            .iter()
+            .zip(&dataset.tracks)
+            .map(|(a, b)| (a.point - b.point).norm())
+            .fold(0.0, f64::max);
+        // Stored points are rounded to 1e-6.
+        assert!(
+            worst_same < 1e-5,
+            "stored method moved a point by {worst_same}"
+        );
+        let other = if stored == Method::Midpoint {
+            Method::L2
+        } else {
+            Method::Midpoint
+        };
+        let moved = dataset.with_reference_method(other).unwrap();
+        let mut shifts: Vec<f64> = moved
+            .tracks
+            .iter()
+            .zip(&dataset.tracks)
+            .map(|(a, b)| (a.point - b.point).norm())
+            .collect();
+        shifts.sort_by(f64::total_cmp);
+        assert!(shifts[shifts.len() / 2] > 0.0 && shifts[shifts.len() / 2] < 0.05);
+    }
+
     #[test]
     fn bad_subsets_are_rejected_with_the_reason() {
         let dataset = bundled(FOUNTAIN_P11_ID).unwrap();
@@ -199,5 +244,58 @@ mod tests {
             "dataset fountain-p11: views: views [1, 1] repeat a view"
         );
         assert!(err(&[0, 8], 100_000).contains("fewer than the 100000 asked for"));
+    }
+}
+
+impl Dataset {
+    /// The same dataset with every reference point recomputed by `method` from the stored
+    /// pixels and the ground-truth cameras (for checking that a result does not hinge on the
+    /// reference method).
+    ///
+    /// # Errors
+    /// [`DatasetError::Invalid`] naming the first track `method` cannot triangulate in front
+    /// of every camera.
+    pub fn with_reference_method(
+        &self,
+        method: crate::triangulation::Method,
+    ) -> Result<Dataset, DatasetError> {
+        use crate::triangulation::{TriangulationOptions, triangulate_tracks};
+        let tracks: Vec<Track> = self
+            .tracks
+            .iter()
+            .map(|t| Track {
+                observations: t
+                    .observations
+                    .iter()
+                    .map(|&(camera, pixel)| Observation { camera, pixel })
+                    .collect(),
+            })
+            .collect();
+        let results = triangulate_tracks(
+            &self.cameras,
+            &tracks,
+            method,
+            &TriangulationOptions::default(),
+        );
+        let mut out = self.clone();
+        for (i, (track, result)) in out.tracks.iter_mut().zip(results).enumerate() {
+            let invalid = |reason: String| DatasetError::Invalid {
+                dataset: self.info.id.clone(),
+                field: format!("tracks/{i}"),
+                reason,
+            };
+            let result = result.map_err(|e| invalid(e.to_string()))?;
+            let in_front = result.views.iter().all(|v| v.depth > 0.0);
+            match result.position {
+                Some(point) if in_front => track.point = point,
+                _ => {
+                    return Err(invalid(format!(
+                        "method {method} gives no point in front of every camera ({:?})",
+                        result.status
+                    )));
+                }
+            }
+        }
+        Ok(out)
     }
 }
