@@ -135,6 +135,59 @@ impl Dataset {
     }
 }
 
+impl Dataset {
+    /// The same dataset with every reference point recomputed by `method` from the stored
+    /// pixels and the ground-truth cameras (for checking that a result does not hinge on the
+    /// reference method).
+    ///
+    /// # Errors
+    /// [`DatasetError::Invalid`] naming the first track `method` cannot triangulate in front
+    /// of every camera.
+    pub fn with_reference_method(
+        &self,
+        method: crate::triangulation::Method,
+    ) -> Result<Dataset, DatasetError> {
+        use crate::triangulation::{TriangulationOptions, triangulate_tracks};
+        let tracks: Vec<Track> = self
+            .tracks
+            .iter()
+            .map(|t| Track {
+                observations: t
+                    .observations
+                    .iter()
+                    .map(|&(camera, pixel)| Observation { camera, pixel })
+                    .collect(),
+            })
+            .collect();
+        let results = triangulate_tracks(
+            &self.cameras,
+            &tracks,
+            method,
+            &TriangulationOptions::default(),
+        );
+        let mut out = self.clone();
+        for (i, (track, result)) in out.tracks.iter_mut().zip(results).enumerate() {
+            let invalid = |reason: String| DatasetError::Invalid {
+                dataset: self.info.id.clone(),
+                field: format!("tracks/{i}"),
+                reason,
+            };
+            let result = result.map_err(|e| invalid(e.to_string()))?;
+            let in_front = result.views.iter().all(|v| v.depth > 0.0);
+            match result.position {
+                Some(point) if in_front => track.point = point,
+                _ => {
+                    return Err(invalid(format!(
+                        "method {method} gives no point in front of every camera ({:?})",
+                        result.status
+                    )));
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -244,58 +297,5 @@ mod tests {
             "dataset fountain-p11: views: views [1, 1] repeat a view"
         );
         assert!(err(&[0, 8], 100_000).contains("fewer than the 100000 asked for"));
-    }
-}
-
-impl Dataset {
-    /// The same dataset with every reference point recomputed by `method` from the stored
-    /// pixels and the ground-truth cameras (for checking that a result does not hinge on the
-    /// reference method).
-    ///
-    /// # Errors
-    /// [`DatasetError::Invalid`] naming the first track `method` cannot triangulate in front
-    /// of every camera.
-    pub fn with_reference_method(
-        &self,
-        method: crate::triangulation::Method,
-    ) -> Result<Dataset, DatasetError> {
-        use crate::triangulation::{TriangulationOptions, triangulate_tracks};
-        let tracks: Vec<Track> = self
-            .tracks
-            .iter()
-            .map(|t| Track {
-                observations: t
-                    .observations
-                    .iter()
-                    .map(|&(camera, pixel)| Observation { camera, pixel })
-                    .collect(),
-            })
-            .collect();
-        let results = triangulate_tracks(
-            &self.cameras,
-            &tracks,
-            method,
-            &TriangulationOptions::default(),
-        );
-        let mut out = self.clone();
-        for (i, (track, result)) in out.tracks.iter_mut().zip(results).enumerate() {
-            let invalid = |reason: String| DatasetError::Invalid {
-                dataset: self.info.id.clone(),
-                field: format!("tracks/{i}"),
-                reason,
-            };
-            let result = result.map_err(|e| invalid(e.to_string()))?;
-            let in_front = result.views.iter().all(|v| v.depth > 0.0);
-            match result.position {
-                Some(point) if in_front => track.point = point,
-                _ => {
-                    return Err(invalid(format!(
-                        "method {method} gives no point in front of every camera ({:?})",
-                        result.status
-                    )));
-                }
-            }
-        }
-        Ok(out)
     }
 }
