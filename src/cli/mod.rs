@@ -4,6 +4,7 @@ mod dataset;
 mod healthcheck;
 mod methods;
 mod presets;
+mod report;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ enum Command {
     Presets(presets::Args),
     /// Run an experiment preset or spec file locally, with a progress bar.
     Run(run::Args),
+    /// Regenerate (or --check) the reproduction report's figures and tables.
+    Report(report::Args),
 }
 
 /// Errors of the CLI are reported as text; library errors convert into it.
@@ -40,5 +43,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Dataset(args) => dataset::run(args),
         Command::Presets(args) => presets::run(args),
         Command::Run(args) => run::run(args),
+        Command::Report(args) => report::run(args),
     }
 }

@@ -10,6 +10,7 @@ pub mod figures;
 mod noise;
 mod presets;
 mod progress;
+pub mod ranking;
 mod result;
 mod run;
 mod scene;
