@@ -3,7 +3,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Method, PointResult, TriangulationError, TriangulationOptions, View, triangulate_point,
+    Estimate, Method, PointResult, TriangulationError, TriangulationOptions, View,
+    triangulate_point,
 };
 use crate::geometry::Camera;
 
@@ -37,6 +38,33 @@ pub fn triangulate_tracks<'c>(
     let one = |views: &mut Vec<View<'c>>, track: &Track| {
         collect_views(cameras, track, views)?;
         triangulate_point(method, views, options)
+    };
+    if tracks.len() < PARALLEL_THRESHOLD {
+        let mut views = Vec::new();
+        tracks.iter().map(|track| one(&mut views, track)).collect()
+    } else {
+        tracks
+            .par_iter()
+            .map_init(Vec::new, |views, track| one(views, track))
+            .collect()
+    }
+}
+
+/// Like [`triangulate_tracks`] but without the per-point diagnostics: the method's
+/// [`Estimate`] (position and convergence) or its error, in input order.
+///
+/// The lean path for large batches: parallel rays and degenerate geometry stay errors
+/// ([`TriangulationError::ParallelRays`], [`TriangulationError::Degenerate`]) instead of
+/// becoming a [`super::Status`], and nothing is allocated per point.
+pub fn triangulate_positions<'c>(
+    cameras: &'c [Camera],
+    tracks: &[Track],
+    method: Method,
+    options: &TriangulationOptions,
+) -> Vec<Result<Estimate, TriangulationError>> {
+    let one = |views: &mut Vec<View<'c>>, track: &Track| {
+        collect_views(cameras, track, views)?;
+        method.triangulate(views, options)
     };
     if tracks.len() < PARALLEL_THRESHOLD {
         let mut views = Vec::new();
@@ -103,6 +131,13 @@ mod tests {
         let all = triangulate_tracks(&cameras, &tracks, Method::Midpoint, &options);
         let first = triangulate_tracks(&cameras, &tracks[..10], Method::Midpoint, &options);
         assert_eq!(&all[..10], &first[..]);
+        let positions = triangulate_positions(&cameras, &tracks, Method::Midpoint, &options);
+        for (lean, full) in positions.iter().zip(&all) {
+            assert_eq!(
+                lean.as_ref().unwrap().point,
+                full.as_ref().unwrap().position.unwrap()
+            );
+        }
         for (i, result) in all.iter().enumerate() {
             let position = result.as_ref().unwrap().position.unwrap();
             assert!((position.x - 0.001 * i as f64).abs() < 1e-9);

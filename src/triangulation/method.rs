@@ -3,6 +3,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::{AngularL1, AngularL2, AngularLinf, Dlt, Irmp, Lindstrom, WeightedMidpoint};
 use super::{
     Estimate, L1, L2, Midpoint, TriangulationError, TriangulationOptions, Triangulator,
     Uncertainty, View,
@@ -56,14 +57,35 @@ pub enum Method {
     L1,
     #[serde(rename = "uncertainty")]
     Uncertainty,
+    #[serde(rename = "irmp")]
+    Irmp,
+    #[serde(rename = "dlt")]
+    Dlt,
+    #[serde(rename = "lindstrom")]
+    Lindstrom,
+    #[serde(rename = "angular-l1")]
+    AngularL1,
+    #[serde(rename = "angular-l2")]
+    AngularL2,
+    #[serde(rename = "angular-linf")]
+    AngularLinf,
+    #[serde(rename = "wmidpoint")]
+    WeightedMidpoint,
 }
 
 impl Method {
     /// Every method, in the order used by listings and figures.
     pub const ALL: &'static [Method] = &[
         Method::Midpoint,
+        Method::Irmp,
+        Method::Dlt,
         Method::L2,
         Method::L1,
+        Method::Lindstrom,
+        Method::AngularL1,
+        Method::AngularL2,
+        Method::AngularLinf,
+        Method::WeightedMidpoint,
         Method::Uncertainty,
     ];
 
@@ -101,6 +123,55 @@ impl Method {
                 views: ViewCount::AtLeast(2),
                 reference: "trilab docs/uncertainty.md (first-order derivation, issue 9); Lee & Civera, ICCV 2019 (angular L2 special case)",
             },
+            Method::Irmp => MethodInfo {
+                id: "irmp",
+                name: "iteratively reweighted mid-point",
+                cost: "sum of squared sines of the angles between the rays and the point (weights 1/|X - c_i|^2 to a fixed point)",
+                views: ViewCount::AtLeast(2),
+                reference: "Yang, Fang, Zhao, Deng, IEEE RA-L 4(2) 2019",
+            },
+            Method::Dlt => MethodInfo {
+                id: "dlt",
+                name: "linear (DLT)",
+                cost: "algebraic: |A X|^2 over |X| = 1, conditioned rows of the normalised projections",
+                views: ViewCount::AtLeast(2),
+                reference: "Hartley & Zisserman, Multiple View Geometry, 2nd ed., section 12.2",
+            },
+            Method::Lindstrom => MethodInfo {
+                id: "lindstrom",
+                name: "Lindstrom niter2",
+                cost: "sum of squared pixel reprojection errors (two closed-form iterations)",
+                views: ViewCount::Exactly(2),
+                reference: "Lindstrom, Triangulation made easy, CVPR 2010",
+            },
+            Method::AngularL1 => MethodInfo {
+                id: "angular-l1",
+                name: "optimal angular L1",
+                cost: "sum of the two angular errors",
+                views: ViewCount::Exactly(2),
+                reference: "Lee & Civera, Closed-form optimal two-view triangulation based on angular errors, ICCV 2019",
+            },
+            Method::AngularL2 => MethodInfo {
+                id: "angular-l2",
+                name: "optimal angular L2",
+                cost: "sum of squared sines of the two angular errors",
+                views: ViewCount::Exactly(2),
+                reference: "Lee & Civera, Closed-form optimal two-view triangulation based on angular errors, ICCV 2019",
+            },
+            Method::AngularLinf => MethodInfo {
+                id: "angular-linf",
+                name: "optimal angular L-infinity",
+                cost: "larger of the two angular errors",
+                views: ViewCount::Exactly(2),
+                reference: "Lee & Civera, Closed-form optimal two-view triangulation based on angular errors, ICCV 2019",
+            },
+            Method::WeightedMidpoint => MethodInfo {
+                id: "wmidpoint",
+                name: "generalised weighted mid-point",
+                cost: "inverse-depth-weighted mid-point of sine-rule anchors (no explicit cost)",
+                views: ViewCount::Exactly(2),
+                reference: "Lee & Civera, Triangulation: why optimize?, BMVC 2019",
+            },
         }
     }
 
@@ -115,6 +186,13 @@ impl Method {
             Method::L2 => L2 { options: *options }.triangulate(views),
             Method::L1 => L1.triangulate(views),
             Method::Uncertainty => Uncertainty::from_options(options).triangulate(views),
+            Method::Irmp => Irmp::new(options).triangulate(views),
+            Method::Dlt => Dlt.triangulate(views),
+            Method::Lindstrom => Lindstrom.triangulate(views),
+            Method::AngularL1 => AngularL1.triangulate(views),
+            Method::AngularL2 => AngularL2.triangulate(views),
+            Method::AngularLinf => AngularLinf.triangulate(views),
+            Method::WeightedMidpoint => WeightedMidpoint.triangulate(views),
         }
     }
 }

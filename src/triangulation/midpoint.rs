@@ -1,5 +1,6 @@
 use nalgebra::{Matrix3, Vector3};
 
+use super::centres::check_distinct_centres;
 use super::{Estimate, Method, TriangulationError, Triangulator, View};
 
 /// Mid-point triangulation: the point nearest, in the least-squares sense, to every ray.
@@ -16,7 +17,8 @@ use super::{Estimate, Method, TriangulationError, Triangulator, View};
 /// # Degenerate cases
 /// All rays parallel (or coincident centres on one line of sight): the system is singular,
 /// `det(sum A_i) <= 1e-15 tr(sum A_i)^3` (a parallax of about 1e-7 rad), giving
-/// [`TriangulationError::ParallelRays`].
+/// [`TriangulationError::ParallelRays`]. Every centre coincident: no baseline,
+/// [`TriangulationError::Degenerate`].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Midpoint;
 
@@ -26,6 +28,10 @@ impl Triangulator for Midpoint {
     }
 
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+        check_distinct_centres(views)?;
+        if views.len() == 2 {
+            return two_rays(views).map(Estimate::converged);
+        }
         let mut a = Matrix3::zeros();
         let mut b = Vector3::zeros();
         for view in views {
@@ -36,6 +42,40 @@ impl Triangulator for Midpoint {
         }
         solve_normal_equations(&a, &b).map(Estimate::converged)
     }
+}
+
+/// The two-view mid-point in closed form (same result as the 3x3 solve, fewer flops).
+///
+/// # Method
+/// Rays `c0 + s d0` and `c1 + u d1` (directions not normalised), `w = c0 - c1`:
+/// `a = d0.d0, b = d0.d1, c = d1.d1, p = d0.w, q = d1.w, D = a c - b^2 = |d0 x d1|^2`,
+/// `s = (b q - c p) / D`, `u = (a q - b p) / D`, `X = (c0 + s d0 + c1 + u d1) / 2`.
+/// Parallel when `D <= 3.2e-14 a c`, the N-view test `det <= 1e-15 tr^3` for two rays.
+fn two_rays(views: &[View<'_>]) -> Result<Vector3<f64>, TriangulationError> {
+    let ray = |view: &View<'_>| {
+        let k_inv = view.camera.k_inv();
+        let (u, v) = (view.pixel.x, view.pixel.y);
+        let in_cam = Vector3::new(
+            k_inv[(0, 0)] * u + k_inv[(0, 1)] * v + k_inv[(0, 2)],
+            k_inv[(1, 1)] * v + k_inv[(1, 2)],
+            1.0,
+        );
+        (
+            *view.camera.center(),
+            view.camera.world_from_cam_rotation() * in_cam,
+        )
+    };
+    let ((c0, d0), (c1, d1)) = (ray(&views[0]), ray(&views[1]));
+    let w = c0 - c1;
+    let (a, b, c) = (d0.dot(&d0), d0.dot(&d1), d1.dot(&d1));
+    let (p, q) = (d0.dot(&w), d1.dot(&w));
+    let det = d0.cross(&d1).norm_squared();
+    if !(det > 3.2e-14 * a * c) {
+        return Err(TriangulationError::ParallelRays);
+    }
+    let s = (b * q - c * p) / det;
+    let u = (a * q - b * p) / det;
+    Ok((c0 + d0 * s + c1 + d1 * u) * 0.5)
 }
 
 /// Solves `A X = b` for a symmetric positive semi-definite `A = sum_i w_i (I - d_i d_i^T)`,

@@ -5,15 +5,22 @@
 //! [`Estimate`]; [`triangulate_point`] adds the diagnostics ([`PointResult`]) and
 //! [`triangulate_tracks`] runs many tracks against one camera set in parallel.
 
+mod angular_l1;
+mod angular_l2;
+mod angular_linf;
 mod batch;
+mod centres;
 mod covariance;
 mod diagnostics;
+mod dlt;
 mod epipolar_pencil;
 mod error;
+mod irmp;
 mod l1;
 mod l2;
 mod l2_n_view;
 mod l2_two_view;
+mod lindstrom;
 mod method;
 mod midpoint;
 pub mod noise;
@@ -22,15 +29,24 @@ mod triangulator;
 mod two_view;
 mod uncertainty;
 mod view;
+mod wmidpoint;
 
-pub use batch::{Observation, PARALLEL_THRESHOLD, Track, triangulate_tracks};
+pub use angular_l1::AngularL1;
+pub use angular_l2::AngularL2;
+pub use angular_linf::AngularLinf;
+pub use batch::{
+    Observation, PARALLEL_THRESHOLD, Track, triangulate_positions, triangulate_tracks,
+};
 pub use covariance::{point_covariance, propagated_covariance};
 pub use diagnostics::{
     PointResult, Status, ViewDiagnostics, diagnose, parallax_deg, triangulate_point,
 };
+pub use dlt::Dlt;
 pub use error::TriangulationError;
+pub use irmp::Irmp;
 pub use l1::L1;
 pub use l2::L2;
+pub use lindstrom::Lindstrom;
 pub use method::{Method, MethodInfo, UnknownMethod, ViewCount};
 pub use midpoint::Midpoint;
 pub use options::TriangulationOptions;
@@ -38,3 +54,4 @@ pub use triangulator::{Estimate, Triangulator};
 pub use two_view::RelativeRays;
 pub use uncertainty::{Uncertainty, cost as uncertainty_cost, fisher_covariance};
 pub use view::View;
+pub use wmidpoint::WeightedMidpoint;
