@@ -353,17 +353,102 @@ fn solve_from_basis(basis: &[[f64; 9]; 4]) -> Vec<Matrix3<f64>> {
         if !(null.z.abs() > 0.0) {
             continue;
         }
-        let (x, y) = (null.x / null.z, null.y / null.z);
-        let essential = Matrix3::from_fn(|r, c| {
-            let k = 3 * r + c;
-            x * basis[0][k] + y * basis[1][k] + z * basis[2][k] + basis[3][k]
-        });
+        let compose = |[x, y, z]: [f64; 3]| {
+            let e = Matrix3::from_fn(|r, c| {
+                let k = 3 * r + c;
+                x * basis[0][k] + y * basis[1][k] + z * basis[2][k] + basis[3][k]
+            });
+            e / e.norm()
+        };
+        let start = [null.x / null.z, null.y / null.z, z];
+        let polished = polish(&m, start);
+        let (e0, e1) = (compose(start), compose(polished));
+        let essential = if essential_residual(&e1) < essential_residual(&e0) {
+            e1
+        } else {
+            e0
+        };
         let norm = essential.norm();
-        if norm > 0.0 && norm.is_finite() {
-            solutions.push(essential / norm);
+        if !(norm > 0.0 && norm.is_finite()) {
+            continue;
+        }
+        let essential = essential / norm;
+        // Near-double roots leave the constraints satisfied only to ~1e-9: those solutions
+        // are projected onto the essential manifold (a change of the same order).
+        if essential_residual(&essential) <= ESSENTIAL_TOLERANCE {
+            solutions.push(essential);
+        } else if let Ok(projected) = super::eight_point::project_to_essential(&essential) {
+            solutions.push(projected);
         }
     }
     solutions
+}
+
+/// Largest `|det E| + |2 E E^T E - tr(E E^T) E|` (unit-norm E) returned without projection.
+const ESSENTIAL_TOLERANCE: f64 = 1e-12;
+
+fn essential_residual(e: &Matrix3<f64>) -> f64 {
+    let eet = e * e.transpose();
+    e.determinant().abs() + (2.0 * eet * e - e * eet.trace()).norm()
+}
+
+/// Gauss-Newton steps of [`polish`] (it stops earlier once the residual stops falling).
+const POLISH_STEPS: usize = 10;
+
+/// Gauss-Newton steps on the 10 cubic constraints `M m(x, y, z) = 0` (kept only when
+/// they reduce the residual, at most [`POLISH_STEPS`]; the caller keeps the polished point only when its unit-norm
+/// E satisfies the essential constraints better): the root of `det B` and the null vector of `B(z)` carry the
+/// rounding of the elimination, the polished point satisfies the constraints to ~1e-15.
+fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
+    let residual_and_jacobian = |p: [f64; 3]| {
+        let mut r = SMatrix::<f64, 10, 1>::zeros();
+        let mut j = SMatrix::<f64, 10, 3>::zeros();
+        for (k, e) in CUBIC.iter().enumerate() {
+            let power = |v: f64, n: u8| v.powi(n as i32);
+            let (px, py, pz) = (power(p[0], e[0]), power(p[1], e[1]), power(p[2], e[2]));
+            let value = px * py * pz;
+            let dx = if e[0] > 0 {
+                e[0] as f64 * power(p[0], e[0] - 1) * py * pz
+            } else {
+                0.0
+            };
+            let dy = if e[1] > 0 {
+                e[1] as f64 * px * power(p[1], e[1] - 1) * pz
+            } else {
+                0.0
+            };
+            let dz = if e[2] > 0 {
+                e[2] as f64 * px * py * power(p[2], e[2] - 1)
+            } else {
+                0.0
+            };
+            for row in 0..10 {
+                let c = m[(row, k)];
+                r[row] += c * value;
+                j[(row, 0)] += c * dx;
+                j[(row, 1)] += c * dy;
+                j[(row, 2)] += c * dz;
+            }
+        }
+        (r, j)
+    };
+    let mut best = start;
+    let (mut r, mut j) = residual_and_jacobian(best);
+    for _ in 0..POLISH_STEPS {
+        let Some(step) = (j.transpose() * j)
+            .try_inverse()
+            .map(|n| n * (j.transpose() * r))
+        else {
+            break;
+        };
+        let next = [best[0] - step[0], best[1] - step[1], best[2] - step[2]];
+        let (r_next, j_next) = residual_and_jacobian(next);
+        if !(r_next.norm() < r.norm()) {
+            break;
+        }
+        (best, r, j) = (next, r_next, j_next);
+    }
+    best
 }
 
 fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
