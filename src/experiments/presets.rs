@@ -102,7 +102,79 @@ pub fn presets() -> Vec<Preset> {
             });
         }
     }
+    all.extend(uncertainty_presets());
     all
+}
+
+/// Extra fig. 3 variants for the `uncertainty` method (issue 9): the ratio of position to
+/// rotation noise varied, and the method told a wrong model (one sigma off by 2 or 5; a
+/// common factor on both would only rescale its cost and leave the estimate unchanged).
+/// Every method runs as usual; only the `uncertainty` series depends on `uncertainty_noise`.
+fn uncertainty_presets() -> Vec<Preset> {
+    let paper = NoiseSpec::PAPER;
+    let scaled = |position: f64, rotation: f64| NoiseSpec {
+        position_sigma: paper.position_sigma * position,
+        rotation_sigma_deg: paper.rotation_sigma_deg * rotation,
+        ..paper
+    };
+    let mut cases = vec![
+        (
+            "ratio-4".to_owned(),
+            "position noise 4 times the paper's ratio to rotation noise (sigma_c = 0.02 L, \
+             sigma_r = 0.05 L degrees), the uncertainty method told the true model"
+                .to_owned(),
+            scaled(2.0, 0.5),
+            scaled(2.0, 0.5),
+        ),
+        (
+            "ratio-0.25".to_owned(),
+            "position noise a quarter of the paper's ratio to rotation noise (sigma_c = \
+             0.005 L, sigma_r = 0.2 L degrees), the uncertainty method told the true model"
+                .to_owned(),
+            scaled(0.5, 2.0),
+            scaled(0.5, 2.0),
+        ),
+    ];
+    for k in [2.0, 5.0] {
+        cases.push((
+            format!("told-position-x{k}"),
+            format!(
+                "the paper's noise, the uncertainty method told a position sigma {k} times too \
+                 large (rotation sigma right)"
+            ),
+            paper,
+            scaled(k, 1.0),
+        ));
+        cases.push((
+            format!("told-rotation-x{k}"),
+            format!(
+                "the paper's noise, the uncertainty method told a rotation sigma {k} times too \
+                 large (position sigma right)"
+            ),
+            paper,
+            scaled(1.0, k),
+        ));
+    }
+    cases
+        .into_iter()
+        .map(|(suffix, what, noise, told)| Preset {
+            id: format!("fig3-position-uncertainty-{suffix}"),
+            figure: 3,
+            paper: false,
+            caption: format!(
+                "Variant of fig. 3 for the uncertainty method: the position error sensitivity \
+                 of different methods with {what}, configurations 1, 2, 3 from top to bottom."
+            ),
+            figure_name: "sensitivity".into(),
+            spec: ExperimentSpec::Sensitivity(SensitivitySpec {
+                metric: Metric::Position,
+                noise,
+                uncertainty_noise: Some(told),
+                ..SensitivitySpec::default()
+            })
+            .with_defaults(),
+        })
+        .collect()
 }
 
 /// The preset with this id.
@@ -132,6 +204,7 @@ mod tests {
             "fig4-distance",
             "fig5-angle",
             "fig3-position-pixel-only",
+            "fig3-position-uncertainty-told-rotation-x5",
         ] {
             assert!(preset(id).is_some(), "{id}");
         }
