@@ -273,6 +273,32 @@ fn pure_orientation_noise_minimises_the_sum_of_squared_sines() {
     }
 }
 
+#[test]
+fn two_view_pure_orientation_noise_agrees_with_lee_and_civeras_closed_form_angular_l2() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let angular_l2: Method = "angular-l2".parse().unwrap();
+    let options = TriangulationOptions::default();
+    for trial in 0..50 {
+        let (cameras, truth, pixels) = noisy_scene(&mut rng, 2, 2.0);
+        let views: Vec<View> = cameras
+            .iter()
+            .zip(&pixels)
+            .map(|(c, p)| {
+                View::new(c, *p)
+                    .with_pixel_sigma(0.0)
+                    .with_pose_sigmas(0.0, 1e-3)
+            })
+            .collect();
+        let got = Uncertainty::default().triangulate(&views).unwrap().point;
+        let closed_form = angular_l2.triangulate(&views, &options).unwrap().point;
+        let scale = (truth - cameras[0].center()).norm();
+        assert!(
+            (got - closed_form).norm() < 1e-7 * scale,
+            "trial {trial}: {got} vs {closed_form}"
+        );
+    }
+}
+
 /// Views with random full pose covariances and anisotropic pixel covariances.
 fn general_views<'a>(
     rng: &mut ChaCha8Rng,
