@@ -56,7 +56,9 @@ impl Deref for Roots {
 ///
 /// `lower` and `upper` may be infinite; the search is then limited to the Fujiwara bound
 /// `B = 2 max_k |a_{n-k} / a_n|^(1/k)` (with `a_0 / 2` for `k = n`), which encloses every
-/// complex root. Roots are returned sorted ascending, each once, polished to a few ulps.
+/// complex root, and to the magnitude `(f64::MAX / ((n+1) n! max|a_i|))^(1/n)` beyond which
+/// evaluation could overflow (about 1e50 for degree 6 and 1e29 for degree 10 with unit
+/// coefficients): roots beyond it are not reported. Roots are returned sorted ascending, each once, polished to a few ulps.
 ///
 /// # Method
 /// Isolation by critical points (the recursive-derivative scheme, e.g. Yuksel, "High-Performance
@@ -79,8 +81,7 @@ impl Deref for Roots {
 /// is merely tiny is kept: it is a genuine root of magnitude about `|a_{n-1} / a_n|` of the
 /// polynomial as given, reported if it lies in `[lower, upper]` (callers that treat such a
 /// root as "at infinity", like Hartley-Sturm, evaluate their cost there like any other
-/// candidate). Evaluations that overflow to infinity keep the correct sign, so huge bounds
-/// are safe.
+/// candidate), unless it lies beyond the overflow magnitude above.
 ///
 /// # Errors
 /// A non-finite coefficient, a degree above [`MAX_DEGREE`] after the leading zeros are
@@ -113,7 +114,7 @@ pub fn real_roots(coefficients: &[f64], lower: f64, upper: f64) -> Result<Roots,
         return Ok(roots);
     }
     let p = &coefficients[..=degree];
-    let bound = fujiwara_bound(p);
+    let bound = fujiwara_bound(p).min(overflow_bound(p));
     let (lo, hi) = (lower.max(-bound), upper.min(bound));
     if !(lo <= hi) {
         return Ok(roots);
@@ -191,16 +192,18 @@ fn roots_between_critical_points(
 }
 
 /// The root of `p` in `(a, b)`, where `p` is monotone and `p(a)`, `p(b)` have opposite
-/// signs (`fa = p(a)`): Newton steps kept inside the shrinking bracket, a bisection whenever
-/// Newton leaves the bracket or the last step did not halve it (Newton from far away is
-/// only linearly convergent), so the bracket halves at least every other step.
+/// signs (`fa = p(a)`): Newton steps kept inside the shrinking bracket, and a bisection
+/// whenever Newton would leave the bracket or its step is not at most half the step before
+/// last (Newton from far away is only linearly convergent), as in Numerical Recipes'
+/// `rtsafe`.
 fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
     let a_negative = fa < 0.0;
     let mut x = midpoint(a, b);
-    let mut last_width = key_distance(a, b);
-    // Splits halve the bracket in bit-pattern space (64 bits), Newton only helps.
-    for _ in 0..160 {
-        let fx = evaluate(p, x);
+    let mut step = f64::INFINITY;
+    let mut step_before = f64::INFINITY;
+    // Bisections halve the bracket in bit-pattern space (64 bits); Newton only helps.
+    for _ in 0..200 {
+        let (fx, dfx) = evaluate_with_derivative(p, dp, x);
         if fx == 0.0 {
             return x;
         }
@@ -209,25 +212,31 @@ fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64) -> f
         } else {
             b = x;
         }
-        let newton = x - fx / evaluate(dp, x);
-        let inside = newton > a && newton < b;
-        if inside && (newton - x).abs() <= 2.0 * f64::EPSILON * x.abs() {
-            return newton;
-        }
-        let width = key_distance(a, b);
-        let next = if inside && width <= last_width / 2 {
+        let newton = x - fx / dfx;
+        let newton_step = (newton - x).abs();
+        let next = if newton > a && newton < b && 2.0 * newton_step <= step_before {
+            if newton_step <= 2.0 * f64::EPSILON * newton.abs() {
+                return newton;
+            }
             newton
         } else {
-            midpoint(a, b)
+            let m = midpoint(a, b);
+            if !(m > a && m < b) {
+                // a and b are adjacent doubles: x is as close as the format allows.
+                return x;
+            }
+            m
         };
-        last_width = width;
-        if !(next > a && next < b) {
-            // a and b are adjacent doubles: x is as close as the format allows.
-            return x;
-        }
+        step_before = step;
+        step = (next - x).abs();
         x = next;
     }
     x
+}
+
+/// `(p(x), dp(x))` by Horner, `dp` the coefficients of `p'`.
+fn evaluate_with_derivative(p: &[f64], dp: &[f64], x: f64) -> (f64, f64) {
+    (evaluate(p, x), evaluate(dp, x))
 }
 
 /// Coefficients (ascending powers) of the product `a * b`, written to
@@ -282,9 +291,13 @@ fn order_key(x: f64) -> i64 {
     if bits < 0 { i64::MIN - bits } else { bits }
 }
 
-/// The number of doubles between `a <= b`, saturating.
-fn key_distance(a: f64, b: f64) -> u64 {
-    (order_key(b) as i128 - order_key(a) as i128).min(u64::MAX as i128) as u64
+/// The magnitude below which evaluating `p` and its derivatives cannot overflow:
+/// `(f64::MAX / ((n + 1) n! max_i |a_i|))^(1/n)` (derivative coefficients grow by up to n!).
+fn overflow_bound(p: &[f64]) -> f64 {
+    let n = p.len() - 1;
+    let largest = p.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    let factorial: f64 = (1..=n).map(|k| k as f64).product();
+    (f64::MAX / ((n + 1) as f64 * factorial * largest)).powf(1.0 / n as f64)
 }
 
 /// Fujiwara's bound on the moduli of the complex roots of `p` (`a_n != 0`, `n >= 1`).
@@ -486,6 +499,8 @@ mod tests {
     #[test]
     fn tiny_leading_coefficients_keep_the_finite_roots_and_give_one_huge_root() {
         for lead in [1e-10, 1e-16, 1e-40, 1e-300] {
+            // 1e300 is beyond the overflow magnitude of degree 6: not reported.
+            let expected = if lead < 1e-100 { 3 } else { 4 };
             let mut p = from_factors(1.0, &[-2.0, 0.5, 3.0], &[(1.0, 1.0)]);
             p.push(lead);
             let bounded = real_roots(&p, -100.0, 100.0).unwrap();
@@ -499,9 +514,13 @@ mod tests {
             );
             let all = all_roots(&p);
             // The extra root is near -a_{n-1} / a_n = -1 / lead.
-            assert_eq!(all.len(), 4, "lead {lead}: {all:?}");
-            let huge = all[0];
-            assert!(((huge * lead) + 1.0).abs() < 1e-6, "lead {lead}: {huge:e}");
+            assert_eq!(all.len(), expected, "lead {lead}: {all:?}");
+            if expected == 4 {
+                let huge = all[0];
+                assert!(((huge * lead) + 1.0).abs() < 1e-6, "lead {lead}: {huge:e}");
+            } else {
+                assert_matches(&all, &[-2.0, 0.5, 3.0], 1e-12, "beyond overflow");
+            }
         }
     }
 
