@@ -471,3 +471,58 @@ fn coincident_centres_and_observations_at_the_epipole_are_degenerate() {
         );
     }
 }
+
+#[test]
+fn lindstrom_equals_exact_l2_up_to_its_noise_dependent_accuracy() {
+    // methods.md: niter2 agrees with the exact optimum to ~1e-10 at 1 px, but is not exact:
+    // at noise / focal near 0.01 it can sit ~1e-6 from the optimum. So: a tolerance that
+    // grows with noise / focal, and a tight bound on the median.
+    let mut rng = ChaCha8Rng::seed_from_u64(2010);
+    let mut deviations = Vec::new();
+    let mut worst_small_noise = 0.0f64;
+    for case in 0..1500 {
+        let (cameras, point) = random_scene(&mut rng, 2);
+        let sigma = rng.random_range(0.1..5.0);
+        let pixels = observe(&mut rng, &cameras, &point, sigma);
+        let views: Vec<View<'_>> = cameras
+            .iter()
+            .zip(&pixels)
+            .map(|(c, p)| View::new(c, *p))
+            .collect();
+        let rotation_angle = rotation::angle_between(
+            &cameras[0].cam_from_world().rotation,
+            &cameras[1].cam_from_world().rotation,
+        );
+        assert!(
+            rotation_angle > 1e-3,
+            "case {case}: the scenes must have R != I"
+        );
+        let exact = triangulate(Method::L2, &views).unwrap();
+        let lindstrom = triangulate(Method::Lindstrom, &views).unwrap();
+        // Relative to the point's distance from the cameras.
+        let scale = (exact - cameras[1].center()).norm();
+        let deviation = (lindstrom - exact).norm() / scale;
+        let focal = cameras
+            .iter()
+            .map(|c| c.intrinsics().mean_focal())
+            .fold(f64::INFINITY, f64::min);
+        let ratio = sigma / focal;
+        let tolerance = if ratio < 0.002 { 1e-7 } else { 1e-4 };
+        assert!(
+            deviation <= tolerance,
+            "case {case}: lindstrom {deviation:e} from exact l2 (noise / focal {ratio:.4})"
+        );
+        if ratio < 0.002 {
+            worst_small_noise = worst_small_noise.max(deviation);
+        }
+        deviations.push(deviation);
+    }
+    deviations.sort_by(f64::total_cmp);
+    let median = deviations[deviations.len() / 2];
+    println!(
+        "lindstrom vs exact l2 (1500 cases, 0.1-5 px): median {median:.2e}, \
+         max {:.2e}, max where noise / focal < 0.002: {worst_small_noise:.2e}",
+        deviations[deviations.len() - 1]
+    );
+    assert!(median < 1e-8, "median deviation {median:e}");
+}

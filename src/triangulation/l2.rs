@@ -1,7 +1,7 @@
 use super::l2_n_view::{refine_l2, reprojection_cost};
 use super::l2_two_view::triangulate_two_view_l2;
 use super::{
-    Estimate, Method, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View,
+    Dlt, Estimate, Method, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View,
 };
 
 /// Optimal L2 triangulation: the least sum of squared pixel reprojection errors.
@@ -9,8 +9,8 @@ use super::{
 /// # Method
 /// Two views: the exact global minimum by Hartley-Sturm (every real root of the degree-6
 /// polynomial and `t = infinity`) (`l2_two_view.rs`). More views: Levenberg-Marquardt
-/// on the reprojection error (`l2_n_view.rs`) from the linear estimate with the
-/// lowest reprojection cost; the result is a local optimum, never costlier than its start,
+/// on the reprojection error (`l2_n_view.rs`) from the linear estimate (midpoint or
+/// DLT) with the lowest reprojection cost; the result is a local optimum, never costlier than its start,
 /// with `converged` false when `options.max_iterations` was reached.
 ///
 /// # Reference
@@ -42,7 +42,7 @@ impl Triangulator for L2 {
 
 /// The linear estimate with the least reprojection cost.
 fn best_linear_start(views: &[View<'_>]) -> Result<nalgebra::Vector3<f64>, TriangulationError> {
-    let candidates = [Midpoint.estimate(views)];
+    let candidates = [Midpoint.estimate(views), Dlt.estimate(views)];
     let mut best: Option<(f64, nalgebra::Vector3<f64>)> = None;
     let mut first_error = None;
     for candidate in candidates {
