@@ -113,11 +113,14 @@ fn every_preset_runs_at_full_size_and_its_figure_names_every_method() {
             preset.id
         );
         assert_eq!(result.spec, preset.spec);
-        let ExperimentSpec::Sensitivity(spec) = &preset.spec;
+        let trials = match &preset.spec {
+            ExperimentSpec::Sensitivity(spec) => spec.trials,
+            ExperimentSpec::SyntheticReconstruction(spec) => spec.trials,
+        };
         for series in &result.series {
             let s = series.statistics;
-            assert_eq!(s.n + s.failures, spec.trials, "{}", preset.id);
-            assert_eq!(series.values.len(), spec.trials);
+            assert_eq!(s.n + s.failures, trials, "{}", preset.id);
+            assert_eq!(series.values.len(), trials);
         }
         let drawn = figures(&result);
         let figure = drawn
@@ -125,6 +128,19 @@ fn every_preset_runs_at_full_size_and_its_figure_names_every_method() {
             .find(|f| f.name == preset.figure_name)
             .unwrap_or_else(|| panic!("{}: no figure {}", preset.id, preset.figure_name));
         let text = svg_text(&figure.svg);
+        assert!(
+            text.contains(&result.configurations[0]),
+            "{}: figure lacks its rig",
+            preset.id
+        );
+        if preset.figure_name == "scene" {
+            assert!(
+                text.contains("camera 1") && text.contains("u (px)"),
+                "{}",
+                preset.id
+            );
+            continue;
+        }
         for name in result.methods.iter().chain(&result.configurations) {
             assert!(
                 text.contains(name.as_str()),

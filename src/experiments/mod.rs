@@ -11,6 +11,7 @@ mod noise;
 mod presets;
 mod progress;
 pub mod ranking;
+mod reconstruction;
 mod result;
 mod run;
 mod scene;
@@ -24,7 +25,7 @@ pub use figures::{Figure, figures};
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
 pub use presets::{Preset, preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};
-pub use result::{ExperimentResult, SCHEMA_VERSION, Series};
+pub use result::{ExperimentResult, RunSummary, SCHEMA_VERSION, Series};
 pub use run::run;
 pub use scene::{
     CameraSpec, CustomRig, IntrinsicsSpec, PAPER_IMAGE_SIZE, PAPER_INTRINSICS, Region, Rig,
@@ -32,8 +33,8 @@ pub use scene::{
 };
 pub use sensitivity::metric_error;
 pub use spec::{
-    ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_TRIALS, Metric, SensitivitySpec,
-    SpecOverrides, default_methods,
+    ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, MAX_TRIALS, Metric,
+    ReconstructionSpec, SensitivitySpec, SpecOverrides, default_methods,
 };
 pub use statistics::Statistics;
 pub use stream::trial_rng;

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{ExperimentSpec, Metric, NoiseSpec, SensitivitySpec};
+use super::{ExperimentSpec, Metric, NoiseSpec, ReconstructionSpec, Rig, SensitivitySpec};
 
 /// A named, captioned spec reproducing one figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -103,6 +103,69 @@ pub fn presets() -> Vec<Preset> {
         }
     }
     all.extend(uncertainty_presets());
+    all.extend(reconstruction_presets());
+    all
+}
+
+/// Figs 6 to 11: the two- and three-camera reconstructions (one spec per rig, drawn as
+/// the scene, the first runs and the summary).
+fn reconstruction_presets() -> Vec<Preset> {
+    let runs_caption = |scene: u32| {
+        format!(
+            "The mean and standard deviation of 3D triangulation errors for different methods \
+             in the first ten random runs on the synthetic dataset. The errors are computed for \
+             random 20 points selected in a region. The cameras and the region containing the \
+             points are shown in Fig. {scene}."
+        )
+    };
+    let summary_caption = |scene: u32| {
+        format!(
+            "The mean, standard deviation, median, minimum, and maximum of 100 mean 3D \
+             triangulation error for different methods. The errors are computed for random 20 \
+             points selected in a region. The cameras and the region containing the points are \
+             shown in Fig. {scene}."
+        )
+    };
+    let rigs = [
+        (
+            6,
+            "two-camera",
+            Rig::TwoCamera,
+            "The configuration of the cameras and the box, and the images of the box on the \
+             cameras. The cameras are placed at c1 = [-7, 3, 0]^T, c2 = [-10, -3, 1]^T. Both \
+             cameras looking at the origin. The dimensions of the box are 3 x 8 x 6 and, it is \
+             centered at the origin.",
+        ),
+        (
+            9,
+            "three-camera",
+            Rig::ThreeCamera,
+            "The configuration of the box and cameras c1 and c2 are the same as Fig. 6, and the \
+             third camera is placed at c3 = [-8, 0, -2]^T.",
+        ),
+    ];
+    let mut all = Vec::new();
+    for (scene, name, rig, scene_caption) in rigs {
+        let spec = ExperimentSpec::SyntheticReconstruction(ReconstructionSpec {
+            rig,
+            ..ReconstructionSpec::default()
+        })
+        .with_defaults();
+        for (figure, kind, caption) in [
+            (scene, "scene", scene_caption.to_owned()),
+            (scene + 1, "runs", runs_caption(scene)),
+            (scene + 2, "summary", summary_caption(scene)),
+        ] {
+            all.push(Preset {
+                id: format!("fig{figure}-{name}-{kind}"),
+                figure,
+                paper: true,
+                caption,
+                figure_name: kind.to_owned(),
+                spec: spec.clone(),
+            });
+        }
+    }
     all
 }
 

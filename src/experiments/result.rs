@@ -46,8 +46,25 @@ pub struct Series {
     #[serde(flatten)]
     pub statistics: Statistics,
     /// The value of every trial in trial order; `null` where the method failed, so the
-    /// values of two methods pair up trial by trial.
+    /// values of two methods pair up trial by trial. For reconstructions: the mean point
+    /// error of every run.
     pub values: Vec<Option<f64>>,
+    /// Reconstructions only: the statistics of every run's point errors (figs 7, 10 show
+    /// the mean and std of the first runs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runs: Vec<RunSummary>,
+}
+
+/// The point errors of one reconstruction run for one method.
+///
+/// A run counts as failed for a method (its value `null`) when the pipeline failed
+/// (`error` says why) or the method left any point untriangulated (`failures > 0`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct RunSummary {
+    #[serde(flatten)]
+    pub statistics: Statistics,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl ExperimentResult {

@@ -1,5 +1,6 @@
 //! Running a spec: validation, the sweep, and the result with its provenance.
 
+use super::reconstruction::run_reconstruction;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::run_sensitivity;
 use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress};
@@ -41,6 +42,19 @@ pub fn run(
                 spec: spec.clone(),
             }
         }
+        ExperimentSpec::SyntheticReconstruction(s) => ExperimentResult {
+            schema_version: SCHEMA_VERSION,
+            trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
+            kind: spec.kind().to_owned(),
+            seed: s.seed,
+            metric: "reconstruction".to_owned(),
+            unit: "world units".to_owned(),
+            level_label: "pixel noise sigma (px)".to_owned(),
+            configurations: vec![s.rig.name()],
+            methods: s.methods.clone(),
+            series: run_reconstruction(s, progress)?,
+            spec: spec.clone(),
+        },
     };
     Ok(result)
 }

@@ -74,6 +74,7 @@ pub fn run_sensitivity(
                     method: method.id().to_owned(),
                     statistics: Statistics::of(&values),
                     values,
+                    runs: Vec::new(),
                 });
             }
         }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{NoiseSpec, Region, Rig, SpecError};
+use crate::sfm::ReconstructionOptions;
 use crate::triangulation::Method;
 
 /// Most trials (per configuration and level, or runs) one spec may ask for.
@@ -20,6 +21,8 @@ pub const MAX_CONFIGURATIONS: usize = 64;
 pub enum ExperimentSpec {
     /// Sensitivity of the triangulation error to camera-pose (and pixel) noise, figs 3-5.
     Sensitivity(SensitivitySpec),
+    /// Full synthetic reconstruction (poses estimated from noisy pixels), figs 6-11.
+    SyntheticReconstruction(ReconstructionSpec),
 }
 
 /// Which error a sensitivity experiment measures.
@@ -108,6 +111,100 @@ impl Default for SensitivitySpec {
     }
 }
 
+/// Full reconstruction runs: per run, random points seen by every camera, noisy pixels,
+/// camera poses estimated from them (essential matrices, viewing graph), points
+/// triangulated by every method and aligned onto the truth (similarity, Umeyama).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReconstructionSpec {
+    /// The cameras. Default `two_camera` (fig 6); `three_camera` for fig 9.
+    pub rig: Rig,
+    /// Where the points are drawn. Default: the box 3 x 8 x 6 centred at the origin.
+    pub points: Region,
+    /// Points per run. Default 20.
+    pub num_points: usize,
+    /// Pixel noise per image coordinate, pixels. Default 1.
+    pub pixel_sigma_px: f64,
+    /// Runs. Default 100.
+    pub trials: usize,
+    /// Runs drawn in the per-run figure (figs 7 and 10). Default 10.
+    pub runs_shown: usize,
+    /// Method ids. Default (empty): every method that takes the rig's view count.
+    pub methods: Vec<String>,
+    /// Seed of the random streams. Default 1.
+    pub seed: u64,
+    /// Pipeline settings (solver, RANSAC, rotation averaging, triangulation options);
+    /// default: five-point on all points, no RANSAC, chordal rotation averaging. Its
+    /// `seed` is replaced per run by a draw from the run's stream.
+    #[schema(value_type = Object)]
+    pub options: ReconstructionOptions,
+}
+
+impl Default for ReconstructionSpec {
+    fn default() -> Self {
+        Self {
+            rig: Rig::TwoCamera,
+            points: Region::PAPER_BOX,
+            num_points: 20,
+            pixel_sigma_px: 1.0,
+            trials: 100,
+            runs_shown: 10,
+            methods: Vec::new(),
+            seed: 1,
+            options: ReconstructionOptions::default(),
+        }
+    }
+}
+
+/// Most points per reconstruction run.
+pub const MAX_POINTS: usize = 100_000;
+
+impl ReconstructionSpec {
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let cameras = self.rig.cameras().map_err(|e| e.under("/rig"))?;
+        self.points.validate().map_err(|e| e.under("/points"))?;
+        let centre = self.points.center();
+        if let Some(j) = cameras.iter().position(|c| c.observe(&centre).is_none()) {
+            return Err(SpecError::new(
+                "/rig",
+                format!("camera {j} does not see the centre of the point region"),
+            ));
+        }
+        let needed = self.options.estimation.solver.sample_size().max(3);
+        if self.num_points < needed || self.num_points > MAX_POINTS {
+            return Err(SpecError::new(
+                "/num_points",
+                format!(
+                    "must be between {needed} (the {} solver's minimum) and {MAX_POINTS}, got {}",
+                    self.options.estimation.solver.name(),
+                    self.num_points
+                ),
+            ));
+        }
+        if !(self.pixel_sigma_px.is_finite() && self.pixel_sigma_px >= 0.0) {
+            return Err(SpecError::new(
+                "/pixel_sigma_px",
+                format!("must be a finite number >= 0, got {}", self.pixel_sigma_px),
+            ));
+        }
+        validate_trials("/trials", self.trials)?;
+        if self.runs_shown > self.trials {
+            return Err(SpecError::new(
+                "/runs_shown",
+                format!(
+                    "must be at most trials ({}), got {}",
+                    self.trials, self.runs_shown
+                ),
+            ));
+        }
+        self.options
+            .estimation
+            .validate()
+            .map_err(|e| SpecError::new("/options/estimation", e.to_string()))?;
+        validate_methods(&self.methods, &[self.rig.len()])
+    }
+}
+
 /// Replacements for some fields of a spec (e.g. a preset run with fewer trials).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -124,6 +221,7 @@ impl ExperimentSpec {
     pub fn kind(&self) -> &'static str {
         match self {
             ExperimentSpec::Sensitivity(_) => "sensitivity",
+            ExperimentSpec::SyntheticReconstruction(_) => "synthetic_reconstruction",
         }
     }
 
@@ -131,6 +229,7 @@ impl ExperimentSpec {
     pub fn validate(&self) -> Result<(), SpecError> {
         match self {
             ExperimentSpec::Sensitivity(spec) => spec.validate(),
+            ExperimentSpec::SyntheticReconstruction(spec) => spec.validate(),
         }
     }
 
@@ -145,12 +244,20 @@ impl ExperimentSpec {
                 spec.uncertainty_noise.get_or_insert(spec.noise);
                 ExperimentSpec::Sensitivity(spec)
             }
+            ExperimentSpec::SyntheticReconstruction(spec) => {
+                let mut spec = spec.clone();
+                if spec.methods.is_empty() {
+                    spec.methods = default_methods(&[spec.rig.len()]);
+                }
+                ExperimentSpec::SyntheticReconstruction(spec)
+            }
         }
     }
 
     pub fn seed(&self) -> u64 {
         match self {
             ExperimentSpec::Sensitivity(spec) => spec.seed,
+            ExperimentSpec::SyntheticReconstruction(spec) => spec.seed,
         }
     }
 
@@ -160,6 +267,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sensitivity(spec) => {
                 (spec.configurations.len() * spec.levels.len() * spec.trials) as u64
             }
+            ExperimentSpec::SyntheticReconstruction(spec) => spec.trials as u64,
         }
     }
 
@@ -179,6 +287,24 @@ impl ExperimentSpec {
                 }
                 if let Some(levels) = &overrides.levels {
                     s.levels = levels.clone();
+                }
+                if let Some(methods) = &overrides.methods {
+                    s.methods = methods.clone();
+                }
+            }
+            ExperimentSpec::SyntheticReconstruction(s) => {
+                if let Some(trials) = overrides.trials {
+                    s.trials = trials;
+                    s.runs_shown = s.runs_shown.min(trials);
+                }
+                if let Some(seed) = overrides.seed {
+                    s.seed = seed;
+                }
+                if overrides.levels.is_some() {
+                    return Err(SpecError::new(
+                        "/levels",
+                        "synthetic_reconstruction has no noise levels (set pixel_sigma_px)",
+                    ));
                 }
                 if let Some(methods) = &overrides.methods {
                     s.methods = methods.clone();
@@ -305,12 +431,16 @@ mod tests {
 
     #[test]
     fn defaults_are_the_paper_protocol() {
-        let ExperimentSpec::Sensitivity(spec) = sensitivity(r#"{"kind": "sensitivity"}"#);
+        let ExperimentSpec::Sensitivity(spec) = sensitivity(r#"{"kind": "sensitivity"}"#) else {
+            panic!("not a sensitivity spec")
+        };
         assert_eq!(spec, SensitivitySpec::default());
         assert_eq!(spec.levels, (1..=10).map(f64::from).collect::<Vec<_>>());
         assert_eq!((spec.trials, spec.noise), (100, NoiseSpec::PAPER));
         let filled = sensitivity(r#"{"kind": "sensitivity"}"#).with_defaults();
-        let ExperimentSpec::Sensitivity(filled) = filled;
+        let ExperimentSpec::Sensitivity(filled) = filled else {
+            panic!("not a sensitivity spec")
+        };
         assert!(filled.methods.contains(&"midpoint".to_owned()));
     }
 
@@ -435,12 +565,62 @@ mod tests {
             levels: Some(vec![0.0, 1.0]),
             ..SpecOverrides::default()
         };
-        let ExperimentSpec::Sensitivity(s) = spec.with_overrides(&overrides).unwrap();
+        let ExperimentSpec::Sensitivity(s) = spec.with_overrides(&overrides).unwrap() else {
+            panic!("not a sensitivity spec")
+        };
         assert_eq!((s.trials, s.levels), (7, vec![0.0, 1.0]));
         let bad = SpecOverrides {
             trials: Some(0),
             ..SpecOverrides::default()
         };
         assert_eq!(spec.with_overrides(&bad).unwrap_err().pointer, "/trials");
+    }
+
+    #[test]
+    fn reconstruction_specs_default_to_fig_6_and_check_their_fields() {
+        let spec: ExperimentSpec =
+            serde_json::from_str(r#"{"kind": "synthetic_reconstruction"}"#).unwrap();
+        let ExperimentSpec::SyntheticReconstruction(r) = &spec else {
+            panic!("not a reconstruction spec")
+        };
+        assert_eq!(r, &ReconstructionSpec::default());
+        assert_eq!((r.num_points, r.trials, r.pixel_sigma_px), (20, 100, 1.0));
+        let cases = [
+            (
+                r#"{"kind": "synthetic_reconstruction", "num_points": 4}"#,
+                "/num_points: must be between 5 (the five-point solver's minimum) and 100000, got 4",
+            ),
+            (
+                r#"{"kind": "synthetic_reconstruction", "runs_shown": 20, "trials": 10}"#,
+                "/runs_shown: must be at most trials (10), got 20",
+            ),
+            (
+                r#"{"kind": "synthetic_reconstruction", "pixel_sigma_px": -1}"#,
+                "/pixel_sigma_px: must be a finite number >= 0, got -1",
+            ),
+        ];
+        for (json, message) in cases {
+            let spec: ExperimentSpec = serde_json::from_str(json).unwrap();
+            assert_eq!(spec.validate().unwrap_err().to_string(), message);
+        }
+        let levels = SpecOverrides {
+            levels: Some(vec![1.0]),
+            ..SpecOverrides::default()
+        };
+        assert_eq!(spec.with_overrides(&levels).unwrap_err().pointer, "/levels");
+    }
+
+    #[test]
+    fn a_two_view_method_on_three_cameras_is_named_in_the_error() {
+        let two_view = Method::L1;
+        let spec = ExperimentSpec::SyntheticReconstruction(ReconstructionSpec {
+            rig: Rig::ThreeCamera,
+            methods: vec!["midpoint".into(), two_view.id().into()],
+            ..ReconstructionSpec::default()
+        });
+        assert_eq!(
+            spec.validate().unwrap_err().to_string(),
+            format!("/methods/1: method {two_view} takes exactly 2 views, but a rig has 3 cameras")
+        );
     }
 }

@@ -68,7 +68,7 @@ where
         .configure_mesh()
         .x_desc(result.level_label.as_str())
         .y_desc(format!("mean {} error ({})", result.metric, result.unit))
-        .y_label_formatter(&|y| format!("{y:.3e}"))
+        .y_label_formatter(&|y| super::tick(*y))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for method in &result.methods {

@@ -3,17 +3,21 @@
 //! Every method keeps its colour and marker across figures ([`style::method_style`]).
 
 mod lines;
+mod runs;
+mod scene;
 pub mod style;
+mod summary;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::ExperimentResult;
+use super::{ExperimentResult, ExperimentSpec};
 
 /// One SVG figure of a result, named for `GET /v1/jobs/{id}/figures/{name}.svg`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Figure {
-    /// Stable name: `sensitivity` for sensitivity sweeps.
+    /// Stable name: `sensitivity` for sensitivity sweeps; `scene`, `runs` and `summary`
+    /// for reconstructions.
     pub name: String,
     pub svg: String,
 }
@@ -26,9 +30,13 @@ pub(crate) type DrawError = Box<dyn std::error::Error + Send + Sync>;
 /// A figure whose drawing fails (not expected: the canvas sizes are fixed) is replaced by
 /// an SVG that states the error, so a failure is visible rather than silently dropped.
 pub fn figures(result: &ExperimentResult) -> Vec<Figure> {
-    let drawn: Vec<(&str, Result<String, DrawError>)> = match result.kind.as_str() {
-        "sensitivity" => vec![("sensitivity", lines::sensitivity(result))],
-        _ => Vec::new(),
+    let drawn: Vec<(&str, Result<String, DrawError>)> = match &result.spec {
+        ExperimentSpec::Sensitivity(_) => vec![("sensitivity", lines::sensitivity(result))],
+        ExperimentSpec::SyntheticReconstruction(spec) => vec![
+            ("scene", scene::scene(&spec.rig, &spec.points)),
+            ("runs", runs::runs(result, spec.runs_shown)),
+            ("summary", summary::summary(result)),
+        ],
     };
     drawn
         .into_iter()
@@ -37,6 +45,19 @@ pub fn figures(result: &ExperimentResult) -> Vec<Figure> {
             svg: svg.unwrap_or_else(|error| error_svg(&error.to_string())),
         })
         .collect()
+}
+
+/// An axis tick label: 3 significant digits, scientific only for tiny or huge values.
+pub(crate) fn tick(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 {
+        "0".to_owned()
+    } else if !(1e-3..1e4).contains(&magnitude) {
+        format!("{value:.2e}")
+    } else {
+        let decimals = (2 - magnitude.log10().floor() as i32).max(0) as usize;
+        format!("{value:.decimals$}")
+    }
 }
 
 fn error_svg(message: &str) -> String {

@@ -1,0 +1,93 @@
+//! Per-run mean point error with std error bars, for the first runs (figs 7 and 10).
+
+use plotters::prelude::*;
+
+use super::DrawError;
+use super::style::{marker, marker_shape, method_style};
+use crate::experiments::ExperimentResult;
+
+/// Mean +- std of the point errors of runs 1 to `shown`, one offset column per method.
+pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError> {
+    let methods = &result.methods;
+    let shown = shown.max(1);
+    let bar = |m: usize, run: usize| {
+        let series = result.series.iter().find(|s| s.method == methods[m])?;
+        let stats = series.runs.get(run)?.statistics;
+        Some((stats.mean?, stats.std.unwrap_or(0.0)))
+    };
+    let y_top = (0..methods.len())
+        .flat_map(|m| (0..shown).filter_map(move |r| bar(m, r)))
+        .map(|(mean, std)| mean + std)
+        .fold(0.0f64, f64::max);
+    let y_max = if y_top > 0.0 { y_top * 1.1 } else { 1.0 };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 460)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "mean and std of the point errors, runs 1 to {shown}, {}",
+                    result.configurations.join(", ")
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(78)
+            .build_cartesian_2d(0.4..shown as f64 + 0.6, 0.0..y_max)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(shown.min(20))
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .x_desc("run")
+            .y_desc(format!(
+                "3D error after similarity alignment ({})",
+                result.unit
+            ))
+            .y_label_formatter(&|y| super::tick(*y))
+            .draw()?;
+        let width = 0.7 / methods.len().max(1) as f64;
+        for (m, method) in methods.iter().enumerate() {
+            let style = method_style(method);
+            let offset = (m as f64 - (methods.len() as f64 - 1.0) / 2.0) * width;
+            let bars: Vec<(f64, f64, f64)> = (0..shown)
+                .filter_map(|r| bar(m, r).map(|(mean, std)| (r as f64 + 1.0 + offset, mean, std)))
+                .collect();
+            let cap = width * 0.3;
+            chart
+                .draw_series(bars.iter().map(|&(x, mean, std)| {
+                    PathElement::new(
+                        vec![
+                            (x - cap, mean - std),
+                            (x + cap, mean - std),
+                            (x, mean - std),
+                            (x, mean + std),
+                            (x - cap, mean + std),
+                            (x + cap, mean + std),
+                        ],
+                        style.colour.stroke_width(1),
+                    )
+                }))?
+                .label(method.as_str())
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(12, -6), (12, 6)], style.colour.stroke_width(1))
+                        + marker_shape(style, 4.0, (12, 0))
+                });
+            chart.draw_series(
+                bars.iter()
+                    .map(|&(x, mean, _)| marker((x, mean), style, 4.0)),
+            )?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}
