@@ -140,6 +140,7 @@ mod tests {
             method: method.into(),
             statistics: Statistics::of(&values),
             values,
+            runs: Vec::new(),
         }
     }
 

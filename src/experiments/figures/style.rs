@@ -36,13 +36,14 @@ const STYLES: &[(&str, RGBColor, Marker)] = &[
     ("angular-l2", RGBColor(140, 86, 75), Marker::Pentagon),
     ("angular-linf", RGBColor(227, 119, 194), Marker::Hexagon),
     ("dlt", RGBColor(127, 127, 127), Marker::Star),
-    ("l2-nview", RGBColor(188, 189, 34), Marker::Square),
+    ("lindstrom", RGBColor(188, 189, 34), Marker::Square),
+    ("wmidpoint", RGBColor(23, 190, 207), Marker::Circle),
     ("uncertainty", RGBColor(0, 0, 0), Marker::Cross),
 ];
 
 const FALLBACK_COLOURS: &[RGBColor] = &[
-    RGBColor(23, 190, 207),
-    RGBColor(188, 189, 34),
+    RGBColor(0, 128, 128),
+    RGBColor(128, 0, 64),
     RGBColor(255, 152, 150),
     RGBColor(197, 176, 213),
 ];
@@ -169,6 +170,16 @@ mod tests {
                 let (sa, sb) = (method_style(a), method_style(b));
                 assert!(sa.colour != sb.colour && sa.marker != sb.marker, "{a} {b}");
             }
+        }
+        let all: Vec<MethodStyle> = crate::triangulation::Method::ALL
+            .iter()
+            .map(|m| method_style(m.id()))
+            .collect();
+        for (i, a) in all.iter().enumerate() {
+            assert!(
+                all[i + 1..].iter().all(|b| b != a),
+                "two methods share a style"
+            );
         }
         assert_eq!(method_style("something-new"), method_style("something-new"));
     }
