@@ -10,6 +10,10 @@ FROM docker.io/library/rust:1.95-bookworm AS builder
 
 WORKDIR /src
 
+# The release profile keeps line tables (file:line in backtraces, 31 MB of a 42 MB binary);
+# `--build-arg CARGO_PROFILE_RELEASE_STRIP=debuginfo` drops them for a smaller image.
+ARG CARGO_PROFILE_RELEASE_STRIP
+
 # Dependencies first, in a layer of their own that is reused until Cargo.toml or Cargo.lock
 # change: build them against stub sources. The manifest's explicit [[bin]]/[[bench]]/[[test]]/
 # [[example]] tables are dropped for this step only (their files are not copied yet); the

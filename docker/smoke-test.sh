@@ -48,8 +48,10 @@ fail() {
     fi
     exit 1
 }
-# podman logs an error for every healthcheck timer it cannot create without systemd
+# podman logs an error for every healthcheck timer it cannot create or remove without
+# systemd; pm runs podman with those lines filtered out.
 quiet_podman() { grep -v 'systemd connection' || true; }
+pm() { podman "$@" 2> >(quiet_podman >&2); }
 step() {
     log "done in $((SECONDS - step_started))s"
     step_started=$SECONDS
@@ -175,6 +177,7 @@ podman build "${build_flags[@]}" "$repo" >"$cache/build.log" 2>&1 || {
     tail -n 40 "$cache/build.log" >&2
     fail "image build failed, full log in $cache/build.log"
 }
+grep -E 'Finished .release' "$cache/build.log" | sed 's/^ */[cargo] /' || log "every layer from the cache"
 size_bytes=$(podman image inspect --format '{{.Size}}' "$image")
 log "image size: $((size_bytes / 1000000)) MB ($size_bytes bytes)"
 
@@ -184,7 +187,7 @@ inspect() { podman image inspect --format "$1" "$image"; }
 [[ $(inspect '{{json .Config.ExposedPorts}}') == *8080/tcp* ]] || fail "port 8080 not exposed"
 [[ $(inspect '{{json .Config.Volumes}}') == *'"/data"'* ]] || fail "/data is not a volume"
 [[ $(inspect '{{json .Config.Healthcheck}}') == *healthcheck* ]] || fail "no HEALTHCHECK in the image"
-podman run --rm "${run_flags[@]}" --no-healthcheck "$image" --version || fail "the binary does not start"
+pm run --rm "${run_flags[@]}" --no-healthcheck "$image" --version || fail "the binary does not start"
 
 # --- running it -----------------------------------------------------------------------
 compose_project=trilab-smoke-compose
@@ -202,11 +205,11 @@ podman volume create "$volume" >/dev/null
 
 # The same hardening as docker/compose.yaml: read-only root, no capabilities.
 start_container() {
-    podman run -d --name "$name" "${run_flags[@]}" \
+    pm run -d --name "$name" "${run_flags[@]}" \
         --read-only --tmpfs /tmp --cap-drop ALL --security-opt no-new-privileges \
         -p "127.0.0.1:$port:8080" -v "$volume:/data" \
         -e TRILAB_API_TOKEN="$token" -e RUST_LOG=info \
-        "$image" 2> >(quiet_podman >&2) >/dev/null || fail "container did not start"
+        "$image" >/dev/null || fail "container did not start"
 }
 wait_healthy() { # [container]
     local container=${1:-$name} deadline=$((SECONDS + 60))
@@ -294,7 +297,7 @@ check_job_kept() {
     log "job and its result still there"
 }
 stop_gracefully() {
-    podman stop -t 20 "$name" >/dev/null
+    pm stop -t 20 "$name" >/dev/null
     local code
     code=$(podman inspect --format '{{.State.ExitCode}}' "$name")
     [[ $code == 0 ]] || fail "exit code $code after SIGTERM (not a graceful shutdown)"
@@ -302,13 +305,13 @@ stop_gracefully() {
 
 step "restart container"
 stop_gracefully
-podman start "$name" 2> >(quiet_podman >&2) >/dev/null
+pm start "$name" >/dev/null
 wait_healthy
 check_job_kept
 
 step "replace container (upgrade) on the same volume"
 stop_gracefully
-podman rm "$name" >/dev/null
+pm rm "$name" >/dev/null
 start_container
 wait_healthy
 check_job_kept
@@ -318,7 +321,7 @@ owner=$(stat -c %u "$(podman volume inspect --format '{{.Mountpoint}}' "$volume"
 step "stop"
 stop_gracefully
 log "stopped gracefully (exit code 0)"
-podman rm "$name" >/dev/null
+pm rm "$name" >/dev/null
 
 step "compose: docker/compose.yaml under podman-compose"
 if ! command -v podman-compose >/dev/null; then
