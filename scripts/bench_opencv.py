@@ -63,6 +63,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=1_000_000)
     parser.add_argument("--runs", type=int, default=1)
+    parser.add_argument("--correct-points", type=int, default=None,
+                        help="time correctMatches on the first N points only (it is slow)")
     parser.add_argument("--criterion", type=pathlib.Path, default=pathlib.Path("target/criterion"))
     args = parser.parse_args()
     cv2.setNumThreads(1)
@@ -84,8 +86,9 @@ def main():
     f = k_inv.T @ e @ k_inv  # u1^T F u0 = 0
     a0 = np.ascontiguousarray(u0.T)
     a1 = np.ascontiguousarray(u1.T)
-    c0 = np.ascontiguousarray(u0.reshape(1, -1, 2))
-    c1 = np.ascontiguousarray(u1.reshape(1, -1, 2))
+    m = args.correct_points or args.points
+    c0 = np.ascontiguousarray(u0[:m].reshape(1, -1, 2))
+    c1 = np.ascontiguousarray(u1[:m].reshape(1, -1, 2))
 
     def triangulate():
         x = cv2.triangulatePoints(p0, p1, a0, a1)
@@ -99,8 +102,9 @@ def main():
     print(f"OpenCV {cv2.__version__}, {n} points, one thread (cv2.setNumThreads(1))")
     print(f"  triangulatePoints: {t_tri * 1e3:9.1f} ms  {t_tri / n * 1e9:7.1f} ns/point"
           f"  (median 3D error {error:.3g})")
+    t_cor = t_cor * n / m  # per-point cost scaled to the whole batch
     print(f"  correctMatches:    {t_cor * 1e3:9.1f} ms  {t_cor / n * 1e9:7.1f} ns/point"
-          "  (corrected pixels only, no 3D point)")
+          f"  (corrected pixels only, no 3D point; timed on {m} points)")
 
     group = "two_view_ns_per_point"
     rows = [

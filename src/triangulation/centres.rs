@@ -9,15 +9,16 @@ pub(crate) const COINCIDENT_CENTRES: f64 = 1e-12;
 /// # Errors
 /// [`TriangulationError::Degenerate`] when every centre coincides: no baseline, so no depth.
 pub(crate) fn check_distinct_centres(views: &[View<'_>]) -> Result<(), TriangulationError> {
+    // Squared norms: no square roots on the hot path.
     let c0 = views[0].camera.center();
-    let mut scale = c0.norm();
+    let mut scale = c0.norm_squared();
     let mut spread: f64 = 0.0;
     for view in &views[1..] {
         let c = view.camera.center();
-        scale = scale.max(c.norm());
-        spread = spread.max((c - c0).norm());
+        scale = scale.max(c.norm_squared());
+        spread = spread.max((c - c0).norm_squared());
     }
-    if spread > COINCIDENT_CENTRES * scale {
+    if spread > COINCIDENT_CENTRES * COINCIDENT_CENTRES * scale {
         Ok(())
     } else {
         Err(TriangulationError::Degenerate {

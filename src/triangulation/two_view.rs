@@ -53,9 +53,9 @@ pub(crate) fn check_baseline(
         .camera
         .cam_from_world()
         .translation
-        .norm()
-        .max(views[1].camera.cam_from_world().translation.norm());
-    if t01.norm() <= 1e-12 * scale {
+        .norm_squared()
+        .max(views[1].camera.cam_from_world().translation.norm_squared());
+    if t01.norm_squared() <= 1e-24 * scale {
         Err(TriangulationError::Degenerate {
             reason: "coincident camera centres",
         })
