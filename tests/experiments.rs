@@ -116,6 +116,8 @@ fn every_preset_runs_at_full_size_and_its_figure_names_every_method() {
         let trials = match &preset.spec {
             ExperimentSpec::Sensitivity(spec) => spec.trials,
             ExperimentSpec::SyntheticReconstruction(spec) => spec.trials,
+            // Checked in tests/real_reconstruction.rs (series per subset of views).
+            ExperimentSpec::RealReconstruction(_) => continue,
         };
         for series in &result.series {
             let s = series.statistics;

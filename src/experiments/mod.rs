@@ -11,6 +11,7 @@ mod noise;
 mod presets;
 mod progress;
 pub mod ranking;
+mod real_reconstruction;
 mod reconstruction;
 mod result;
 mod run;
@@ -25,6 +26,7 @@ pub use figures::{Figure, figures};
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
 pub use presets::{Preset, preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};
+pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label};
 pub use result::{ExperimentResult, RunSummary, SCHEMA_VERSION, Series};
 pub use run::run;
 pub use scene::{

@@ -3,7 +3,10 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{ExperimentSpec, Metric, NoiseSpec, ReconstructionSpec, Rig, SensitivitySpec};
+use super::{
+    ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
+    SensitivitySpec,
+};
 
 /// A named, captioned spec reproducing one figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -104,7 +107,54 @@ pub fn presets() -> Vec<Preset> {
     }
     all.extend(uncertainty_presets());
     all.extend(reconstruction_presets());
+    all.extend(real_presets());
     all
+}
+
+/// Figures 12 to 14: Fountain-P11, every pair (36 x 10 runs) and every triple (84 x 10).
+/// trilab uses SIFT where the paper used SURF (patented, in no build here).
+fn real_presets() -> Vec<Preset> {
+    let spec = |views_per_subset| {
+        ExperimentSpec::RealReconstruction(RealReconstructionSpec {
+            views_per_subset,
+            ..RealReconstructionSpec::default()
+        })
+        .with_defaults()
+    };
+    vec![
+        Preset {
+            id: "fig12-fountain-pairs".into(),
+            figure: 12,
+            paper: true,
+            caption: "The mean triangulation error of different methods for each selected pairs \
+                of cameras in all 2-combination of cameras in Fountain-P11 dataset. The results \
+                are for 10 runs of the triangulation procedure, and in each run 20 random \
+                corresponding points using SURF features are used (trilab: SIFT)."
+                .into(),
+            figure_name: "real_subsets".into(),
+            spec: spec(2),
+        },
+        Preset {
+            id: "fig13-fountain-two-view-summary".into(),
+            figure: 13,
+            paper: true,
+            caption: "The mean, standard deviation, median, minimum, and maximum of mean 3D \
+                triangulation error of all 2-view experiments on Fountain-P11 dataset."
+                .into(),
+            figure_name: "real_summary".into(),
+            spec: spec(2),
+        },
+        Preset {
+            id: "fig14-fountain-three-view-summary".into(),
+            figure: 14,
+            paper: true,
+            caption: "The mean, standard deviation, median, minimum, and maximum of mean 3D \
+                triangulation error of all 3-view experiments on Fountain-P11 dataset."
+                .into(),
+            figure_name: "real_summary".into(),
+            spec: spec(3),
+        },
+    ]
 }
 
 /// Figs 6 to 11: the two- and three-camera reconstructions (one spec per rig, drawn as
@@ -268,6 +318,9 @@ mod tests {
             "fig5-angle",
             "fig3-position-pixel-only",
             "fig3-position-uncertainty-told-rotation-x5",
+            "fig12-fountain-pairs",
+            "fig13-fountain-two-view-summary",
+            "fig14-fountain-three-view-summary",
         ] {
             assert!(preset(id).is_some(), "{id}");
         }

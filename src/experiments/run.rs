@@ -1,5 +1,6 @@
 //! Running a spec: validation, the sweep, and the result with its provenance.
 
+use super::real_reconstruction::run_real_reconstruction;
 use super::reconstruction::run_reconstruction;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::run_sensitivity;
@@ -55,6 +56,28 @@ pub fn run(
             series: run_reconstruction(s, progress)?,
             spec: spec.clone(),
         },
+        ExperimentSpec::RealReconstruction(s) => {
+            let series = run_real_reconstruction(s, progress)?;
+            let mut configurations: Vec<String> =
+                series.iter().map(|x| x.configuration.clone()).collect();
+            configurations.dedup();
+            ExperimentResult {
+                schema_version: SCHEMA_VERSION,
+                trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
+                kind: spec.kind().to_owned(),
+                seed: s.seed,
+                metric: "position".to_owned(),
+                unit: "dataset units (metres)".to_owned(),
+                level_label: format!(
+                    "subset of {} views (0 = every run of every subset)",
+                    s.views_per_subset
+                ),
+                configurations,
+                methods: s.methods.clone(),
+                series,
+                spec: spec.clone(),
+            }
+        }
     };
     Ok(result)
 }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{NoiseSpec, Region, Rig, SpecError};
+use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError};
 use crate::sfm::ReconstructionOptions;
 use crate::triangulation::Method;
 
@@ -23,6 +23,8 @@ pub enum ExperimentSpec {
     Sensitivity(SensitivitySpec),
     /// Full synthetic reconstruction (poses estimated from noisy pixels), figs 6-11.
     SyntheticReconstruction(ReconstructionSpec),
+    /// Full reconstruction from random correspondences of a real dataset, figs 12-14.
+    RealReconstruction(RealReconstructionSpec),
 }
 
 /// Which error a sensitivity experiment measures.
@@ -222,6 +224,7 @@ impl ExperimentSpec {
         match self {
             ExperimentSpec::Sensitivity(_) => "sensitivity",
             ExperimentSpec::SyntheticReconstruction(_) => "synthetic_reconstruction",
+            ExperimentSpec::RealReconstruction(_) => "real_reconstruction",
         }
     }
 
@@ -230,6 +233,7 @@ impl ExperimentSpec {
         match self {
             ExperimentSpec::Sensitivity(spec) => spec.validate(),
             ExperimentSpec::SyntheticReconstruction(spec) => spec.validate(),
+            ExperimentSpec::RealReconstruction(spec) => spec.validate(),
         }
     }
 
@@ -251,6 +255,9 @@ impl ExperimentSpec {
                 }
                 ExperimentSpec::SyntheticReconstruction(spec)
             }
+            ExperimentSpec::RealReconstruction(spec) => {
+                ExperimentSpec::RealReconstruction(spec.with_defaults())
+            }
         }
     }
 
@@ -258,6 +265,7 @@ impl ExperimentSpec {
         match self {
             ExperimentSpec::Sensitivity(spec) => spec.seed,
             ExperimentSpec::SyntheticReconstruction(spec) => spec.seed,
+            ExperimentSpec::RealReconstruction(spec) => spec.seed,
         }
     }
 
@@ -268,6 +276,7 @@ impl ExperimentSpec {
                 (spec.configurations.len() * spec.levels.len() * spec.trials) as u64
             }
             ExperimentSpec::SyntheticReconstruction(spec) => spec.trials as u64,
+            ExperimentSpec::RealReconstruction(spec) => spec.work(),
         }
     }
 
@@ -304,6 +313,23 @@ impl ExperimentSpec {
                     return Err(SpecError::new(
                         "/levels",
                         "synthetic_reconstruction has no noise levels (set pixel_sigma_px)",
+                    ));
+                }
+                if let Some(methods) = &overrides.methods {
+                    s.methods = methods.clone();
+                }
+            }
+            ExperimentSpec::RealReconstruction(s) => {
+                if let Some(runs) = overrides.trials {
+                    s.runs = runs;
+                }
+                if let Some(seed) = overrides.seed {
+                    s.seed = seed;
+                }
+                if overrides.levels.is_some() {
+                    return Err(SpecError::new(
+                        "/levels",
+                        "a real_reconstruction spec has no noise levels",
                     ));
                 }
                 if let Some(methods) = &overrides.methods {

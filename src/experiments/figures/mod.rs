@@ -3,6 +3,7 @@
 //! Every method keeps its colour and marker across figures ([`style::method_style`]).
 
 mod lines;
+mod real;
 mod runs;
 mod scene;
 pub mod style;
@@ -36,6 +37,10 @@ pub fn figures(result: &ExperimentResult) -> Vec<Figure> {
             ("scene", scene::scene(&spec.rig, &spec.points)),
             ("runs", runs::runs(result, spec.runs_shown)),
             ("summary", summary::summary(result)),
+        ],
+        ExperimentSpec::RealReconstruction(_) => vec![
+            ("real_subsets", real::subsets(result)),
+            ("real_summary", real::summary(result)),
         ],
     };
     drawn

@@ -1,0 +1,284 @@
+//! The `real_reconstruction` sweep (figs 12 to 14): poses and points from 20 random
+//! correspondences of a real dataset, per subset of views and run, against the reference
+//! points triangulated with the ground-truth cameras.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::spec::{default_methods, parse_methods, validate_methods, validate_trials};
+use super::stream::trial_rng;
+use super::{ExperimentError, Progress, Series, SpecError, Statistics};
+use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
+use crate::sfm::{GroundTruth, ReconstructionInput, ReconstructionOptions, reconstruct};
+use crate::triangulation::{Method, UnknownMethod};
+
+/// Label of the series that pools every run of every subset (figs 13 and 14).
+pub const ALL_SUBSETS: &str = "all";
+
+/// Most views per subset: the N-view pipeline takes any number, the paper uses 2 and 3.
+pub const MAX_VIEWS_PER_SUBSET: usize = 9;
+
+/// Full reconstruction on a real dataset: for each subset of views and each run, draw
+/// `correspondences` tracks seen in every view of the subset, estimate the poses from
+/// them as the synthetic pipeline does (essential matrices from all points, no RANSAC;
+/// rotation and translation averaging for 3 or more views), triangulate with every method,
+/// align onto the reference points (Umeyama) and record the mean point error of the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct RealReconstructionSpec {
+    /// Bundled dataset id. Default `fountain-p11`.
+    pub dataset: String,
+    /// Views per subset: 2 (fig 12, 13) or 3 (fig 14). Default 2.
+    pub views_per_subset: usize,
+    /// Subsets as lists of view indices into the dataset (0-based). Default (empty):
+    /// every subset of `views_per_subset` views (36 pairs or 84 triples of 9 views).
+    pub subsets: Vec<Vec<usize>>,
+    /// Runs per subset. Default 10.
+    pub runs: usize,
+    /// Correspondences (tracks) drawn per run. Default 20.
+    pub correspondences: usize,
+    /// Method ids. Default (empty): every method that takes `views_per_subset` views.
+    pub methods: Vec<String>,
+    /// Seed of the random streams (subset `s`, run `r` draws from stream `(s, 0, r)`).
+    /// Default 1.
+    pub seed: u64,
+    /// Recompute the reference points with this method (from the stored pixels and the
+    /// ground-truth cameras) instead of using the stored ones (`l2`); for checking that a
+    /// ranking does not hinge on the reference. Default (null): the stored points.
+    pub reference_method: Option<String>,
+}
+
+impl Default for RealReconstructionSpec {
+    fn default() -> Self {
+        Self {
+            dataset: FOUNTAIN_P11_ID.into(),
+            views_per_subset: 2,
+            subsets: Vec::new(),
+            runs: 10,
+            correspondences: 20,
+            methods: Vec::new(),
+            seed: 1,
+            reference_method: None,
+        }
+    }
+}
+
+impl RealReconstructionSpec {
+    /// The spec with the subsets and methods made explicit.
+    pub fn with_defaults(&self) -> Self {
+        let mut spec = self.clone();
+        if let (true, Ok(dataset)) = (spec.subsets.is_empty(), bundled(&spec.dataset)) {
+            spec.subsets = all_subsets(dataset.cameras.len(), spec.views_per_subset);
+        }
+        if spec.methods.is_empty() {
+            spec.methods = default_methods(&[spec.views_per_subset]);
+        }
+        spec
+    }
+
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let dataset =
+            bundled(&self.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
+        if !(2..=MAX_VIEWS_PER_SUBSET.min(dataset.cameras.len())).contains(&self.views_per_subset) {
+            return Err(SpecError::new(
+                "/views_per_subset",
+                format!(
+                    "must be between 2 and {}, got {}",
+                    MAX_VIEWS_PER_SUBSET.min(dataset.cameras.len()),
+                    self.views_per_subset
+                ),
+            ));
+        }
+        for (i, subset) in self.subsets.iter().enumerate() {
+            let pointer = format!("/subsets/{i}");
+            if let Some(v) = subset.iter().find(|v| **v >= dataset.cameras.len()) {
+                return Err(SpecError::new(
+                    pointer,
+                    format!(
+                        "view {v} out of range (the dataset has {})",
+                        dataset.cameras.len()
+                    ),
+                ));
+            }
+            if (1..subset.len()).any(|k| subset[..k].contains(&subset[k])) {
+                return Err(SpecError::new(
+                    pointer,
+                    format!("views {subset:?} repeat a view"),
+                ));
+            }
+            if subset.len() != self.views_per_subset {
+                return Err(SpecError::new(
+                    pointer,
+                    format!(
+                        "has {} views, views_per_subset is {}",
+                        subset.len(),
+                        self.views_per_subset
+                    ),
+                ));
+            }
+            let common = dataset.tracks_seen_in_all(subset).len();
+            if common < self.correspondences {
+                return Err(SpecError::new(
+                    pointer,
+                    format!(
+                        "views {subset:?} share {common} tracks, fewer than correspondences ({})",
+                        self.correspondences
+                    ),
+                ));
+            }
+        }
+        if self.subsets.is_empty() {
+            for views in all_subsets(dataset.cameras.len(), self.views_per_subset) {
+                let common = dataset.tracks_seen_in_all(&views).len();
+                if common < self.correspondences {
+                    return Err(SpecError::new(
+                        "/correspondences",
+                        format!(
+                            "{} exceeds the {common} tracks shared by views {views:?}",
+                            self.correspondences
+                        ),
+                    ));
+                }
+            }
+        }
+        validate_trials("/runs", self.runs)?;
+        if self.correspondences < 8 {
+            return Err(SpecError::new(
+                "/correspondences",
+                format!(
+                    "must be at least 8 (the eight-point baseline), got {}",
+                    self.correspondences
+                ),
+            ));
+        }
+        if let Some(id) = &self.reference_method {
+            id.parse::<Method>()
+                .map_err(|e| SpecError::new("/reference_method", e.to_string()))?;
+        }
+        validate_methods(&self.methods, &[self.views_per_subset])
+    }
+
+    /// Units of work: subsets times runs.
+    pub fn work(&self) -> u64 {
+        (self.subsets.len() * self.runs) as u64
+    }
+}
+
+/// Label of a subset: its view names joined by `-` (`0001-0002`).
+pub fn subset_label(dataset: &Dataset, views: &[usize]) -> String {
+    views
+        .iter()
+        .map(|&v| dataset.info.views[v].name.as_str())
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+/// Runs a validated spec with its defaults filled in.
+///
+/// Returns one series per (subset, method) whose values are the run means and whose
+/// `level` is the subset's 1-based number, then one series per method labelled
+/// [`ALL_SUBSETS`] (level 0) pooling every run mean.
+pub fn run_real_reconstruction(
+    spec: &RealReconstructionSpec,
+    progress: &dyn Progress,
+) -> Result<Vec<Series>, ExperimentError> {
+    let stored = bundled(&spec.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
+    let rereferenced;
+    let dataset = match &spec.reference_method {
+        None => stored,
+        Some(id) => {
+            let method: Method = id
+                .parse()
+                .map_err(|e: UnknownMethod| SpecError::new("/reference_method", e.to_string()))?;
+            rereferenced = stored
+                .with_reference_method(method)
+                .map_err(|e| SpecError::new("/reference_method", e.to_string()))?;
+            &rereferenced
+        }
+    };
+    let methods = parse_methods(&spec.methods);
+    let jobs: Vec<(usize, usize)> = (0..spec.subsets.len())
+        .flat_map(|s| (0..spec.runs).map(move |r| (s, r)))
+        .collect();
+    let runs: Vec<Vec<Option<f64>>> = jobs
+        .par_iter()
+        .map(|&(s, r)| {
+            if progress.is_cancelled() {
+                return Err(ExperimentError::Cancelled);
+            }
+            let means = one_run(dataset, &spec.subsets[s], spec, &methods, s, r);
+            progress.advance(1);
+            Ok(means)
+        })
+        .collect::<Result<_, _>>()?;
+    let mut series = Vec::new();
+    for (s, views) in spec.subsets.iter().enumerate() {
+        let label = subset_label(dataset, views);
+        for (m, id) in spec.methods.iter().enumerate() {
+            let values: Vec<Option<f64>> =
+                (0..spec.runs).map(|r| runs[s * spec.runs + r][m]).collect();
+            series.push(Series {
+                configuration: label.clone(),
+                level: (s + 1) as f64,
+                method: id.clone(),
+                statistics: Statistics::of(&values),
+                values,
+                runs: Vec::new(),
+            });
+        }
+    }
+    for (m, id) in spec.methods.iter().enumerate() {
+        let values: Vec<Option<f64>> = runs.iter().map(|run| run[m]).collect();
+        series.push(Series {
+            configuration: ALL_SUBSETS.into(),
+            level: 0.0,
+            method: id.clone(),
+            statistics: Statistics::of(&values),
+            values,
+            runs: Vec::new(),
+        });
+    }
+    Ok(series)
+}
+
+/// Mean point error after alignment of each method in one run; `None` where the run or
+/// the method failed (a degenerate pose, no alignment, a point left untriangulated; the
+/// rule of the synthetic reconstructions).
+fn one_run(
+    dataset: &Dataset,
+    views: &[usize],
+    spec: &RealReconstructionSpec,
+    methods: &[Method],
+    subset: usize,
+    run: usize,
+) -> Vec<Option<f64>> {
+    let mut rng = trial_rng(spec.seed, subset, 0, run);
+    let Ok(sample) = dataset.sample_subset(views, spec.correspondences, &mut rng) else {
+        return vec![None; methods.len()];
+    };
+    let input = ReconstructionInput {
+        intrinsics: sample.intrinsics,
+        tracks: sample.tracks,
+        methods: methods.to_vec(),
+        ground_truth: Some(GroundTruth {
+            points: Some(sample.reference_points),
+            cameras: Some(sample.cam_from_world),
+        }),
+    };
+    match reconstruct(&input, &ReconstructionOptions::default()) {
+        Ok(reconstruction) => reconstruction
+            .methods
+            .iter()
+            .map(|m| {
+                let evaluation = m.evaluation.as_ref()?;
+                evaluation
+                    .errors
+                    .iter()
+                    .all(Option::is_some)
+                    .then_some(evaluation.stats.mean)
+            })
+            .collect(),
+        Err(_) => vec![None; methods.len()],
+    }
+}
