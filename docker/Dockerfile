@@ -28,9 +28,11 @@ RUN awk '/^\[\[(bin|bench|test|example)\]\]/ { skip = 1; next } /^\[/ { skip = 0
     && cargo build --release --locked \
     && rm -rf src
 
-# The crate itself. COPY keeps the sources' own (older) modification times, so touch the
-# crate roots to make cargo rebuild them instead of keeping the stub binary.
+# The crate itself, with the data files that src/ includes at compile time (include_str!).
+# COPY keeps the sources' own (older) modification times, so touch the crate roots to make
+# cargo rebuild them instead of keeping the stub binary.
 COPY Cargo.toml ./
+COPY data ./data
 COPY src ./src
 RUN touch src/main.rs src/lib.rs \
     && cargo build --release --locked --bin trilab \
