@@ -16,8 +16,9 @@ ARG CARGO_PROFILE_RELEASE_STRIP
 
 # Dependencies first, in a layer of their own that is reused until Cargo.toml or Cargo.lock
 # change: build them against stub sources. The manifest's explicit [[bin]]/[[bench]]/[[test]]/
-# [[example]] tables are dropped for this step only (their files are not copied yet); the
-# dependency set, features and profiles stay identical, so the artefacts are reused below.
+# [[example]] tables are dropped (benches/, tests/ and examples/ are not in the image; the
+# binary src/main.rs is found without its table); dependencies, features, lints and profiles
+# stay as they are, and this manifest is also the one the crate is built with below.
 COPY Cargo.toml Cargo.lock ./
 RUN awk '/^\[\[(bin|bench|test|example)\]\]/ { skip = 1; next } /^\[/ { skip = 0 } !skip' \
         Cargo.toml > Cargo.deps.toml \
@@ -31,7 +32,6 @@ RUN awk '/^\[\[(bin|bench|test|example)\]\]/ { skip = 1; next } /^\[/ { skip = 0
 # The crate itself, with the data files that src/ includes at compile time (include_str!).
 # COPY keeps the sources' own (older) modification times, so touch the crate roots to make
 # cargo rebuild them instead of keeping the stub binary.
-COPY Cargo.toml ./
 COPY data ./data
 COPY src ./src
 RUN touch src/main.rs src/lib.rs \
