@@ -10,9 +10,11 @@
 //!
 //! Dependencies point one way: `api -> jobs -> experiments, sfm -> triangulation -> geometry`.
 
+pub mod api;
 pub mod datasets;
 pub mod experiments;
 pub mod features;
 pub mod geometry;
+pub mod jobs;
 pub mod sfm;
 pub mod triangulation;

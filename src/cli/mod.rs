@@ -3,9 +3,11 @@
 mod dataset;
 mod healthcheck;
 mod methods;
+mod openapi;
 mod presets;
 mod report;
 mod run;
+mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +33,10 @@ enum Command {
     Run(run::Args),
     /// Regenerate (or --check) the reproduction report's figures and tables.
     Report(report::Args),
+    /// Serve the HTTP/JSON API.
+    Serve(serve::Args),
+    /// Print the OpenAPI document.
+    Openapi(openapi::Args),
 }
 
 /// Errors of the CLI are reported as text; library errors convert into it.
@@ -44,5 +50,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Presets(args) => presets::run(args),
         Command::Run(args) => run::run(args),
         Command::Report(args) => report::run(args),
+        Command::Serve(args) => serve::run(args),
+        Command::Openapi(args) => openapi::run(args),
     }
 }

@@ -1,0 +1,162 @@
+//! The app as a value: [`App::build`] opens the store, starts the job workers and binds the
+//! listener; [`App::run_until`] serves until a shutdown signal, then stops gracefully.
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use tokio::net::TcpListener;
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use utoipa_swagger_ui::SwaggerUi;
+
+use super::config::{Config, Limits};
+use super::error::{method_not_allowed, not_found};
+use super::extract::BodyLimit;
+use super::kinds::triangulation::TriangulationJob;
+use super::metrics::{self, Metrics};
+use super::openapi::{ApiDoc, add_problem_responses};
+use super::routes::{jobs, methods, system, triangulate};
+use super::state::AppState;
+use crate::jobs::{FileStore, JobKind, JobQueue, JobStore, StoreError};
+
+/// Why the app could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("cannot bind {address}: {source}")]
+    Bind {
+        address: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("cannot open the job store: {0}")]
+    Store(#[from] StoreError),
+}
+
+/// A bound, ready-to-serve trilab service.
+#[derive(Debug)]
+pub struct App {
+    listener: TcpListener,
+    router: Router,
+    jobs: Arc<JobQueue>,
+    address: SocketAddr,
+}
+
+/// The routes with their spec (state still to be provided).
+fn api_router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(system::health))
+        .routes(routes!(system::ready))
+        .routes(routes!(system::metrics))
+        .routes(routes!(methods::list_methods))
+        .routes(routes!(triangulate::triangulate))
+        .routes(routes!(triangulate::submit_triangulation))
+        .routes(routes!(jobs::list_jobs))
+        .routes(routes!(jobs::get_job, jobs::delete_job))
+        .routes(routes!(jobs::get_result))
+        .routes(routes!(jobs::list_figures))
+        .routes(routes!(jobs::get_figure))
+        .routes(routes!(jobs::job_events))
+        .routes(routes!(jobs::cancel_job))
+}
+
+/// The OpenAPI document served at `/openapi.json` and committed as `openapi/openapi.json`.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    let mut spec = api_router().into_openapi();
+    add_problem_responses(&mut spec);
+    spec
+}
+
+/// The job kinds this build runs.
+fn kinds(limits: Limits) -> Vec<Arc<dyn JobKind>> {
+    vec![Arc::new(TriangulationJob { limits })]
+}
+
+impl App {
+    /// Opens the file store in `config.data_dir`, re-queues unfinished jobs, starts the
+    /// workers and binds `config.bind`.
+    pub async fn build(config: Config) -> Result<Self, BuildError> {
+        let store: Arc<dyn JobStore> = Arc::new(FileStore::open(&config.data_dir)?);
+        let jobs = JobQueue::start(
+            store,
+            kinds(config.limits),
+            config.workers,
+            config.limits.max_queued_jobs,
+        )
+        .await?;
+        let state = AppState {
+            limits: config.limits,
+            jobs: Arc::clone(&jobs),
+            metrics: Arc::new(Metrics::default()),
+        };
+        let router = router(state, &config);
+        let listener = TcpListener::bind(config.bind)
+            .await
+            .map_err(|source| BuildError::Bind {
+                address: config.bind,
+                source,
+            })?;
+        let address = listener.local_addr().map_err(|source| BuildError::Bind {
+            address: config.bind,
+            source,
+        })?;
+        Ok(Self {
+            listener,
+            router,
+            jobs,
+            address,
+        })
+    }
+
+    pub fn port(&self) -> u16 {
+        self.address.port()
+    }
+
+    pub fn address(&self) -> SocketAddr {
+        self.address
+    }
+
+    /// Serves until `signal` completes, then stops accepting connections, lets open requests
+    /// finish, and stops the job workers (interrupted jobs run again at the next start).
+    pub async fn run_until(
+        self,
+        signal: impl Future<Output = ()> + Send + 'static,
+    ) -> std::io::Result<()> {
+        tracing::info!(address = %self.address, "listening");
+        let served = axum::serve(self.listener, self.router)
+            .with_graceful_shutdown(signal)
+            .await;
+        tracing::info!("stopping job workers");
+        self.jobs.shutdown().await;
+        served
+    }
+}
+
+fn router(state: AppState, config: &Config) -> Router {
+    let (api, mut spec) = api_router().split_for_parts();
+    add_problem_responses(&mut spec);
+    let metrics = Arc::clone(&state.metrics);
+    let mut router = api
+        .with_state(state)
+        .merge(SwaggerUi::new("/docs").url("/openapi.json", spec))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed);
+    if let Some(token) = &config.api_token {
+        let token: Arc<str> = Arc::from(token.as_str());
+        router = router.layer(axum::middleware::from_fn_with_state(
+            token,
+            super::auth::require_token,
+        ));
+    }
+    router
+        .layer(axum::middleware::from_fn_with_state(
+            metrics,
+            metrics::track,
+        ))
+        .layer(DefaultBodyLimit::max(config.limits.max_body_bytes))
+        .layer(axum::Extension(BodyLimit(config.limits.max_body_bytes)))
+        .layer(TraceLayer::new_for_http())
+}

@@ -1,0 +1,67 @@
+//! Configuration of the service: where it listens, where it stores jobs, its limits.
+//!
+//! `trilab serve` fills it from flags and environment variables (see `docs/api.md`).
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+/// Everything [`super::App::build`] needs.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Address to listen on; port 0 picks a free port (tests).
+    pub bind: SocketAddr,
+    /// Directory of the file job store (created if missing).
+    pub data_dir: PathBuf,
+    /// When set, POST and DELETE requests need `Authorization: Bearer <token>`.
+    pub api_token: Option<String>,
+    /// How many jobs run at once; 0 accepts and stores jobs without running them (an API-only
+    /// replica).
+    pub workers: usize,
+    pub limits: Limits,
+}
+
+impl Config {
+    /// Defaults on a given address and data directory.
+    pub fn new(bind: SocketAddr, data_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            bind,
+            data_dir: data_dir.into(),
+            api_token: None,
+            workers: default_workers(),
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// One worker per core, at least one.
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Request and queue limits; every one has a safe default and a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest request body, bytes (413 above). Default 64 MiB (a 100 000-point request is
+    /// about 10 MB).
+    pub max_body_bytes: usize,
+    /// Points per triangulation or reconstruction request (422 above). Default 1 000 000.
+    pub max_points: usize,
+    /// Observations per point, and cameras per request (422 above). Default 1 000.
+    pub max_views_per_point: usize,
+    /// Trials per level of an experiment sweep (422 above). Default 100 000.
+    pub max_trials_per_sweep: usize,
+    /// Jobs waiting to run (429 above). Default 64.
+    pub max_queued_jobs: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_body_bytes: 64 * 1024 * 1024,
+            max_points: 1_000_000,
+            max_views_per_point: 1_000,
+            max_trials_per_sweep: 100_000,
+            max_queued_jobs: 64,
+        }
+    }
+}

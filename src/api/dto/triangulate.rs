@@ -1,0 +1,349 @@
+//! `POST /v1/triangulate`: request and response bodies, and the conversion into
+//! [`crate::triangulation`] calls.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::camera::CameraDto;
+use super::method::{MethodId, OptionsDto, StatusDto};
+use crate::api::config::Limits;
+use crate::api::error::{ApiError, InvalidKind};
+use crate::geometry::Camera;
+use crate::triangulation::{
+    Method, Observation, PointResult, Status, Track, TriangulationError, TriangulationOptions,
+    triangulate_tracks,
+};
+
+/// Which camera an observation was made in: its index in `cameras`, or its `id`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum CameraRef {
+    Index(usize),
+    Id(String),
+}
+
+/// A pixel observation `[u, v]` (pixel (0, 0) is the centre of the top-left pixel).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"camera": 0, "pixel": [320.0, 240.0]}))]
+pub struct ObservationDto {
+    pub camera: CameraRef,
+    pub pixel: [f64; 2],
+}
+
+/// One 3D point to triangulate from its observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PointDto {
+    /// Echoed in the result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    pub observations: Vec<ObservationDto>,
+}
+
+fn default_methods() -> Vec<MethodId> {
+    vec![MethodId(Method::Midpoint)]
+}
+
+/// Cameras, points observed in them, and the methods to triangulate with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "cameras": [
+        {"intrinsics": {"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0},
+         "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "center": [0.0, 0.0, -5.0]},
+        {"id": "right", "intrinsics": {"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0},
+         "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "center": [1.0, 0.0, -5.0]}
+    ],
+    "points": [{"id": "p0", "observations": [
+        {"camera": 0, "pixel": [320.0, 240.0]},
+        {"camera": "right", "pixel": [260.0, 240.0]}
+    ]}],
+    "methods": ["midpoint"]
+}))]
+pub struct TriangulateRequest {
+    pub cameras: Vec<CameraDto>,
+    pub points: Vec<PointDto>,
+    /// Default `["midpoint"]`.
+    #[serde(default = "default_methods")]
+    pub methods: Vec<MethodId>,
+    #[serde(default)]
+    pub options: OptionsDto,
+}
+
+/// One triangulated point with its per-view diagnostics (in observation order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct PointResultDto {
+    pub id: Option<String>,
+    /// World coordinates, or null when the method produced no point.
+    pub position: Option<[f64; 3]>,
+    pub status: StatusDto,
+    /// `|project(X) - pixel|` per observation; null when the point is in the camera plane.
+    pub reprojection_errors_px: Vec<Option<f64>>,
+    /// Angle between the observed ray and the ray to the point, per observation.
+    pub angular_errors_deg: Vec<f64>,
+    /// Depth (`z` in camera coordinates) per observation; negative behind the camera.
+    pub depths: Vec<f64>,
+    /// Largest angle between two rays to the point; null without a position.
+    pub parallax_deg: Option<f64>,
+}
+
+/// Counts per status and reprojection error statistics over every positioned point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SummaryDto {
+    pub points: usize,
+    pub ok: usize,
+    pub behind_camera: usize,
+    pub low_parallax: usize,
+    pub degenerate: usize,
+    pub not_converged: usize,
+    /// Mean over every observation of a positioned point; null when there is none.
+    pub mean_reprojection_error_px: Option<f64>,
+    pub max_reprojection_error_px: Option<f64>,
+}
+
+/// The points triangulated by one method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct MethodResultDto {
+    pub method: MethodId,
+    pub points: Vec<PointResultDto>,
+    pub summary: SummaryDto,
+}
+
+/// One result per requested method, in request order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(example = json!({"results": [{"method": "midpoint", "points": [{
+    "id": "p0", "position": [0.0, 0.0, 0.0], "status": "ok",
+    "reprojection_errors_px": [0.0, 0.0], "angular_errors_deg": [0.0, 0.0],
+    "depths": [5.0, 5.0], "parallax_deg": 11.31
+}], "summary": {"points": 1, "ok": 1, "behind_camera": 0, "low_parallax": 0,
+    "degenerate": 0, "not_converged": 0,
+    "mean_reprojection_error_px": 0.0, "max_reprojection_error_px": 0.0}}]}))]
+pub struct TriangulateResponse {
+    pub results: Vec<MethodResultDto>,
+}
+
+/// Validated cameras (in request order) and their ids.
+pub fn convert_cameras(
+    cameras: &[CameraDto],
+    limits: &Limits,
+) -> Result<(Vec<Camera>, HashMap<String, usize>), ApiError> {
+    if cameras.len() > limits.max_views_per_point {
+        return Err(ApiError::invalid(
+            InvalidKind::Limit,
+            "/cameras",
+            format!(
+                "{} cameras exceed the limit of {}",
+                cameras.len(),
+                limits.max_views_per_point
+            ),
+        ));
+    }
+    let mut ids = HashMap::new();
+    let mut out = Vec::with_capacity(cameras.len());
+    for (i, dto) in cameras.iter().enumerate() {
+        out.push(dto.to_camera(&format!("/cameras/{i}"))?);
+        if let Some(id) = &dto.id
+            && ids.insert(id.clone(), i).is_some()
+        {
+            return Err(ApiError::invalid(
+                InvalidKind::Camera,
+                format!("/cameras/{i}/id"),
+                format!("duplicate camera id '{id}'"),
+            ));
+        }
+    }
+    Ok((out, ids))
+}
+
+/// Tracks with camera references resolved to indices; errors point at the observation.
+pub fn convert_points(
+    points: &[PointDto],
+    cameras: usize,
+    ids: &HashMap<String, usize>,
+    limits: &Limits,
+) -> Result<Vec<Track>, ApiError> {
+    if points.len() > limits.max_points {
+        return Err(ApiError::invalid(
+            InvalidKind::Limit,
+            "/points",
+            format!(
+                "{} points exceed the limit of {}",
+                points.len(),
+                limits.max_points
+            ),
+        ));
+    }
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, point)| {
+            if point.observations.len() > limits.max_views_per_point {
+                return Err(ApiError::invalid(
+                    InvalidKind::Limit,
+                    format!("/points/{i}/observations"),
+                    format!(
+                        "{} observations exceed the limit of {}",
+                        point.observations.len(),
+                        limits.max_views_per_point
+                    ),
+                ));
+            }
+            let observations = point
+                .observations
+                .iter()
+                .enumerate()
+                .map(|(j, o)| {
+                    let at = || format!("/points/{i}/observations/{j}/camera");
+                    let camera = match &o.camera {
+                        CameraRef::Index(index) if *index < cameras => *index,
+                        CameraRef::Index(index) => {
+                            return Err(ApiError::invalid(
+                                InvalidKind::Observation,
+                                at(),
+                                format!(
+                                    "camera index {index} out of range (there are {cameras} cameras)"
+                                ),
+                            ));
+                        }
+                        CameraRef::Id(id) => *ids.get(id).ok_or_else(|| {
+                            ApiError::invalid(
+                                InvalidKind::Observation,
+                                at(),
+                                format!("no camera with id '{id}'"),
+                            )
+                        })?,
+                    };
+                    Ok(Observation {
+                        camera,
+                        pixel: Vector2::from(o.pixel),
+                    })
+                })
+                .collect::<Result<_, _>>()?;
+            Ok(Track { observations })
+        })
+        .collect()
+}
+
+/// Checks every point's view count against every method before any work is done.
+pub fn check_view_counts(tracks: &[Track], methods: &[MethodId]) -> Result<(), ApiError> {
+    for method in methods {
+        let expected = method.0.info().views;
+        if let Some(i) = tracks
+            .iter()
+            .position(|t| !expected.accepts(t.observations.len()))
+        {
+            let error = TriangulationError::WrongViewCount {
+                method: method.0,
+                expected,
+                got: tracks[i].observations.len(),
+            };
+            return Err(ApiError::invalid(
+                InvalidKind::Observation,
+                format!("/points/{i}/observations"),
+                error,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Runs the whole request: validation (422 with a pointer), then every method.
+pub fn triangulate(
+    request: &TriangulateRequest,
+    limits: &Limits,
+) -> Result<TriangulateResponse, ApiError> {
+    let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
+    let tracks = convert_points(&request.points, cameras.len(), &ids, limits)?;
+    if request.methods.is_empty() {
+        return Err(ApiError::invalid(
+            InvalidKind::Method,
+            "/methods",
+            "give at least one method",
+        ));
+    }
+    check_view_counts(&tracks, &request.methods)?;
+    let options = request.options.to_options("/options")?;
+    let results = request
+        .methods
+        .iter()
+        .map(|&method| method_result(&cameras, &tracks, &request.points, method, &options))
+        .collect::<Result<_, _>>()?;
+    Ok(TriangulateResponse { results })
+}
+
+fn method_result(
+    cameras: &[Camera],
+    tracks: &[Track],
+    points: &[PointDto],
+    method: MethodId,
+    options: &TriangulationOptions,
+) -> Result<MethodResultDto, ApiError> {
+    let results = triangulate_tracks(cameras, tracks, method.0, options);
+    let points = results
+        .into_iter()
+        .zip(points)
+        .enumerate()
+        .map(|(i, (result, point))| {
+            let result = result.map_err(|e| {
+                ApiError::invalid(InvalidKind::Observation, format!("/points/{i}"), e)
+            })?;
+            Ok(point_result_dto(point.id.clone(), result))
+        })
+        .collect::<Result<Vec<_>, ApiError>>()?;
+    let summary = summarise(&points);
+    Ok(MethodResultDto {
+        method,
+        points,
+        summary,
+    })
+}
+
+pub fn point_result_dto(id: Option<String>, result: PointResult) -> PointResultDto {
+    PointResultDto {
+        id,
+        position: result.position.map(|p| [p.x, p.y, p.z]),
+        status: result.status.into(),
+        reprojection_errors_px: result
+            .views
+            .iter()
+            .map(|v| v.reprojection_error_px)
+            .collect(),
+        angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
+        depths: result.views.iter().map(|v| v.depth).collect(),
+        parallax_deg: result.parallax_deg,
+    }
+}
+
+/// Status counts and reprojection statistics.
+pub fn summarise(points: &[PointResultDto]) -> SummaryDto {
+    let count = |status: Status| {
+        points
+            .iter()
+            .filter(|p| p.status == StatusDto::from(status))
+            .count()
+    };
+    let errors = points
+        .iter()
+        .filter(|p| p.position.is_some())
+        .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
+    let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
+    for e in errors {
+        sum += e;
+        n += 1;
+        max = Some(max.map_or(e, |m| m.max(e)));
+    }
+    SummaryDto {
+        points: points.len(),
+        ok: count(Status::Ok),
+        behind_camera: count(Status::BehindCamera),
+        low_parallax: count(Status::LowParallax),
+        degenerate: count(Status::Degenerate),
+        not_converged: count(Status::NotConverged),
+        mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
+        max_reprojection_error_px: max,
+    }
+}

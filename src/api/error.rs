@@ -1,0 +1,225 @@
+//! The one error type of the HTTP API, rendered as RFC 9457 `application/problem+json`.
+//!
+//! Every failure goes through [`ApiError`]: handler errors, extractor rejections (see
+//! [`super::extract`]), unknown routes (404) and methods (405). A 5xx shows a generic
+//! detail; its cause is logged once by the handler that produced it.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// An RFC 9457 problem document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(example = json!({
+    "type": "/problems/invalid-camera",
+    "title": "invalid camera",
+    "status": 422,
+    "detail": "not a rotation, det = -1.000",
+    "pointer": "/cameras/1/rotation"
+}))]
+pub struct Problem {
+    /// A URI reference naming the problem type, e.g. `/problems/invalid-camera`.
+    #[serde(rename = "type")]
+    pub problem_type: String,
+    /// Short, human-readable summary of the problem type.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// What went wrong in this occurrence, lowercase, without a trailing period.
+    pub detail: String,
+    /// JSON pointer (RFC 6901) to the offending field of the request body, when there is one.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub pointer: Option<String>,
+}
+
+/// Every way a request can fail.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApiError {
+    /// The body is not JSON (syntax error, truncated).
+    #[error("malformed json: {0}")]
+    MalformedJson(String),
+    /// A field is missing, has the wrong type or an invalid value.
+    #[error("{pointer}: {reason}")]
+    Invalid {
+        kind: InvalidKind,
+        pointer: String,
+        reason: String,
+    },
+    /// The query string does not parse.
+    #[error("invalid query: {0}")]
+    InvalidQuery(String),
+    #[error("missing or wrong bearer token")]
+    Unauthorized,
+    #[error("{0}")]
+    NotFound(String),
+    #[error("method {0} is not allowed on this path")]
+    MethodNotAllowed(String),
+    #[error("{0}")]
+    Conflict(String),
+    #[error("request body exceeds the limit of {limit} bytes")]
+    PayloadTooLarge { limit: usize },
+    #[error("content type must be application/json")]
+    UnsupportedMediaType,
+    #[error("the job queue is full ({queued} jobs waiting), retry in {retry_after_s} s")]
+    QueueFull { queued: usize, retry_after_s: u64 },
+    /// A bug or an I/O failure; the cause is logged, never shown.
+    #[error("internal server error")]
+    Internal,
+    /// The store (data directory or database) cannot be written.
+    #[error("{0}")]
+    Unavailable(String),
+}
+
+/// What sort of semantic error a 422 is; gives the problem `type` and `title`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InvalidKind {
+    /// The JSON does not match the schema (missing field, wrong type).
+    Schema,
+    Camera,
+    Observation,
+    Method,
+    Limit,
+    Spec,
+}
+
+impl InvalidKind {
+    fn slug(self) -> (&'static str, &'static str) {
+        match self {
+            InvalidKind::Schema => ("invalid-body", "request body does not match the schema"),
+            InvalidKind::Camera => ("invalid-camera", "invalid camera"),
+            InvalidKind::Observation => ("invalid-observation", "invalid observation"),
+            InvalidKind::Method => ("invalid-method", "invalid method"),
+            InvalidKind::Limit => ("limit-exceeded", "request exceeds a configured limit"),
+            InvalidKind::Spec => ("invalid-spec", "invalid specification"),
+        }
+    }
+}
+
+impl ApiError {
+    /// A 422 for the field at `pointer`.
+    pub fn invalid(kind: InvalidKind, pointer: impl Into<String>, reason: impl ToString) -> Self {
+        ApiError::Invalid {
+            kind,
+            pointer: pointer.into(),
+            reason: reason.to_string(),
+        }
+    }
+
+    pub fn status(&self) -> StatusCode {
+        match self {
+            ApiError::MalformedJson(_) | ApiError::InvalidQuery(_) => StatusCode::BAD_REQUEST,
+            ApiError::Invalid { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
+            ApiError::NotFound(_) => StatusCode::NOT_FOUND,
+            ApiError::MethodNotAllowed(_) => StatusCode::METHOD_NOT_ALLOWED,
+            ApiError::Conflict(_) => StatusCode::CONFLICT,
+            ApiError::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
+            ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
+            ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
+            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+        }
+    }
+
+    /// The problem document of this error.
+    pub fn problem(&self) -> Problem {
+        let (slug, title) = match self {
+            ApiError::MalformedJson(_) => ("malformed-json", "malformed json"),
+            ApiError::Invalid { kind, .. } => kind.slug(),
+            ApiError::InvalidQuery(_) => ("invalid-query", "invalid query"),
+            ApiError::Unauthorized => ("unauthorized", "unauthorized"),
+            ApiError::NotFound(_) => ("not-found", "not found"),
+            ApiError::MethodNotAllowed(_) => ("method-not-allowed", "method not allowed"),
+            ApiError::Conflict(_) => ("conflict", "conflict"),
+            ApiError::PayloadTooLarge { .. } => ("payload-too-large", "payload too large"),
+            ApiError::UnsupportedMediaType => ("unsupported-media-type", "unsupported media type"),
+            ApiError::QueueFull { .. } => ("queue-full", "too many requests"),
+            ApiError::Internal => ("internal", "internal server error"),
+            ApiError::Unavailable(_) => ("unavailable", "service unavailable"),
+        };
+        let (detail, pointer) = match self {
+            ApiError::Invalid {
+                pointer, reason, ..
+            } => (reason.clone(), Some(pointer.clone())),
+            other => (other.to_string(), None),
+        };
+        Problem {
+            problem_type: format!("/problems/{slug}"),
+            title: title.to_owned(),
+            status: self.status().as_u16(),
+            detail,
+            pointer,
+        }
+    }
+}
+
+/// Media type of every error body.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let status = self.status();
+        let body = serde_json::to_vec(&self.problem()).unwrap_or_default();
+        let mut response = (status, body).into_response();
+        let headers = response.headers_mut();
+        headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        match &self {
+            ApiError::QueueFull { retry_after_s, .. } => {
+                headers.insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
+            }
+            ApiError::Unauthorized => {
+                headers.insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+            }
+            _ => {}
+        }
+        response
+    }
+}
+
+/// Logs the cause of an internal failure once and returns the generic 500.
+pub fn internal(context: &str, cause: impl std::fmt::Display) -> ApiError {
+    tracing::error!(%cause, "{context}");
+    ApiError::Internal
+}
+
+/// Fallback for unknown paths.
+pub async fn not_found(uri: axum::http::Uri) -> ApiError {
+    ApiError::NotFound(format!("no route for {}", uri.path()))
+}
+
+/// Fallback for a known path with a method it does not serve.
+pub async fn method_not_allowed(method: axum::http::Method) -> ApiError {
+    ApiError::MethodNotAllowed(method.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_errors_carry_the_pointer_and_reason_separately() {
+        let error = ApiError::invalid(
+            InvalidKind::Camera,
+            "/cameras/1/rotation",
+            "not a rotation, det = -1.000",
+        );
+        let problem = error.problem();
+        assert_eq!(problem.status, 422);
+        assert_eq!(problem.problem_type, "/problems/invalid-camera");
+        assert_eq!(problem.pointer.as_deref(), Some("/cameras/1/rotation"));
+        assert_eq!(
+            error.to_string(),
+            "/cameras/1/rotation: not a rotation, det = -1.000"
+        );
+    }
+
+    #[test]
+    fn internal_errors_show_no_cause() {
+        let problem = internal("writing a job", "disk on fire").problem();
+        assert_eq!(
+            (problem.status, problem.detail.as_str()),
+            (500, "internal server error")
+        );
+    }
+}

@@ -1,0 +1,238 @@
+//! The JSON body extractor: every rejection becomes an [`ApiError`] with a JSON pointer.
+//!
+//! axum's `Json` reports data errors as text; this one parses with `serde_path_to_error` so
+//! that a wrong field is named by its RFC 6901 pointer (`/cameras/1/rotation`). Bodies
+//! above [`BLOCKING_PARSE_BYTES`] are parsed on the blocking pool so large requests do not
+//! stall the async runtime.
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{FromRequest, Request};
+use axum::http::header;
+use serde::de::DeserializeOwned;
+
+use super::error::{ApiError, InvalidKind, internal};
+
+/// Bodies larger than this are deserialised on tokio's blocking pool.
+pub const BLOCKING_PARSE_BYTES: usize = 256 * 1024;
+
+/// A JSON request body of type `T`.
+#[derive(Debug, Clone)]
+pub struct ApiJson<T>(pub T);
+
+impl<S, T> FromRequest<S> for ApiJson<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned + Send + 'static,
+{
+    type Rejection = ApiError;
+
+    async fn from_request(request: Request, state: &S) -> Result<Self, Self::Rejection> {
+        if !is_json(request.headers()) {
+            return Err(ApiError::UnsupportedMediaType);
+        }
+        let limit = request
+            .extensions()
+            .get::<BodyLimit>()
+            .map_or(0, |limit| limit.0);
+        let bytes = Bytes::from_request(request, state)
+            .await
+            .map_err(|rejection| body_rejection(rejection, limit))?;
+        if bytes.len() > BLOCKING_PARSE_BYTES {
+            tokio::task::spawn_blocking(move || parse(&bytes))
+                .await
+                .map_err(|e| internal("parsing a request body", e))?
+                .map(ApiJson)
+        } else {
+            parse(&bytes).map(ApiJson)
+        }
+    }
+}
+
+fn is_json(headers: &axum::http::HeaderMap) -> bool {
+    let Some(value) = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+    else {
+        return false;
+    };
+    let essence = value
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// The configured body limit, put in the request extensions by the app so that a 413 can
+/// say what it is.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyLimit(pub usize);
+
+fn body_rejection(rejection: BytesRejection, limit: usize) -> ApiError {
+    if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::PayloadTooLarge { limit }
+    } else {
+        ApiError::MalformedJson(rejection.body_text())
+    }
+}
+
+/// Parses `bytes` as `T`: syntax errors are 400, data errors 422 with the field's pointer.
+pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut deserializer = serde_json::Deserializer::from_slice(bytes);
+    let value = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
+        let pointer = pointer(error.path());
+        let inner = error.into_inner();
+        match inner.classify() {
+            serde_json::error::Category::Data => {
+                ApiError::invalid(InvalidKind::Schema, pointer, strip_position(&inner))
+            }
+            _ => ApiError::MalformedJson(inner.to_string()),
+        }
+    })?;
+    deserializer
+        .end()
+        .map_err(|e| ApiError::MalformedJson(e.to_string()))?;
+    Ok(value)
+}
+
+/// serde_json appends " at line 1 column 42" to data errors; the pointer says more.
+fn strip_position(error: &serde_json::Error) -> String {
+    let text = error.to_string();
+    match text.rfind(" at line ") {
+        Some(at) => text[..at].to_owned(),
+        None => text,
+    }
+}
+
+/// RFC 6901 pointer of a serde path (`~` and `/` escaped).
+pub fn pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path.iter() {
+        match segment {
+            Segment::Seq { index } => out.push_str(&format!("/{index}")),
+            Segment::Map { key } => {
+                out.push('/');
+                out.push_str(&key.replace('~', "~0").replace('/', "~1"));
+            }
+            Segment::Enum { .. } | Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+/// A query string of type `T`; a rejection is a 400 naming the parameter.
+#[derive(Debug, Clone)]
+pub struct ApiQuery<T>(pub T);
+
+impl<S, T> axum::extract::FromRequestParts<S> for ApiQuery<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned + Send,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        _state: &S,
+    ) -> Result<Self, Self::Rejection> {
+        let query = parts.uri.query().unwrap_or("");
+        serde_urlencoded::from_str(query)
+            .map(ApiQuery)
+            .map_err(|e| ApiError::InvalidQuery(e.to_string()))
+    }
+}
+
+/// The `{id}` of a job path; anything that is not a UUID names no job (404).
+#[derive(Debug, Clone, Copy)]
+pub struct JobId(pub uuid::Uuid);
+
+impl<S: Send + Sync> axum::extract::FromRequestParts<S> for JobId {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        state: &S,
+    ) -> Result<Self, Self::Rejection> {
+        let params = axum::extract::RawPathParams::from_request_parts(parts, state)
+            .await
+            .map_err(|_| ApiError::NotFound("no such job".to_owned()))?;
+        let raw = params
+            .iter()
+            .find(|(name, _)| *name == "id")
+            .map(|(_, value)| value.to_owned())
+            .unwrap_or_default();
+        raw.parse()
+            .map(JobId)
+            .map_err(|_| ApiError::NotFound(format!("no job with id '{raw}'")))
+    }
+}
+
+/// A JSON response body (`application/json`).
+#[derive(Debug, Clone)]
+pub struct ApiJsonResponse<T>(pub T);
+
+impl<T: serde::Serialize> axum::response::IntoResponse for ApiJsonResponse<T> {
+    fn into_response(self) -> axum::response::Response {
+        match serde_json::to_vec(&self.0) {
+            Ok(bytes) => json_bytes(axum::http::StatusCode::OK, bytes),
+            Err(error) => internal("serialising a response", error).into_response(),
+        }
+    }
+}
+
+/// A response with an already serialised JSON body.
+pub fn json_bytes(status: axum::http::StatusCode, bytes: Vec<u8>) -> axum::response::Response {
+    use axum::response::IntoResponse;
+    (status, [(header::CONTENT_TYPE, "application/json")], bytes).into_response()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct Body {
+        cameras: Vec<Cam>,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct Cam {
+        rotation: [[f64; 3]; 3],
+    }
+
+    #[test]
+    fn data_errors_point_at_the_field() {
+        let error = parse::<Body>(
+            br#"{"cameras": [{"rotation": [[1,0,0],[0,1,0],[0,0,1]]}, {"rotation": "x"}]}"#,
+        )
+        .unwrap_err();
+        match error {
+            ApiError::Invalid {
+                pointer, reason, ..
+            } => {
+                assert_eq!(pointer, "/cameras/1/rotation");
+                assert!(reason.starts_with("invalid type: string"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn syntax_errors_are_malformed_json() {
+        assert!(matches!(
+            parse::<Body>(b"{\"cameras\": ["),
+            Err(ApiError::MalformedJson(_))
+        ));
+        assert!(matches!(
+            parse::<Body>(b"{\"cameras\": []} trailing"),
+            Err(ApiError::MalformedJson(_))
+        ));
+    }
+}

@@ -1,0 +1,3 @@
+//! The job kinds the service runs, registered with the queue by the app.
+
+pub mod triangulation;

@@ -1,0 +1,144 @@
+//! Request counters and latency histograms, rendered as Prometheus text at `GET /metrics`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use axum::extract::{MatchedPath, Request, State};
+use axum::middleware::Next;
+use axum::response::Response;
+
+/// Upper bounds of the latency buckets, seconds.
+const BUCKETS_S: [f64; 10] = [
+    0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.1, 0.5, 2.5, 10.0,
+];
+
+#[derive(Debug, Default)]
+struct Histogram {
+    counts: [u64; BUCKETS_S.len()],
+    sum_s: f64,
+    count: u64,
+}
+
+#[derive(Debug, Default)]
+struct Inner {
+    /// (method, route, status) -> requests.
+    requests: BTreeMap<(String, String, u16), u64>,
+    /// route -> latency histogram.
+    latency: BTreeMap<String, Histogram>,
+}
+
+/// Request metrics of one server.
+#[derive(Debug, Default)]
+pub struct Metrics {
+    inner: Mutex<Inner>,
+}
+
+impl Metrics {
+    fn record(&self, method: &str, route: &str, status: u16, seconds: f64) {
+        let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        *inner
+            .requests
+            .entry((method.to_owned(), route.to_owned(), status))
+            .or_default() += 1;
+        let histogram = inner.latency.entry(route.to_owned()).or_default();
+        for (count, bound) in histogram.counts.iter_mut().zip(BUCKETS_S) {
+            if seconds <= bound {
+                *count += 1;
+            }
+        }
+        histogram.sum_s += seconds;
+        histogram.count += 1;
+    }
+
+    /// Prometheus text exposition; `jobs` are (status, count) gauges.
+    pub fn render(&self, jobs: &[(&str, usize)]) -> String {
+        let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        let mut out = String::new();
+        out.push_str(
+            "# HELP trilab_http_requests_total HTTP requests by method, route and status.\n",
+        );
+        out.push_str("# TYPE trilab_http_requests_total counter\n");
+        for ((method, route, status), n) in &inner.requests {
+            let _ = writeln!(
+                out,
+                "trilab_http_requests_total{{method=\"{method}\",route=\"{route}\",status=\"{status}\"}} {n}"
+            );
+        }
+        out.push_str("# HELP trilab_http_request_duration_seconds Request latency by route.\n");
+        out.push_str("# TYPE trilab_http_request_duration_seconds histogram\n");
+        for (route, h) in &inner.latency {
+            for (bound, count) in BUCKETS_S.iter().zip(h.counts) {
+                let _ = writeln!(
+                    out,
+                    "trilab_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"{bound}\"}} {count}"
+                );
+            }
+            let _ = writeln!(
+                out,
+                "trilab_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"+Inf\"}} {}",
+                h.count
+            );
+            let _ = writeln!(
+                out,
+                "trilab_http_request_duration_seconds_sum{{route=\"{route}\"}} {}",
+                h.sum_s
+            );
+            let _ = writeln!(
+                out,
+                "trilab_http_request_duration_seconds_count{{route=\"{route}\"}} {}",
+                h.count
+            );
+        }
+        out.push_str("# HELP trilab_jobs Jobs by status.\n");
+        out.push_str("# TYPE trilab_jobs gauge\n");
+        for (status, n) in jobs {
+            let _ = writeln!(out, "trilab_jobs{{status=\"{status}\"}} {n}");
+        }
+        out
+    }
+}
+
+/// Middleware recording every request under its route template (`/v1/jobs/{id}`), so
+/// that ids do not blow up the label set; unmatched paths count as `unmatched`.
+pub async fn track(
+    State(metrics): State<std::sync::Arc<Metrics>>,
+    request: Request,
+    next: Next,
+) -> Response {
+    let start = Instant::now();
+    let method = request.method().to_string();
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let response = next.run(request).await;
+    metrics.record(
+        &method,
+        &route,
+        response.status().as_u16(),
+        start.elapsed().as_secs_f64(),
+    );
+    response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_buckets_are_cumulative() {
+        let metrics = Metrics::default();
+        metrics.record("GET", "/health", 200, 0.0007);
+        metrics.record("GET", "/health", 200, 0.2);
+        let text = metrics.render(&[("queued", 3)]);
+        assert!(text.contains(
+            "trilab_http_requests_total{method=\"GET\",route=\"/health\",status=\"200\"} 2"
+        ));
+        assert!(text.contains("le=\"0.0005\"} 0"));
+        assert!(text.contains("le=\"0.001\"} 1"));
+        assert!(text.contains("le=\"0.5\"} 2"));
+        assert!(text.contains("trilab_jobs{status=\"queued\"} 3"));
+    }
+}

@@ -1,0 +1,19 @@
+//! The HTTP/JSON service (axum): routes, DTOs, problem+json errors, the OpenAPI document.
+//!
+//! [`App::build`] gives a bound server; `trilab serve` builds it from flags and runs it.
+
+mod app;
+mod auth;
+pub mod config;
+pub mod dto;
+pub mod error;
+pub mod extract;
+pub mod kinds;
+mod metrics;
+mod openapi;
+pub mod routes;
+pub mod state;
+
+pub use app::{App, BuildError, openapi};
+pub use config::{Config, Limits};
+pub use error::{ApiError, Problem};

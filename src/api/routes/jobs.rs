@@ -1,0 +1,249 @@
+//! `/v1/jobs`: listing, status, results, figures, progress events, cancellation, deletion.
+
+use std::convert::Infallible;
+use std::time::Duration;
+
+use axum::extract::State;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use futures::Stream;
+use futures::StreamExt;
+
+use crate::api::dto::job::{DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE};
+use crate::api::error::{ApiError, internal};
+use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, json_bytes};
+use crate::api::state::AppState;
+use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
+
+/// Maps queue errors to problems (store failures are logged and hidden).
+pub fn queue_error(error: QueueError) -> ApiError {
+    match error {
+        QueueError::Full { queued } => ApiError::QueueFull {
+            queued,
+            retry_after_s: RETRY_AFTER_S,
+        },
+        QueueError::NotFound(id) => ApiError::NotFound(format!("no job with id {id}")),
+        QueueError::Finished { id, status } => {
+            ApiError::Conflict(format!("job {id} is already {status}"))
+        }
+        QueueError::Unfinished { id, status } => {
+            ApiError::Conflict(format!("job {id} is {status}: cancel it first"))
+        }
+        QueueError::Store(StoreError::NotFound(id)) => {
+            ApiError::NotFound(format!("no job with id {id}"))
+        }
+        other => internal("job queue", other),
+    }
+}
+
+fn store_error(error: StoreError) -> ApiError {
+    queue_error(QueueError::Store(error))
+}
+
+/// The record of a job, or 404.
+async fn record(state: &AppState, id: uuid::Uuid) -> Result<JobRecord, ApiError> {
+    state
+        .jobs
+        .store()
+        .get(id)
+        .await
+        .map_err(store_error)?
+        .ok_or_else(|| ApiError::NotFound(format!("no job with id {id}")))
+}
+
+/// `202 Accepted` with `Location: /v1/jobs/{id}` and the job.
+pub async fn submit(
+    state: &AppState,
+    kind: &str,
+    input: serde_json::Value,
+) -> Result<Response, ApiError> {
+    let record = state.jobs.submit(kind, input).await.map_err(queue_error)?;
+    let dto = JobDto::from(&record);
+    let location = HeaderValue::from_str(&dto.links.self_).map_err(|e| internal("location", e))?;
+    let mut response = (StatusCode::ACCEPTED, ApiJsonResponse(dto)).into_response();
+    response.headers_mut().insert(header::LOCATION, location);
+    Ok(response)
+}
+
+/// Jobs, newest first, filtered by kind and status, paginated.
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobQuery),
+    responses((status = 200, description = "one page of jobs", body = JobListDto)))]
+pub async fn list_jobs(
+    State(state): State<AppState>,
+    ApiQuery(query): ApiQuery<JobQuery>,
+) -> Result<ApiJsonResponse<JobListDto>, ApiError> {
+    let offset = query.offset.unwrap_or(0);
+    let limit = query.limit.unwrap_or(DEFAULT_PAGE);
+    if !(1..=MAX_PAGE).contains(&limit) {
+        return Err(ApiError::InvalidQuery(format!(
+            "limit must be between 1 and {MAX_PAGE}, got {limit}"
+        )));
+    }
+    let page = state
+        .jobs
+        .store()
+        .list(JobFilter {
+            kind: query.kind,
+            status: query.status,
+            offset,
+            limit,
+        })
+        .await
+        .map_err(store_error)?;
+    Ok(ApiJsonResponse(JobListDto::new(&page, offset, limit)))
+}
+
+/// A job's kind, status, progress, timestamps, error and links.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 200, description = "the job", body = JobDto)))]
+pub async fn get_job(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<ApiJsonResponse<JobDto>, ApiError> {
+    Ok(ApiJsonResponse(JobDto::from(&record(&state, id).await?)))
+}
+
+/// The stored result document of a succeeded job (its schema depends on the job kind).
+#[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 200, description = "the result JSON as stored",
+               body = serde_json::Value, example = json!({"results": []}))))]
+pub async fn get_result(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    let job = record(&state, id).await?;
+    if job.status != JobStatus::Succeeded {
+        let why = match (&job.status, &job.error) {
+            (JobStatus::Failed, Some(error)) => format!(": {error}"),
+            _ => String::new(),
+        };
+        return Err(ApiError::Conflict(format!(
+            "job {id} is {}{why}, it has no result",
+            job.status
+        )));
+    }
+    let bytes = state
+        .jobs
+        .store()
+        .result(id)
+        .await
+        .map_err(store_error)?
+        .ok_or_else(|| internal("reading a result", format!("job {id} has no result file")))?;
+    Ok(json_bytes(StatusCode::OK, bytes))
+}
+
+/// The figures of a job (empty until it succeeds).
+#[utoipa::path(get, path = "/v1/jobs/{id}/figures", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 200, description = "names and links of the SVG figures", body = Vec<FigureLinkDto>)))]
+pub async fn list_figures(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<ApiJsonResponse<Vec<FigureLinkDto>>, ApiError> {
+    let job = record(&state, id).await?;
+    Ok(ApiJsonResponse(
+        job.figures
+            .iter()
+            .map(|name| FigureLinkDto {
+                name: name.clone(),
+                href: format!("/v1/jobs/{id}/figures/{name}.svg"),
+            })
+            .collect(),
+    ))
+}
+
+/// One SVG figure of a job.
+#[utoipa::path(get, path = "/v1/jobs/{id}/figures/{file}", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)"),
+           ("file" = String, Path, description = "`<name>.svg`, a name from the figure list")),
+    responses((status = 200, description = "the figure", body = String, content_type = "image/svg+xml",
+               example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>")))]
+pub async fn get_figure(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+    params: axum::extract::RawPathParams,
+) -> Result<Response, ApiError> {
+    let file = params
+        .iter()
+        .find(|(name, _)| *name == "file")
+        .map(|(_, value)| value.to_owned())
+        .unwrap_or_default();
+    record(&state, id).await?;
+    let missing = || ApiError::NotFound(format!("job {id} has no figure '{file}'"));
+    let name = file.strip_suffix(".svg").ok_or_else(missing)?;
+    let svg = state
+        .jobs
+        .store()
+        .figure(id, name.to_owned())
+        .await
+        .map_err(store_error)?
+        .ok_or_else(missing)?;
+    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+}
+
+/// Server-sent events: a `progress` event with the job each time it changes, then one
+/// `end` event with its final state.
+#[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 200, description = "an event stream; each `data` is a job", content_type = "text/event-stream",
+               body = String,
+               example = "event: progress\ndata: {\"id\":\"...\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}\n\nevent: end\ndata: {\"id\":\"...\",\"status\":\"succeeded\"}\n\n")))]
+pub async fn job_events(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+    let current = record(&state, id).await?;
+    let updates = state.jobs.subscribe(id);
+    let store = std::sync::Arc::clone(state.jobs.store());
+    // If the live stream closes before showing the final state, read it from the store.
+    let last = futures::stream::once(async move { store.get(id).await.ok().flatten() })
+        .filter_map(futures::future::ready);
+    let stream: futures::stream::BoxStream<'static, JobRecord> = match updates {
+        Some(receiver) => tokio_stream::wrappers::WatchStream::new(receiver)
+            .chain(last)
+            .boxed(),
+        None => futures::stream::iter([current]).boxed(),
+    };
+    let events = stream.map(|record| {
+        let finished = record.status.is_finished();
+        let name = if finished { "end" } else { "progress" };
+        let data = serde_json::to_string(&JobDto::from(&record)).unwrap_or_default();
+        (finished, Event::default().event(name).data(data))
+    });
+    // Stop right after the first `end` event.
+    let events = futures::stream::unfold((events, false), |(mut events, done)| async move {
+        if done {
+            return None;
+        }
+        let (finished, event) = events.next().await?;
+        Some((Ok(event), (events, finished)))
+    });
+    Ok(Sse::new(events).keep_alive(KeepAlive::new().interval(Duration::from_secs(15))))
+}
+
+/// Cancels a queued job at once or asks a running one to stop (`202`, poll the job).
+#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 202, description = "cancelled, or asked to stop", body = JobDto)))]
+pub async fn cancel_job(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    let record = state.jobs.cancel(id).await.map_err(queue_error)?;
+    Ok((StatusCode::ACCEPTED, ApiJsonResponse(JobDto::from(&record))).into_response())
+}
+
+/// Deletes a finished job and its stored files.
+#[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 204, description = "deleted")))]
+pub async fn delete_job(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<StatusCode, ApiError> {
+    state.jobs.delete(id).await.map_err(queue_error)?;
+    Ok(StatusCode::NO_CONTENT)
+}

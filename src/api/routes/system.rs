@@ -1,0 +1,67 @@
+//! Liveness, readiness and metrics.
+
+use axum::extract::State;
+use axum::http::header;
+use axum::response::IntoResponse;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::api::error::ApiError;
+use crate::api::extract::ApiJsonResponse;
+use crate::api::state::AppState;
+
+/// Liveness and readiness answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(example = json!({"status": "ok", "version": "0.1.0"}))]
+pub struct HealthDto {
+    pub status: String,
+    pub version: String,
+}
+
+fn ok() -> HealthDto {
+    HealthDto {
+        status: "ok".to_owned(),
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+    }
+}
+
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/health", tag = "system",
+    responses((status = 200, description = "the service is alive", body = HealthDto)))]
+pub async fn health() -> ApiJsonResponse<HealthDto> {
+    ApiJsonResponse(ok())
+}
+
+/// Readiness: the job store can be written.
+#[utoipa::path(get, path = "/ready", tag = "system",
+    responses(
+        (status = 200, description = "the store is writable", body = HealthDto),
+        (status = 503, description = "the store cannot be written", body = crate::api::error::Problem,
+         content_type = "application/problem+json",
+         example = json!({"type": "/problems/unavailable", "title": "service unavailable",
+                          "status": 503, "detail": "job store is not writable"})),
+    ))]
+pub async fn ready(State(state): State<AppState>) -> Result<ApiJsonResponse<HealthDto>, ApiError> {
+    match state.jobs.store().check_writable().await {
+        Ok(()) => Ok(ApiJsonResponse(ok())),
+        Err(error) => {
+            tracing::warn!(%error, "readiness check failed");
+            Err(ApiError::Unavailable(
+                "job store is not writable".to_owned(),
+            ))
+        }
+    }
+}
+
+/// Prometheus metrics: requests by route and status, latency histograms, jobs by status.
+#[utoipa::path(get, path = "/metrics", tag = "system",
+    responses((status = 200, description = "Prometheus text exposition format", body = String,
+               content_type = "text/plain; version=0.0.4",
+               example = "# TYPE trilab_jobs gauge\ntrilab_jobs{status=\"queued\"} 0\n")))]
+pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    let jobs = state.jobs.counts_by_status().await;
+    (
+        [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
+        state.metrics.render(&jobs),
+    )
+}

@@ -1,0 +1,62 @@
+//! `POST /v1/triangulate`: synchronous triangulation.
+
+use axum::extract::State;
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+
+use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse, triangulate as run};
+use crate::api::error::{ApiError, internal};
+use crate::api::extract::{ApiJson, json_bytes};
+use crate::api::kinds::triangulation::TriangulationJob;
+use crate::api::routes::jobs::submit;
+use crate::api::state::AppState;
+use crate::triangulation::PARALLEL_THRESHOLD;
+
+/// Triangulates every point with every requested method and reports per-view diagnostics.
+///
+/// Large requests are computed and serialised on the blocking pool (rayon inside), so the
+/// runtime keeps answering other requests meanwhile.
+#[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
+    request_body = TriangulateRequest,
+    responses((status = 200, description = "one result per method", body = TriangulateResponse)))]
+pub async fn triangulate(
+    State(state): State<AppState>,
+    ApiJson(request): ApiJson<TriangulateRequest>,
+) -> Result<Response, ApiError> {
+    let limits = state.limits;
+    let respond = move |request: TriangulateRequest| -> Result<Response, ApiError> {
+        let response = run(&request, &limits)?;
+        let bytes = serde_json::to_vec(&response).map_err(|e| internal("serialising", e))?;
+        Ok(json_bytes(StatusCode::OK, bytes))
+    };
+    let work = request.points.len() * request.methods.len().max(1);
+    if work < PARALLEL_THRESHOLD {
+        return respond(request);
+    }
+    tokio::task::spawn_blocking(move || respond(request))
+        .await
+        .map_err(|e| internal("triangulating a request", e))?
+        .map(IntoResponse::into_response)
+}
+
+/// Submits the same body as `POST /v1/triangulate` as a job, for batches too large to wait
+/// for: `202 Accepted` and `Location: /v1/jobs/{id}`; the result is the same document.
+#[utoipa::path(post, path = "/v1/triangulations", tag = "triangulation",
+    request_body = TriangulateRequest,
+    responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
+               headers(("Location" = String, description = "/v1/jobs/{id}")))))]
+pub async fn submit_triangulation(
+    State(state): State<AppState>,
+    ApiJson(request): ApiJson<TriangulateRequest>,
+) -> Result<axum::response::Response, ApiError> {
+    let kind = TriangulationJob {
+        limits: state.limits,
+    };
+    let input = tokio::task::spawn_blocking(move || {
+        kind.validate(&request)?;
+        serde_json::to_value(&request).map_err(|e| internal("storing a request", e))
+    })
+    .await
+    .map_err(|e| internal("validating a request", e))??;
+    submit(&state, TriangulationJob::NAME, input).await
+}

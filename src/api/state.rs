@@ -1,0 +1,15 @@
+//! Shared state of the handlers.
+
+use std::sync::Arc;
+
+use super::config::Limits;
+use super::metrics::Metrics;
+use crate::jobs::JobQueue;
+
+/// What every handler can reach; cheap to clone.
+#[derive(Debug, Clone)]
+pub struct AppState {
+    pub limits: Limits,
+    pub jobs: Arc<JobQueue>,
+    pub metrics: Arc<Metrics>,
+}

@@ -1,0 +1,19 @@
+//! `trilab openapi`: prints the OpenAPI document (committed as `openapi/openapi.json`).
+
+use super::CliError;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Write to this file instead of standard output.
+    #[arg(long, short)]
+    output: Option<std::path::PathBuf>,
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let json = trilab::api::openapi().to_pretty_json()? + "\n";
+    match args.output {
+        Some(path) => std::fs::write(path, json)?,
+        None => print!("{json}"),
+    }
+    Ok(())
+}

@@ -1,0 +1,101 @@
+//! `trilab serve`: the HTTP service, configured by flags or environment variables.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use trilab::api::{App, Config, Limits};
+
+use super::CliError;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Address to listen on.
+    #[arg(long, env = "TRILAB_BIND", default_value = "127.0.0.1:8080")]
+    bind: SocketAddr,
+    /// Directory of the job store (created if missing).
+    #[arg(long, env = "TRILAB_DATA_DIR", default_value = "trilab-data")]
+    data_dir: PathBuf,
+    /// Bearer token required on POST and DELETE requests.
+    #[arg(long, env = "TRILAB_API_TOKEN", hide_env_values = true)]
+    api_token: Option<String>,
+    /// Jobs run at once (0: accept and store jobs without running them). Default: one per core.
+    #[arg(long, env = "TRILAB_WORKERS")]
+    workers: Option<usize>,
+    /// Largest request body, bytes.
+    #[arg(long, env = "TRILAB_MAX_BODY_BYTES", default_value_t = Limits::default().max_body_bytes)]
+    max_body_bytes: usize,
+    /// Points per triangulation or reconstruction request.
+    #[arg(long, env = "TRILAB_MAX_POINTS", default_value_t = Limits::default().max_points)]
+    max_points: usize,
+    /// Observations per point, and cameras per request.
+    #[arg(long, env = "TRILAB_MAX_VIEWS_PER_POINT", default_value_t = Limits::default().max_views_per_point)]
+    max_views_per_point: usize,
+    /// Trials per level of an experiment sweep.
+    #[arg(long, env = "TRILAB_MAX_TRIALS_PER_SWEEP", default_value_t = Limits::default().max_trials_per_sweep)]
+    max_trials_per_sweep: usize,
+    /// Jobs waiting to run before submissions get 429.
+    #[arg(long, env = "TRILAB_MAX_QUEUED_JOBS", default_value_t = Limits::default().max_queued_jobs)]
+    max_queued_jobs: usize,
+}
+
+impl Args {
+    fn config(self) -> Config {
+        let mut config = Config::new(self.bind, self.data_dir);
+        config.api_token = self.api_token.filter(|t| !t.is_empty());
+        if let Some(workers) = self.workers {
+            config.workers = workers;
+        }
+        config.limits = Limits {
+            max_body_bytes: self.max_body_bytes,
+            max_points: self.max_points,
+            max_views_per_point: self.max_views_per_point,
+            max_trials_per_sweep: self.max_trials_per_sweep,
+            max_queued_jobs: self.max_queued_jobs,
+        };
+        config
+    }
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    use std::io::IsTerminal;
+    tracing_subscriber::fmt()
+        .with_ansi(std::io::stdout().is_terminal())
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .init();
+    let config = args.config();
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(async move {
+        let app = App::build(config).await?;
+        app.run_until(shutdown_signal()).await?;
+        Ok(())
+    })
+}
+
+/// Completes on SIGTERM or Ctrl-C.
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(error) => {
+                tracing::warn!(%error, "cannot listen for SIGTERM");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+    tracing::info!("shutdown signal received");
+}

@@ -1,0 +1,349 @@
+//! The embedded job store: JSON files in a data directory, written atomically.
+//!
+//! Layout: `<data_dir>/jobs/<id>/job.json` (the record), `input.json`, `result.json` and
+//! `figures/<name>.svg`. Every file is written to a temporary file in the same directory,
+//! flushed to disk and renamed over the target, so a crash leaves either the old or the new
+//! version, never a torn one. The records are also kept in memory for listings.
+
+use std::collections::HashMap;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, RwLock};
+
+use futures::FutureExt;
+use futures::future::BoxFuture;
+use uuid::Uuid;
+
+use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
+use super::{Figure, JobRecord, JobStatus, is_valid_figure_name};
+
+/// A [`JobStore`] on a directory.
+#[derive(Debug, Clone)]
+pub struct FileStore {
+    inner: Arc<Inner>,
+}
+
+#[derive(Debug)]
+struct Inner {
+    jobs_dir: PathBuf,
+    index: RwLock<HashMap<Uuid, JobRecord>>,
+}
+
+fn io(error: std::io::Error, path: &Path) -> StoreError {
+    StoreError::Io(format!("{}: {error}", path.display()))
+}
+
+/// Writes `bytes` to `path` atomically: temporary file in the same directory, fsync, rename.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> StoreResult<()> {
+    let dir = path
+        .parent()
+        .ok_or_else(|| StoreError::Io(format!("{}: no parent directory", path.display())))?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
+    let temporary = dir.join(format!(".{name}.{}.tmp", Uuid::new_v4().simple()));
+    let result = (|| {
+        let mut file = fs::File::create(&temporary)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&temporary, path)
+    })();
+    if let Err(error) = result {
+        let _ = fs::remove_file(&temporary);
+        return Err(io(error, path));
+    }
+    Ok(())
+}
+
+impl FileStore {
+    /// Opens (creating if needed) the store in `data_dir` and loads every job record.
+    ///
+    /// A job directory without a readable record (a crash during submission) is skipped
+    /// with a warning.
+    pub fn open(data_dir: &Path) -> StoreResult<Self> {
+        let jobs_dir = data_dir.join("jobs");
+        fs::create_dir_all(&jobs_dir).map_err(|e| io(e, &jobs_dir))?;
+        let mut index = HashMap::new();
+        for entry in fs::read_dir(&jobs_dir).map_err(|e| io(e, &jobs_dir))? {
+            let entry = entry.map_err(|e| io(e, &jobs_dir))?;
+            let path = entry.path().join("job.json");
+            match fs::read(&path)
+                .map_err(|e| e.to_string())
+                .and_then(|bytes| {
+                    serde_json::from_slice::<JobRecord>(&bytes).map_err(|e| e.to_string())
+                }) {
+                Ok(record) => {
+                    index.insert(record.id, record);
+                }
+                Err(error) => tracing::warn!(path = %path.display(), %error, "skipping a job"),
+            }
+        }
+        Ok(Self {
+            inner: Arc::new(Inner {
+                jobs_dir,
+                index: RwLock::new(index),
+            }),
+        })
+    }
+
+    fn job_dir(&self, id: Uuid) -> PathBuf {
+        self.inner.jobs_dir.join(id.to_string())
+    }
+
+    fn read_index(&self) -> std::sync::RwLockReadGuard<'_, HashMap<Uuid, JobRecord>> {
+        self.inner.index.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn write_record(&self, record: &JobRecord) -> StoreResult<()> {
+        let bytes =
+            serde_json::to_vec_pretty(record).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        write_atomically(&self.job_dir(record.id).join("job.json"), &bytes)?;
+        self.inner
+            .index
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(record.id, record.clone());
+        Ok(())
+    }
+
+    /// Runs blocking file work on tokio's blocking pool.
+    fn blocking<T: Send + 'static>(
+        &self,
+        work: impl FnOnce(FileStore) -> StoreResult<T> + Send + 'static,
+    ) -> BoxFuture<'static, StoreResult<T>> {
+        let store = self.clone();
+        tokio::task::spawn_blocking(move || work(store))
+            .map(|joined| joined.unwrap_or_else(|e| Err(StoreError::Io(e.to_string()))))
+            .boxed()
+    }
+}
+
+fn read_optional(path: &Path) -> StoreResult<Option<Vec<u8>>> {
+    match fs::read(path) {
+        Ok(bytes) => Ok(Some(bytes)),
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(error) => Err(io(error, path)),
+    }
+}
+
+impl JobStore for FileStore {
+    fn insert(
+        &self,
+        record: JobRecord,
+        input: serde_json::Value,
+    ) -> BoxFuture<'_, StoreResult<()>> {
+        self.blocking(move |store| {
+            let dir = store.job_dir(record.id);
+            fs::create_dir_all(&dir).map_err(|e| io(e, &dir))?;
+            let bytes =
+                serde_json::to_vec(&input).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+            write_atomically(&dir.join("input.json"), &bytes)?;
+            // The record last: a job is listed only once its input is on disk.
+            store.write_record(&record)
+        })
+    }
+
+    fn update(&self, record: JobRecord) -> BoxFuture<'_, StoreResult<()>> {
+        self.blocking(move |store| {
+            if !store.read_index().contains_key(&record.id) {
+                return Err(StoreError::NotFound(record.id));
+            }
+            store.write_record(&record)
+        })
+    }
+
+    fn get(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<JobRecord>>> {
+        let record = self.read_index().get(&id).cloned();
+        async move { Ok(record) }.boxed()
+    }
+
+    fn list(&self, filter: JobFilter) -> BoxFuture<'_, StoreResult<JobPage>> {
+        let mut jobs: Vec<JobRecord> = self
+            .read_index()
+            .values()
+            .filter(|r| filter.kind.as_ref().is_none_or(|k| &r.kind == k))
+            .filter(|r| filter.status.is_none_or(|s| r.status == s))
+            .cloned()
+            .collect();
+        jobs.sort_by(|a, b| b.created_at.cmp(&a.created_at).then(b.id.cmp(&a.id)));
+        let total = jobs.len();
+        let jobs = jobs
+            .into_iter()
+            .skip(filter.offset)
+            .take(filter.limit)
+            .collect();
+        async move { Ok(JobPage { jobs, total }) }.boxed()
+    }
+
+    fn unfinished(&self) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+        let mut jobs: Vec<JobRecord> = self
+            .read_index()
+            .values()
+            .filter(|r| !r.status.is_finished())
+            .cloned()
+            .collect();
+        jobs.sort_by(|a, b| a.created_at.cmp(&b.created_at).then(a.id.cmp(&b.id)));
+        async move { Ok(jobs) }.boxed()
+    }
+
+    fn counts(&self) -> BoxFuture<'_, StoreResult<Vec<(JobStatus, usize)>>> {
+        let index = self.read_index();
+        let counts = JobStatus::ALL
+            .into_iter()
+            .map(|s| (s, index.values().filter(|r| r.status == s).count()))
+            .collect();
+        async move { Ok(counts) }.boxed()
+    }
+
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>> {
+        self.blocking(move |store| {
+            let path = store.job_dir(id).join("input.json");
+            let bytes = read_optional(&path)?.ok_or(StoreError::NotFound(id))?;
+            serde_json::from_slice(&bytes)
+                .map_err(|e| StoreError::Corrupt(format!("{}: {e}", path.display())))
+        })
+    }
+
+    fn put_result(
+        &self,
+        id: Uuid,
+        result: Vec<u8>,
+        figures: Vec<Figure>,
+    ) -> BoxFuture<'_, StoreResult<()>> {
+        self.blocking(move |store| {
+            let dir = store.job_dir(id);
+            let figures_dir = dir.join("figures");
+            fs::create_dir_all(&figures_dir).map_err(|e| io(e, &figures_dir))?;
+            for figure in &figures {
+                if !is_valid_figure_name(&figure.name) {
+                    return Err(StoreError::Corrupt(format!(
+                        "invalid figure name '{}'",
+                        figure.name
+                    )));
+                }
+                write_atomically(
+                    &figures_dir.join(format!("{}.svg", figure.name)),
+                    figure.svg.as_bytes(),
+                )?;
+            }
+            write_atomically(&dir.join("result.json"), &result)
+        })
+    }
+
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>> {
+        self.blocking(move |store| read_optional(&store.job_dir(id).join("result.json")))
+    }
+
+    fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>> {
+        self.blocking(move |store| {
+            if !is_valid_figure_name(&name) {
+                return Ok(None);
+            }
+            let path = store
+                .job_dir(id)
+                .join("figures")
+                .join(format!("{name}.svg"));
+            read_optional(&path)?
+                .map(|bytes| {
+                    String::from_utf8(bytes).map_err(|e| StoreError::Corrupt(e.to_string()))
+                })
+                .transpose()
+        })
+    }
+
+    fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>> {
+        self.blocking(move |store| {
+            let removed = store
+                .inner
+                .index
+                .write()
+                .unwrap_or_else(|e| e.into_inner())
+                .remove(&id)
+                .is_some();
+            if removed {
+                let dir = store.job_dir(id);
+                // Remove the record first so a crash mid-way never leaves a listed job
+                // without its files.
+                let _ = fs::remove_file(dir.join("job.json"));
+                fs::remove_dir_all(&dir).map_err(|e| io(e, &dir))?;
+            }
+            Ok(removed)
+        })
+    }
+
+    fn check_writable(&self) -> BoxFuture<'_, StoreResult<()>> {
+        self.blocking(|store| {
+            let probe = store.inner.jobs_dir.join(".ready-probe");
+            write_atomically(&probe, b"ok")?;
+            fs::remove_file(&probe).map_err(|e| io(e, &probe))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn records_inputs_results_and_figures_survive_reopening() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = FileStore::open(dir.path()).unwrap();
+        let mut record = JobRecord::new("triangulation");
+        store
+            .insert(record.clone(), serde_json::json!({"points": []}))
+            .await
+            .unwrap();
+        record.status = JobStatus::Succeeded;
+        store.update(record.clone()).await.unwrap();
+        let figure = Figure {
+            name: "top-view".to_owned(),
+            svg: "<svg/>".to_owned(),
+        };
+        store
+            .put_result(record.id, b"{\"ok\":true}".to_vec(), vec![figure])
+            .await
+            .unwrap();
+
+        let reopened = FileStore::open(dir.path()).unwrap();
+        assert_eq!(reopened.get(record.id).await.unwrap(), Some(record.clone()));
+        assert_eq!(
+            reopened.input(record.id).await.unwrap(),
+            serde_json::json!({"points": []})
+        );
+        assert_eq!(
+            reopened.result(record.id).await.unwrap().unwrap(),
+            b"{\"ok\":true}"
+        );
+        assert_eq!(
+            reopened
+                .figure(record.id, "top-view".into())
+                .await
+                .unwrap()
+                .as_deref(),
+            Some("<svg/>")
+        );
+        assert_eq!(
+            reopened.figure(record.id, "../job".into()).await.unwrap(),
+            None
+        );
+        assert!(reopened.delete(record.id).await.unwrap());
+        assert!(!dir.path().join("jobs").join(record.id.to_string()).exists());
+        assert_eq!(
+            FileStore::open(dir.path())
+                .unwrap()
+                .get(record.id)
+                .await
+                .unwrap(),
+            None
+        );
+    }
+
+    #[test]
+    fn atomic_writes_leave_no_temporary_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.json");
+        write_atomically(&path, b"1").unwrap();
+        write_atomically(&path, b"2").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"2");
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}

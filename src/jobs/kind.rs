@@ -1,0 +1,62 @@
+//! What a job does: the [`JobKind`] trait that experiments, reconstructions and batch
+//! triangulations implement, and the progress interface they report through.
+
+use serde::{Deserialize, Serialize};
+
+/// Progress and cancellation, seen from the CPU-bound work (called from a blocking thread).
+pub trait JobProgress: Sync {
+    /// Sets the number of work units (may be called again when it becomes known better).
+    fn set_total(&self, total: u64);
+    /// Marks `units` more work units done.
+    fn advance(&self, units: u64);
+    /// True once the job was cancelled or the server is shutting down: stop soon and
+    /// return [`JobFailure::Cancelled`].
+    fn is_cancelled(&self) -> bool;
+}
+
+/// An SVG figure produced by a job, served at `/v1/jobs/{id}/figures/{name}.svg`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Figure {
+    /// Lowercase letters, digits, `-` and `_` only.
+    pub name: String,
+    pub svg: String,
+}
+
+/// What a finished job leaves behind.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobOutput {
+    /// Stored and served as the job's result document.
+    pub result: serde_json::Value,
+    pub figures: Vec<Figure>,
+}
+
+/// Why a job did not produce an output.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JobFailure {
+    #[error("cancelled")]
+    Cancelled,
+    #[error("{0}")]
+    Failed(String),
+}
+
+/// A kind of job. `run` must be deterministic in its input: an interrupted job is run
+/// again from the start after a restart and must give the same result.
+pub trait JobKind: Send + Sync + 'static {
+    /// Stable kind name, stored with each job.
+    fn name(&self) -> &'static str;
+    /// Runs the job on a blocking thread; `input` is the JSON stored at submission.
+    fn run(
+        &self,
+        input: &serde_json::Value,
+        progress: &dyn JobProgress,
+    ) -> Result<JobOutput, JobFailure>;
+}
+
+/// True for names usable as a figure file name.
+pub fn is_valid_figure_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 100
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_')
+}

@@ -1,0 +1,420 @@
+//! The job queue: a bounded wait list, a fixed number of workers running CPU-bound jobs on
+//! tokio's blocking pool, cancellation, live progress, and recovery after a restart.
+//!
+//! A worker takes the oldest waiting job, marks it running, runs [`JobKind::run`] on a
+//! blocking thread and stores its output. Progress is sampled by a ticker every
+//! [`TICK`] and published to subscribers (server-sent events); the store gets it every
+//! [`PERSIST_EVERY`] ticks. On shutdown running jobs are told to stop and are left
+//! `running` in the store; [`JobQueue::start`] re-queues every unfinished job, which is safe
+//! because jobs are deterministic.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use time::OffsetDateTime;
+use tokio::sync::{Notify, watch};
+use tokio::task::JoinHandle;
+use uuid::Uuid;
+
+use super::store::{JobStore, StoreError};
+use super::{JobFailure, JobKind, JobOutput, JobProgress, JobRecord, JobStatus, Progress};
+
+/// How often a running job's progress is sampled.
+pub const TICK: Duration = Duration::from_millis(100);
+/// Progress is written to the store every this many ticks (once a second).
+pub const PERSIST_EVERY: u32 = 10;
+/// `Retry-After` of a full queue, seconds.
+pub const RETRY_AFTER_S: u64 = 5;
+
+/// Why a queue operation was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QueueError {
+    #[error("the job queue is full ({queued} jobs waiting)")]
+    Full { queued: usize },
+    #[error("unknown job kind '{0}'")]
+    UnknownKind(String),
+    #[error("no job with id {0}")]
+    NotFound(Uuid),
+    #[error("job {id} is {status}")]
+    Finished { id: Uuid, status: JobStatus },
+    #[error("job {id} is {status}: cancel it first")]
+    Unfinished { id: Uuid, status: JobStatus },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// A job that is waiting or running in this process.
+#[derive(Debug)]
+struct Live {
+    cancel: Arc<AtomicBool>,
+    updates: watch::Sender<JobRecord>,
+}
+
+#[derive(Debug, Default)]
+struct State {
+    waiting: VecDeque<Uuid>,
+    /// Submissions that passed the limit check and are being written to the store.
+    reserved: usize,
+    live: HashMap<Uuid, Live>,
+}
+
+/// The queue and its workers.
+pub struct JobQueue {
+    store: Arc<dyn JobStore>,
+    kinds: HashMap<&'static str, Arc<dyn JobKind>>,
+    max_queued: usize,
+    state: Mutex<State>,
+    work_available: Notify,
+    shutdown: Arc<AtomicBool>,
+    workers: Mutex<Vec<JoinHandle<()>>>,
+}
+
+impl std::fmt::Debug for JobQueue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("JobQueue")
+            .field("kinds", &self.kinds.keys().collect::<Vec<_>>())
+            .field("max_queued", &self.max_queued)
+            .finish_non_exhaustive()
+    }
+}
+
+impl JobQueue {
+    /// Re-queues every unfinished job of `store` and starts `workers` workers (0: jobs are
+    /// accepted and stored but not run here).
+    pub async fn start(
+        store: Arc<dyn JobStore>,
+        kinds: Vec<Arc<dyn JobKind>>,
+        workers: usize,
+        max_queued: usize,
+    ) -> Result<Arc<Self>, StoreError> {
+        let queue = Arc::new(Self {
+            store,
+            kinds: kinds.into_iter().map(|k| (k.name(), k)).collect(),
+            max_queued,
+            state: Mutex::new(State::default()),
+            work_available: Notify::new(),
+            shutdown: Arc::new(AtomicBool::new(false)),
+            workers: Mutex::new(Vec::new()),
+        });
+        for mut record in queue.store.unfinished().await? {
+            if record.status == JobStatus::Running {
+                tracing::info!(id = %record.id, kind = %record.kind, "re-queueing a job interrupted by a restart");
+            }
+            record.status = JobStatus::Queued;
+            record.progress = Progress::default();
+            record.started_at = None;
+            queue.store.update(record.clone()).await?;
+            let mut state = queue.lock();
+            state.waiting.push_back(record.id);
+            state.live.insert(record.id, Live::new(record));
+        }
+        let handles = (0..workers)
+            .map(|_| {
+                let queue = Arc::clone(&queue);
+                tokio::spawn(async move { queue.work().await })
+            })
+            .collect();
+        *queue.workers.lock().unwrap_or_else(|e| e.into_inner()) = handles;
+        Ok(queue)
+    }
+
+    pub fn store(&self) -> &Arc<dyn JobStore> {
+        &self.store
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Stores a new job of `kind` with its (already validated) input and queues it.
+    ///
+    /// # Errors
+    /// [`QueueError::Full`] when `max_queued` jobs are waiting.
+    pub async fn submit(
+        &self,
+        kind: &str,
+        input: serde_json::Value,
+    ) -> Result<JobRecord, QueueError> {
+        if !self.kinds.contains_key(kind) {
+            return Err(QueueError::UnknownKind(kind.to_owned()));
+        }
+        {
+            let mut state = self.lock();
+            let queued = state.waiting.len() + state.reserved;
+            if queued >= self.max_queued {
+                return Err(QueueError::Full { queued });
+            }
+            state.reserved += 1;
+        }
+        let record = JobRecord::new(kind);
+        let stored = self.store.insert(record.clone(), input).await;
+        let mut state = self.lock();
+        state.reserved -= 1;
+        stored?;
+        state.waiting.push_back(record.id);
+        state.live.insert(record.id, Live::new(record.clone()));
+        drop(state);
+        self.work_available.notify_one();
+        Ok(record)
+    }
+
+    /// Cancels a queued job at once, or asks a running one to stop.
+    pub async fn cancel(&self, id: Uuid) -> Result<JobRecord, QueueError> {
+        let was_waiting = {
+            let mut state = self.lock();
+            let position = state.waiting.iter().position(|w| *w == id);
+            if let Some(position) = position {
+                state.waiting.remove(position);
+                true
+            } else {
+                if let Some(live) = state.live.get(&id) {
+                    live.cancel.store(true, Ordering::SeqCst);
+                }
+                false
+            }
+        };
+        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
+        if was_waiting {
+            let mut record = record;
+            record.status = JobStatus::Cancelled;
+            record.finished_at = Some(OffsetDateTime::now_utc());
+            self.store.update(record.clone()).await?;
+            self.finish_live(&record);
+            return Ok(record);
+        }
+        if record.status.is_finished() {
+            return Err(QueueError::Finished {
+                id,
+                status: record.status,
+            });
+        }
+        Ok(record)
+    }
+
+    /// Deletes a finished job and its files.
+    pub async fn delete(&self, id: Uuid) -> Result<(), QueueError> {
+        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
+        if !record.status.is_finished() {
+            return Err(QueueError::Unfinished {
+                id,
+                status: record.status,
+            });
+        }
+        self.store.delete(id).await?;
+        Ok(())
+    }
+
+    /// Live updates of a waiting or running job; `None` once it is finished (or unknown).
+    pub fn subscribe(&self, id: Uuid) -> Option<watch::Receiver<JobRecord>> {
+        self.lock()
+            .live
+            .get(&id)
+            .map(|live| live.updates.subscribe())
+    }
+
+    /// Jobs by status, for metrics.
+    pub async fn counts_by_status(&self) -> Vec<(&'static str, usize)> {
+        match self.store.counts().await {
+            Ok(counts) => counts.into_iter().map(|(s, n)| (s.as_str(), n)).collect(),
+            Err(error) => {
+                tracing::warn!(%error, "counting jobs");
+                Vec::new()
+            }
+        }
+    }
+
+    /// Stops taking jobs, tells running jobs to stop and waits for the workers; interrupted
+    /// jobs stay `running` in the store and run again at the next start.
+    pub async fn shutdown(&self) {
+        self.shutdown.store(true, Ordering::SeqCst);
+        self.work_available.notify_waiters();
+        let handles = std::mem::take(&mut *self.workers.lock().unwrap_or_else(|e| e.into_inner()));
+        for handle in handles {
+            let _ = handle.await;
+        }
+    }
+
+    fn finish_live(&self, record: &JobRecord) {
+        if let Some(live) = self.lock().live.remove(&record.id) {
+            live.updates.send_replace(record.clone());
+        }
+    }
+
+    async fn work(self: Arc<Self>) {
+        loop {
+            let notified = self.work_available.notified();
+            if self.shutdown.load(Ordering::SeqCst) {
+                return;
+            }
+            let next = self.lock().waiting.pop_front();
+            match next {
+                Some(id) => {
+                    if let Err(error) = self.run(id).await {
+                        tracing::error!(%id, %error, "running a job");
+                    }
+                }
+                None => notified.await,
+            }
+        }
+    }
+
+    async fn run(&self, id: Uuid) -> Result<(), QueueError> {
+        let Some(mut record) = self.store.get(id).await? else {
+            return Err(QueueError::NotFound(id));
+        };
+        let Some(kind) = self.kinds.get(record.kind.as_str()).cloned() else {
+            record.status = JobStatus::Failed;
+            record.error = Some(format!("unknown job kind '{}'", record.kind));
+            record.finished_at = Some(OffsetDateTime::now_utc());
+            self.store.update(record.clone()).await?;
+            self.finish_live(&record);
+            return Ok(());
+        };
+        let (cancel, updates) = {
+            let state = self.lock();
+            let live = state.live.get(&id).ok_or(QueueError::NotFound(id))?;
+            (Arc::clone(&live.cancel), live.updates.clone())
+        };
+        record.status = JobStatus::Running;
+        record.started_at = Some(OffsetDateTime::now_utc());
+        record.attempts += 1;
+        self.store.update(record.clone()).await?;
+        updates.send_replace(record.clone());
+        tracing::info!(%id, kind = %record.kind, attempt = record.attempts, "job started");
+
+        let input = self.store.input(id).await?;
+        let progress = Arc::new(SharedProgress {
+            done: AtomicU64::new(0),
+            total: AtomicU64::new(0),
+            cancel: Arc::clone(&cancel),
+            shutdown: Arc::clone(&self.shutdown),
+        });
+        let ticker = self.spawn_ticker(record.clone(), Arc::clone(&progress), updates);
+        let worker_progress = Arc::clone(&progress);
+        let outcome =
+            tokio::task::spawn_blocking(move || kind.run(&input, &*worker_progress)).await;
+        ticker.abort();
+
+        record.progress = progress.snapshot();
+        let cancelled = cancel.load(Ordering::SeqCst);
+        match outcome {
+            Ok(Ok(_)) | Ok(Err(JobFailure::Cancelled)) if cancelled => {
+                record.status = JobStatus::Cancelled;
+            }
+            Ok(Ok(output)) => match self.store_output(id, output).await {
+                Ok(figures) => {
+                    record.status = JobStatus::Succeeded;
+                    record.figures = figures;
+                    record.progress.done = record.progress.total.max(record.progress.done);
+                }
+                Err(error) => {
+                    tracing::error!(%id, %error, "storing a job's result");
+                    record.status = JobStatus::Failed;
+                    record.error = Some("the result could not be stored".to_owned());
+                }
+            },
+            Ok(Err(JobFailure::Cancelled)) => {
+                // Stopped by a shutdown: leave it `running` so the next start re-runs it.
+                tracing::info!(%id, "job interrupted by shutdown");
+                return Ok(());
+            }
+            Ok(Err(JobFailure::Failed(reason))) => {
+                record.status = JobStatus::Failed;
+                record.error = Some(reason);
+            }
+            Err(panic) => {
+                tracing::error!(%id, error = %panic, "job panicked");
+                record.status = JobStatus::Failed;
+                record.error = Some("internal error while running the job".to_owned());
+            }
+        }
+        record.finished_at = Some(OffsetDateTime::now_utc());
+        self.store.update(record.clone()).await?;
+        tracing::info!(%id, status = %record.status, "job finished");
+        self.finish_live(&record);
+        Ok(())
+    }
+
+    async fn store_output(&self, id: Uuid, output: JobOutput) -> Result<Vec<String>, StoreError> {
+        let result = output.result;
+        let bytes = tokio::task::spawn_blocking(move || serde_json::to_vec(&result))
+            .await
+            .map_err(|e| StoreError::Io(e.to_string()))?
+            .map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        let names = output.figures.iter().map(|f| f.name.clone()).collect();
+        self.store.put_result(id, bytes, output.figures).await?;
+        Ok(names)
+    }
+
+    fn spawn_ticker(
+        &self,
+        mut record: JobRecord,
+        progress: Arc<SharedProgress>,
+        updates: watch::Sender<JobRecord>,
+    ) -> JoinHandle<()> {
+        let store = Arc::clone(&self.store);
+        tokio::spawn(async move {
+            let mut interval = tokio::time::interval(TICK);
+            let mut ticks = 0u32;
+            loop {
+                interval.tick().await;
+                ticks += 1;
+                let now = progress.snapshot();
+                if now == record.progress {
+                    continue;
+                }
+                record.progress = now;
+                updates.send_replace(record.clone());
+                if ticks >= PERSIST_EVERY {
+                    ticks = 0;
+                    if let Err(error) = store.update(record.clone()).await {
+                        tracing::warn!(id = %record.id, %error, "persisting progress");
+                    }
+                }
+            }
+        })
+    }
+}
+
+impl Live {
+    fn new(record: JobRecord) -> Self {
+        Self {
+            cancel: Arc::new(AtomicBool::new(false)),
+            updates: watch::Sender::new(record),
+        }
+    }
+}
+
+/// Progress counters shared between the blocking job and the ticker.
+#[derive(Debug)]
+struct SharedProgress {
+    done: AtomicU64,
+    total: AtomicU64,
+    cancel: Arc<AtomicBool>,
+    shutdown: Arc<AtomicBool>,
+}
+
+impl SharedProgress {
+    fn snapshot(&self) -> Progress {
+        Progress {
+            done: self.done.load(Ordering::Relaxed),
+            total: self.total.load(Ordering::Relaxed),
+        }
+    }
+}
+
+impl JobProgress for SharedProgress {
+    fn set_total(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+    }
+
+    fn advance(&self, units: u64) {
+        self.done.fetch_add(units, Ordering::Relaxed);
+    }
+
+    fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed) || self.shutdown.load(Ordering::Relaxed)
+    }
+}

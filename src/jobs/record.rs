@@ -1,0 +1,116 @@
+//! What the store keeps about a job: kind, status, progress, timestamps, error, figures.
+
+use serde::{Deserialize, Serialize};
+use time::OffsetDateTime;
+use utoipa::ToSchema;
+use uuid::Uuid;
+
+/// Lifecycle of a job: `queued -> running -> succeeded | failed | cancelled`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    Queued,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl JobStatus {
+    pub const ALL: [JobStatus; 5] = [
+        JobStatus::Queued,
+        JobStatus::Running,
+        JobStatus::Succeeded,
+        JobStatus::Failed,
+        JobStatus::Cancelled,
+    ];
+
+    /// Succeeded, failed or cancelled: nothing will change any more.
+    pub fn is_finished(self) -> bool {
+        matches!(
+            self,
+            JobStatus::Succeeded | JobStatus::Failed | JobStatus::Cancelled
+        )
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Succeeded => "succeeded",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+        }
+    }
+}
+
+impl std::fmt::Display for JobStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for JobStatus {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        JobStatus::ALL
+            .into_iter()
+            .find(|status| status.as_str() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown status '{s}' (known: queued, running, succeeded, failed, cancelled)"
+                )
+            })
+    }
+}
+
+/// Units of work done out of the total (trials, points); `total` is 0 until known.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+pub struct Progress {
+    pub done: u64,
+    pub total: u64,
+}
+
+/// One job as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobRecord {
+    pub id: Uuid,
+    /// The job kind (`experiment`, `reconstruction`, `triangulation`).
+    pub kind: String,
+    pub status: JobStatus,
+    pub progress: Progress,
+    #[serde(with = "time::serde::rfc3339")]
+    pub created_at: OffsetDateTime,
+    #[serde(with = "time::serde::rfc3339::option", default)]
+    pub started_at: Option<OffsetDateTime>,
+    #[serde(with = "time::serde::rfc3339::option", default)]
+    pub finished_at: Option<OffsetDateTime>,
+    /// Why the job failed, for `failed` jobs.
+    #[serde(default)]
+    pub error: Option<String>,
+    /// Names of the stored SVG figures (without `.svg`).
+    #[serde(default)]
+    pub figures: Vec<String>,
+    /// How many times the job was started (a restart re-runs unfinished jobs).
+    #[serde(default)]
+    pub attempts: u32,
+}
+
+impl JobRecord {
+    /// A new queued job.
+    pub fn new(kind: &str) -> Self {
+        Self {
+            id: Uuid::new_v4(),
+            kind: kind.to_owned(),
+            status: JobStatus::Queued,
+            progress: Progress::default(),
+            created_at: OffsetDateTime::now_utc(),
+            started_at: None,
+            finished_at: None,
+            error: None,
+            figures: Vec::new(),
+            attempts: 0,
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! Integration tests of the HTTP service: the app on port 0 with a temporary data directory,
+//! driven through one helper per endpoint (`tests/common/app.rs`).
+
+#[allow(clippy::collapsible_if)]
+mod common;
+
+#[path = "api/bodies.rs"]
+mod bodies;
+#[path = "api/errors.rs"]
+mod errors;
+#[path = "api/jobs.rs"]
+mod jobs;
+#[path = "api/openapi.rs"]
+mod openapi;
+#[path = "api/process.rs"]
+mod process;
+#[path = "api/restart.rs"]
+mod restart;
+#[path = "api/system.rs"]
+mod system;
+#[path = "api/triangulate.rs"]
+mod triangulate;

@@ -1,0 +1,118 @@
+//! Every extractor rejection and routing failure is a problem+json document.
+
+use crate::bodies::two_view_request;
+use crate::common::app::{TestApp, problem};
+
+#[tokio::test]
+async fn malformed_json_is_400() {
+    let app = TestApp::spawn().await;
+    let response = app
+        .post_raw(
+            "/v1/triangulate",
+            Some("application/json"),
+            b"{\"cameras\": [".to_vec(),
+        )
+        .await;
+    let body = problem(response, 400).await;
+    assert_eq!(body["type"], "/problems/malformed-json");
+}
+
+#[tokio::test]
+async fn a_body_that_is_not_json_is_415() {
+    let app = TestApp::spawn().await;
+    let json = serde_json::to_vec(&two_view_request(1)).unwrap();
+    problem(
+        app.post_raw("/v1/triangulate", Some("text/plain"), json.clone())
+            .await,
+        415,
+    )
+    .await;
+    problem(app.post_raw("/v1/triangulate", None, json).await, 415).await;
+}
+
+#[tokio::test]
+async fn a_body_over_the_limit_is_413_naming_the_limit() {
+    let app = TestApp::spawn_with(|c| c.limits.max_body_bytes = 1000).await;
+    let json = serde_json::to_vec(&two_view_request(50)).unwrap();
+    let body = problem(
+        app.post_raw("/v1/triangulate", Some("application/json"), json)
+            .await,
+        413,
+    )
+    .await;
+    assert_eq!(
+        body["detail"],
+        "request body exceeds the limit of 1000 bytes"
+    );
+}
+
+#[tokio::test]
+async fn unknown_paths_and_jobs_are_404() {
+    let app = TestApp::spawn().await;
+    problem(
+        app.request(reqwest::Method::GET, "/v2/nothing", None).await,
+        404,
+    )
+    .await;
+    let body = problem(app.get_job("not-a-uuid").await, 404).await;
+    assert_eq!(body["detail"], "no job with id 'not-a-uuid'");
+    problem(
+        app.get_job("3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11").await,
+        404,
+    )
+    .await;
+    problem(
+        app.get_job_result("3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11")
+            .await,
+        404,
+    )
+    .await;
+}
+
+#[tokio::test]
+async fn a_wrong_method_is_405() {
+    let app = TestApp::spawn().await;
+    let body = problem(
+        app.request(reqwest::Method::PUT, "/v1/triangulate", None)
+            .await,
+        405,
+    )
+    .await;
+    assert_eq!(body["detail"], "method PUT is not allowed on this path");
+    problem(
+        app.request(reqwest::Method::GET, "/v1/triangulate", None)
+            .await,
+        405,
+    )
+    .await;
+}
+
+#[tokio::test]
+async fn a_bad_query_is_400() {
+    let app = TestApp::spawn().await;
+    let body = problem(app.get_jobs("limit=0").await, 400).await;
+    assert_eq!(
+        body["detail"],
+        "invalid query: limit must be between 1 and 500, got 0"
+    );
+    problem(app.get_jobs("status=sleeping").await, 400).await;
+}
+
+#[tokio::test]
+async fn a_configured_token_is_required_on_post_and_delete_only() {
+    let mut app = TestApp::spawn_with(|c| c.api_token = Some("s3cret".to_owned())).await;
+    let accepted = app.post_triangulate(&two_view_request(1)).await;
+    assert_eq!(accepted.status(), 200);
+    app.token = None;
+    let response = app.post_triangulate(&two_view_request(1)).await;
+    assert_eq!(response.headers()["www-authenticate"], "Bearer");
+    problem(response, 401).await;
+    problem(
+        app.delete_job("3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11").await,
+        401,
+    )
+    .await;
+    assert_eq!(app.get_methods().await.status(), 200, "reads need no token");
+    app.token = Some("wrong".to_owned());
+    problem(app.post_triangulate(&two_view_request(1)).await, 401).await;
+}

@@ -1,0 +1,161 @@
+//! Jobs through the API: submission, status, results, events, listing, cancellation,
+//! deletion and the queue limit. `workers = 0` keeps jobs queued so states are exact.
+
+use std::time::Duration;
+
+use serde_json::Value;
+
+use crate::bodies::two_view_request;
+use crate::common::app::{TestApp, problem};
+
+async fn submit(app: &TestApp, body: &Value) -> String {
+    let response = app.post_triangulations(body).await;
+    assert_eq!(response.status(), 202);
+    let location = response.headers()["location"].to_str().unwrap().to_owned();
+    let job: Value = response.json().await.unwrap();
+    assert_eq!(
+        location,
+        format!("/v1/jobs/{}", job["id"].as_str().unwrap())
+    );
+    assert_eq!(job["links"]["self"], location.as_str());
+    job["id"].as_str().unwrap().to_owned()
+}
+
+#[tokio::test]
+async fn a_triangulation_job_gives_the_synchronous_result() {
+    let app = TestApp::spawn().await;
+    let body = two_view_request(3000);
+    let id = submit(&app, &body).await;
+    let job = app.wait_until_finished(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["progress"]["done"], 3000);
+    assert_eq!(job["progress"]["total"], 3000);
+    assert!(job["started_at"].is_string() && job["finished_at"].is_string());
+    let stored: Value = app.get_job_result(&id).await.json().await.unwrap();
+    let direct: Value = app.post_triangulate(&body).await.json().await.unwrap();
+    assert_eq!(stored, direct);
+    let figures: Vec<Value> = app.get_job_figures(&id).await.json().await.unwrap();
+    assert!(figures.is_empty());
+    problem(app.get_job_figure(&id, "top-view").await, 404).await;
+}
+
+#[tokio::test]
+async fn events_stream_progress_and_end_with_the_final_state() {
+    let app = TestApp::spawn().await;
+    let id = submit(&app, &two_view_request(20_000)).await;
+    let events = app.get_job_events(&id).await;
+    let (last_name, last) = events.last().unwrap();
+    assert_eq!(last_name, "end");
+    assert_eq!(last["status"], "succeeded");
+    assert!(
+        events[..events.len() - 1]
+            .iter()
+            .all(|(name, _)| name == "progress")
+    );
+    let done: Vec<u64> = events
+        .iter()
+        .map(|(_, e)| e["progress"]["done"].as_u64().unwrap())
+        .collect();
+    assert!(
+        done.windows(2).all(|w| w[0] <= w[1]),
+        "progress never goes back: {done:?}"
+    );
+    // A finished job's stream is the one end event.
+    let again = app.get_job_events(&id).await;
+    assert_eq!(again.len(), 1);
+    assert_eq!(again[0].0, "end");
+}
+
+#[tokio::test]
+async fn jobs_are_listed_newest_first_filtered_and_paginated() {
+    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+    let mut ids = Vec::new();
+    for _ in 0..3 {
+        ids.push(submit(&app, &two_view_request(2)).await);
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    app.post_job_cancel(&ids[0]).await;
+    let page: Value = app.get_jobs("limit=2").await.json().await.unwrap();
+    assert_eq!(page["total"], 3);
+    let listed: Vec<&str> = page["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(listed, [ids[2].as_str(), ids[1].as_str()]);
+    let rest: Value = app.get_jobs("limit=2&offset=2").await.json().await.unwrap();
+    assert_eq!(rest["jobs"][0]["id"], ids[0].as_str());
+    let queued: Value = app
+        .get_jobs("status=queued&kind=triangulation")
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(queued["total"], 2);
+    let none: Value = app.get_jobs("kind=experiment").await.json().await.unwrap();
+    assert_eq!(none["total"], 0);
+}
+
+#[tokio::test]
+async fn a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409() {
+    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+    let id = submit(&app, &two_view_request(2)).await;
+    let result = problem(app.get_job_result(&id).await, 409).await;
+    assert!(
+        result["detail"]
+            .as_str()
+            .unwrap()
+            .ends_with("is queued, it has no result")
+    );
+    problem(app.delete_job(&id).await, 409).await;
+    let cancelled = app.post_job_cancel(&id).await;
+    assert_eq!(cancelled.status(), 202);
+    assert_eq!(
+        cancelled.json::<Value>().await.unwrap()["status"],
+        "cancelled"
+    );
+    problem(app.post_job_cancel(&id).await, 409).await;
+    let events = app.get_job_events(&id).await;
+    assert_eq!(events[0].1["status"], "cancelled");
+    assert_eq!(app.delete_job(&id).await.status(), 204);
+    problem(app.get_job(&id).await, 404).await;
+    assert!(!app.data_dir().join("jobs").join(&id).exists());
+}
+
+#[tokio::test]
+async fn a_running_job_stops_when_cancelled() {
+    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+    let id = submit(&app, &two_view_request(100_000)).await;
+    app.wait_for_job(&id, Duration::from_secs(60), |j| j["status"] != "queued")
+        .await;
+    let response = app.post_job_cancel(&id).await;
+    if response.status() == 409 {
+        // It finished before the cancel arrived: nothing to check on this machine.
+        return;
+    }
+    assert_eq!(response.status(), 202);
+    let job = app.wait_until_finished(&id).await;
+    assert_eq!(job["status"], "cancelled", "{job}");
+    assert!(job["progress"]["done"].as_u64().unwrap() < 100_000);
+    problem(app.get_job_result(&id).await, 409).await;
+}
+
+#[tokio::test]
+async fn a_full_queue_answers_429_with_retry_after() {
+    let app = TestApp::spawn_with(|c| {
+        c.workers = 0;
+        c.limits.max_queued_jobs = 2;
+    })
+    .await;
+    submit(&app, &two_view_request(1)).await;
+    submit(&app, &two_view_request(1)).await;
+    let response = app.post_triangulations(&two_view_request(1)).await;
+    assert_eq!(response.headers()["retry-after"], "5");
+    let body = problem(response, 429).await;
+    assert_eq!(body["type"], "/problems/queue-full");
+    // Invalid submissions are rejected before the queue is consulted.
+    let mut bad = two_view_request(1);
+    bad["methods"] = serde_json::json!(["l7"]);
+    problem(app.post_triangulations(&bad).await, 422).await;
+}

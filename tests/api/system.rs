@@ -1,0 +1,69 @@
+use crate::common::app::{TestApp, problem};
+
+#[tokio::test]
+async fn health_and_ready_answer_ok() {
+    let app = TestApp::spawn().await;
+    let health: serde_json::Value = app.get_health().await.json().await.unwrap();
+    assert_eq!(health["status"], "ok");
+    assert_eq!(app.get_ready().await.status(), 200);
+}
+
+#[tokio::test]
+async fn ready_reports_an_unwritable_store_as_503() {
+    let app = TestApp::spawn().await;
+    std::fs::remove_dir_all(app.data_dir().join("jobs")).unwrap();
+    let body = problem(app.get_ready().await, 503).await;
+    assert_eq!(body["detail"], "job store is not writable");
+    assert_eq!(
+        app.get_health().await.status(),
+        200,
+        "liveness is unaffected"
+    );
+}
+
+#[tokio::test]
+async fn metrics_count_requests_by_route_template_and_jobs_by_status() {
+    let app = TestApp::spawn().await;
+    app.get_health().await;
+    app.get_job("3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11").await;
+    let response = app.get_metrics().await;
+    assert!(
+        response.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/plain")
+    );
+    let text = response.text().await.unwrap();
+    assert!(
+        text.contains(r#"trilab_http_requests_total{method="GET",route="/health",status="200"} 1"#),
+        "{text}"
+    );
+    assert!(
+        text.contains(r#"route="/v1/jobs/{id}",status="404"} 1"#),
+        "{text}"
+    );
+    assert!(text.contains(r#"trilab_jobs{status="queued"} 0"#));
+}
+
+#[tokio::test]
+async fn methods_list_every_method_with_its_description() {
+    let app = TestApp::spawn().await;
+    let methods: Vec<serde_json::Value> = app.get_methods().await.json().await.unwrap();
+    assert_eq!(methods.len(), trilab::triangulation::Method::ALL.len());
+    let midpoint = methods.iter().find(|m| m["id"] == "midpoint").unwrap();
+    assert_eq!(midpoint["views"], serde_json::json!({"at_least": 2}));
+    for field in ["name", "cost", "reference"] {
+        assert!(
+            midpoint[field].as_str().is_some_and(|s| !s.is_empty()),
+            "{field}"
+        );
+    }
+}
+
+#[tokio::test]
+async fn docs_are_served_without_internet() {
+    let app = TestApp::spawn().await;
+    let response = app.get_docs().await;
+    assert_eq!(response.status(), 200);
+    assert!(response.text().await.unwrap().contains("swagger"));
+}

@@ -1,0 +1,173 @@
+use serde_json::{Value, json};
+
+use crate::bodies::{IDENTITY, camera, point, two_view_request};
+use crate::common::app::{TestApp, problem};
+
+/// Exact pixels and midpoint: the points come back to rounding error.
+const EXACT_TOLERANCE: f64 = 1e-9;
+
+#[tokio::test]
+async fn triangulate_recovers_exact_points_with_ids_and_diagnostics() {
+    let app = TestApp::spawn().await;
+    let response = app.post_triangulate(&two_view_request(20)).await;
+    assert_eq!(response.status(), 200);
+    let body: Value = response.json().await.unwrap();
+    let result = &body["results"][0];
+    assert_eq!(result["method"], "midpoint");
+    for (i, p) in result["points"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(p["id"], format!("p{i}"));
+        assert_eq!(p["status"], "ok");
+        let position: Vec<f64> = serde_json::from_value(p["position"].clone()).unwrap();
+        let truth = point(i);
+        for k in 0..3 {
+            assert!(
+                (position[k] - truth[k]).abs() < EXACT_TOLERANCE,
+                "point {i}: {position:?} vs {truth:?}"
+            );
+        }
+        let depths: Vec<f64> = serde_json::from_value(p["depths"].clone()).unwrap();
+        assert!((depths[0] - (truth[2] + 5.0)).abs() < EXACT_TOLERANCE);
+        assert!(p["reprojection_errors_px"][1].as_f64().unwrap() < 1e-6);
+        assert!(p["parallax_deg"].as_f64().unwrap() > 1.0);
+    }
+    assert_eq!(result["summary"]["points"], 20);
+    assert_eq!(result["summary"]["ok"], 20);
+}
+
+#[tokio::test]
+async fn triangulate_accepts_projection_matrices_and_translations() {
+    let app = TestApp::spawn().await;
+    let mut body = two_view_request(3);
+    // Camera 0 as P = K [I | t] with t = -c = (0, 0, 5); camera 1 with its translation.
+    body["cameras"][0] = json!({"projection": [[300.0, 0.0, 320.0, 1600.0], [0.0, 300.0, 240.0, 1200.0], [0.0, 0.0, 1.0, 5.0]]});
+    body["cameras"][1] = json!({"id": "cam1", "intrinsics": {"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0},
+                                "rotation": IDENTITY, "translation": [-1.0, 0.0, 5.0]});
+    let body: Value = app.post_triangulate(&body).await.json().await.unwrap();
+    let position: Vec<f64> =
+        serde_json::from_value(body["results"][0]["points"][2]["position"].clone()).unwrap();
+    let truth = point(2);
+    assert!(
+        (0..3).all(|k| (position[k] - truth[k]).abs() < EXACT_TOLERANCE),
+        "{position:?}"
+    );
+}
+
+#[tokio::test]
+async fn triangulate_reports_parallel_rays_as_low_parallax_without_position() {
+    let app = TestApp::spawn().await;
+    let body = json!({"cameras": [camera(0), camera(1)], "points": [{"observations": [
+        {"camera": 0, "pixel": [320.0, 240.0]}, {"camera": 1, "pixel": [320.0, 240.0]}]}]});
+    let body: Value = app.post_triangulate(&body).await.json().await.unwrap();
+    let p = &body["results"][0]["points"][0];
+    assert_eq!(
+        (p["status"].as_str(), &p["position"]),
+        (Some("low_parallax"), &Value::Null)
+    );
+    assert_eq!(body["results"][0]["summary"]["low_parallax"], 1);
+}
+
+#[tokio::test]
+async fn triangulate_rejects_a_rotation_with_negative_determinant() {
+    let app = TestApp::spawn().await;
+    let mut body = two_view_request(1);
+    body["cameras"][1]["rotation"] = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]);
+    let problem = problem(app.post_triangulate(&body).await, 422).await;
+    assert_eq!(problem["pointer"], "/cameras/1/rotation");
+    assert_eq!(problem["detail"], "not a rotation: det = -1.000");
+    assert_eq!(problem["type"], "/problems/invalid-camera");
+}
+
+#[tokio::test]
+async fn triangulate_points_at_the_offending_field() {
+    let app = TestApp::spawn().await;
+    type Edit = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (
+            Box::new(|b| b["cameras"][0]["intrinsics"]["fx"] = json!(-3.0)),
+            "/cameras/0/intrinsics",
+            "focal lengths must be positive",
+        ),
+        (
+            Box::new(|b| b["cameras"][1]["rotation"] = json!("x")),
+            "/cameras/1/rotation",
+            "invalid type: string",
+        ),
+        (
+            Box::new(|b| {
+                b["cameras"][1].as_object_mut().unwrap().remove("center");
+            }),
+            "/cameras/1/translation",
+            "missing",
+        ),
+        (
+            Box::new(|b| b["points"][0]["observations"][1]["camera"] = json!(7)),
+            "/points/0/observations/1/camera",
+            "camera index 7 out of range (there are 2 cameras)",
+        ),
+        (
+            Box::new(|b| b["points"][1]["observations"][1]["camera"] = json!("nope")),
+            "/points/1/observations/1/camera",
+            "no camera with id 'nope'",
+        ),
+        (
+            Box::new(|b| {
+                b["points"][1]["observations"].as_array_mut().unwrap().pop();
+            }),
+            "/points/1/observations",
+            "method midpoint takes 2 or more views, got 1",
+        ),
+        (
+            Box::new(|b| b["methods"] = json!(["l7"])),
+            "/methods/0",
+            "unknown method 'l7'",
+        ),
+        (
+            Box::new(|b| b["methods"] = json!([])),
+            "/methods",
+            "give at least one method",
+        ),
+        (
+            Box::new(|b| b["options"] = json!({"tolerance": -1.0})),
+            "/options/tolerance",
+            "must be in (0, 1)",
+        ),
+        (
+            Box::new(|b| b["cameras"][0]["id"] = json!("cam1")),
+            "/cameras/1/id",
+            "duplicate camera id 'cam1'",
+        ),
+        (
+            Box::new(|b| {
+                b.as_object_mut().unwrap().remove("points");
+            }),
+            "",
+            "missing field `points`",
+        ),
+    ];
+    for (edit, pointer, reason) in cases {
+        let mut body = two_view_request(2);
+        edit(&mut body);
+        let problem = problem(app.post_triangulate(&body).await, 422).await;
+        assert_eq!(problem["pointer"], pointer, "{problem}");
+        assert!(
+            problem["detail"].as_str().unwrap().starts_with(reason),
+            "{problem}"
+        );
+    }
+}
+
+#[tokio::test]
+async fn triangulate_enforces_the_configured_limits() {
+    let app = TestApp::spawn_with(|c| {
+        c.limits.max_points = 5;
+        c.limits.max_views_per_point = 3;
+    })
+    .await;
+    let problem_points = problem(app.post_triangulate(&two_view_request(6)).await, 422).await;
+    assert_eq!(problem_points["pointer"], "/points");
+    assert_eq!(problem_points["detail"], "6 points exceed the limit of 5");
+    let mut body = two_view_request(1);
+    body["cameras"] = json!([camera(0), camera(1), camera(2), camera(3)]);
+    let problem_cameras = problem(app.post_triangulate(&body).await, 422).await;
+    assert_eq!(problem_cameras["detail"], "4 cameras exceed the limit of 3");
+}
