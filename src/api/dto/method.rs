@@ -163,6 +163,7 @@ impl OptionsDto {
             max_iterations,
             tolerance,
             min_parallax_deg,
+            ..defaults
         })
     }
 }
