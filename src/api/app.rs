@@ -17,10 +17,11 @@ use utoipa_swagger_ui::SwaggerUi;
 use super::config::{Config, Limits};
 use super::error::{method_not_allowed, not_found};
 use super::extract::BodyLimit;
+use super::kinds::experiment::ExperimentJob;
 use super::kinds::triangulation::TriangulationJob;
 use super::metrics::{self, Metrics};
 use super::openapi::{ApiDoc, add_problem_responses};
-use super::routes::{jobs, methods, system, triangulate};
+use super::routes::{experiments, jobs, methods, system, triangulate};
 use super::state::AppState;
 use crate::jobs::{FileStore, JobKind, JobQueue, JobStore, StoreError};
 
@@ -54,6 +55,8 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(methods::list_methods))
         .routes(routes!(triangulate::triangulate))
         .routes(routes!(triangulate::submit_triangulation))
+        .routes(routes!(experiments::submit_experiment))
+        .routes(routes!(experiments::list_presets))
         .routes(routes!(jobs::list_jobs))
         .routes(routes!(jobs::get_job, jobs::delete_job))
         .routes(routes!(jobs::get_result))
@@ -66,13 +69,42 @@ fn api_router() -> OpenApiRouter<AppState> {
 /// The OpenAPI document served at `/openapi.json` and committed as `openapi/openapi.json`.
 pub fn openapi() -> utoipa::openapi::OpenApi {
     let mut spec = api_router().into_openapi();
-    add_problem_responses(&mut spec);
+    complete(&mut spec);
     spec
+}
+
+/// What the served and the committed documents add to the routes' own description.
+fn complete(spec: &mut utoipa::openapi::OpenApi) {
+    add_problem_responses(spec);
+    allow_experiment_tags(spec);
+}
+
+/// The experiment specs are internally tagged (`kind` sits beside the variant's fields), which
+/// utoipa renders as `allOf: [Variant, {kind}]`; the variant's `additionalProperties: false`
+/// (from `deny_unknown_fields`) would then reject the `kind` of every valid document. The
+/// server still rejects unknown fields; the published schema just stops contradicting it.
+fn allow_experiment_tags(spec: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::{RefOr, schema::Schema};
+    let Some(components) = spec.components.as_mut() else {
+        return;
+    };
+    for name in [
+        "SensitivitySpec",
+        "ReconstructionSpec",
+        "RealReconstructionSpec",
+    ] {
+        if let Some(RefOr::T(Schema::Object(object))) = components.schemas.get_mut(name) {
+            object.additional_properties = None;
+        }
+    }
 }
 
 /// The job kinds this build runs.
 fn kinds(limits: Limits) -> Vec<Arc<dyn JobKind>> {
-    vec![Arc::new(TriangulationJob { limits })]
+    vec![
+        Arc::new(TriangulationJob { limits }),
+        Arc::new(ExperimentJob),
+    ]
 }
 
 impl App {
@@ -137,7 +169,7 @@ impl App {
 
 fn router(state: AppState, config: &Config) -> Router {
     let (api, mut spec) = api_router().split_for_parts();
-    add_problem_responses(&mut spec);
+    complete(&mut spec);
     let metrics = Arc::clone(&state.metrics);
     let mut router = api
         .with_state(state)

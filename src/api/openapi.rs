@@ -24,10 +24,11 @@ pixel (0, 0) is the centre of the top-left pixel, u right, v down. Every error i
 problem document (`application/problem+json`).",
         license(name = "MIT OR Apache-2.0")
     ),
-    components(schemas(Problem)),
+    components(schemas(Problem, crate::experiments::ExperimentResult)),
     tags(
         (name = "system", description = "liveness, readiness, metrics"),
         (name = "triangulation", description = "triangulation methods and requests"),
+        (name = "experiments", description = "the paper's sweeps and custom ones, as jobs"),
         (name = "jobs", description = "asynchronous jobs: status, results, figures, events"),
     )
 )]

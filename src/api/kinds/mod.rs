@@ -1,3 +1,4 @@
 //! The job kinds the service runs, registered with the queue by the app.
 
+pub mod experiment;
 pub mod triangulation;

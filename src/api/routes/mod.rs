@@ -1,5 +1,6 @@
 //! Handlers, one file per resource.
 
+pub mod experiments;
 pub mod jobs;
 pub mod methods;
 pub mod system;

@@ -1,0 +1,96 @@
+//! `/v1/experiments`: the paper's sweeps (by preset) and custom ones (by spec), as jobs.
+
+use axum::Json;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::jobs::submit;
+use crate::api::error::{ApiError, InvalidKind, internal};
+use crate::api::extract::ApiJson;
+use crate::api::kinds::experiment::ExperimentJob;
+use crate::api::state::AppState;
+use crate::experiments::{ExperimentSpec, Preset, SpecOverrides, preset, presets};
+
+/// A sweep to run: exactly one of `preset` (an id of `GET /v1/experiments/presets`) or
+/// `spec`, and optional overrides of the spec's trials, seed, levels and methods.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"preset": "fig3-position", "trials": 20, "seed": 7}))]
+pub struct ExperimentRequest {
+    pub preset: Option<String>,
+    pub spec: Option<ExperimentSpec>,
+    /// Trials per level (or runs per subset).
+    pub trials: Option<usize>,
+    pub seed: Option<u64>,
+    /// Noise levels (sensitivity sweeps only).
+    pub levels: Option<Vec<f64>>,
+    /// Method ids.
+    pub methods: Option<Vec<String>>,
+}
+
+impl ExperimentRequest {
+    /// The spec to run, overrides applied and validated; errors point into the request.
+    pub fn resolve(&self) -> Result<ExperimentSpec, ApiError> {
+        let spec_error = |e: crate::experiments::SpecError, under: &str| {
+            ApiError::invalid(InvalidKind::Spec, format!("{under}{}", e.pointer), e.reason)
+        };
+        let (spec, base) = match (&self.preset, &self.spec) {
+            (Some(id), None) => {
+                let preset = preset(id).ok_or_else(|| {
+                    ApiError::invalid(
+                        InvalidKind::Spec,
+                        "/preset",
+                        format!("unknown preset '{id}' (see GET /v1/experiments/presets)"),
+                    )
+                })?;
+                (preset.spec, "")
+            }
+            (None, Some(spec)) => (spec.clone(), "/spec"),
+            _ => {
+                return Err(ApiError::invalid(
+                    InvalidKind::Spec,
+                    "",
+                    "give exactly one of preset or spec",
+                ));
+            }
+        };
+        let overrides = SpecOverrides {
+            trials: self.trials,
+            seed: self.seed,
+            levels: self.levels.clone(),
+            methods: self.methods.clone(),
+        };
+        let spec = spec
+            .with_overrides(&overrides)
+            .map_err(|e| spec_error(e, ""))?;
+        spec.validate().map_err(|e| spec_error(e, base))?;
+        Ok(spec)
+    }
+}
+
+/// Starts a sweep: `202 Accepted`, `Location: /v1/jobs/{id}`; the job's result is the
+/// experiment result document (`ExperimentResult`) and its figures are SVG.
+#[utoipa::path(post, path = "/v1/experiments", tag = "experiments",
+    request_body = ExperimentRequest,
+    responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
+               headers(("Location" = String, description = "/v1/jobs/{id}")))))]
+pub async fn submit_experiment(
+    State(state): State<AppState>,
+    ApiJson(request): ApiJson<ExperimentRequest>,
+) -> Result<axum::response::Response, ApiError> {
+    let input = tokio::task::spawn_blocking(move || {
+        let spec = request.resolve()?;
+        serde_json::to_value(&spec).map_err(|e| internal("storing a spec", e))
+    })
+    .await
+    .map_err(|e| internal("validating a spec", e))??;
+    submit(&state, ExperimentJob::NAME, input).await
+}
+
+/// Every preset: one per paper figure and the extra variants, with caption and full spec.
+#[utoipa::path(get, path = "/v1/experiments/presets", tag = "experiments",
+    responses((status = 200, description = "the presets", body = Vec<Preset>)))]
+pub async fn list_presets() -> Json<Vec<Preset>> {
+    Json(presets())
+}
