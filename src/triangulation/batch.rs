@@ -29,25 +29,15 @@ pub struct Track {
 /// Triangulates every track against one camera set; results are in input order.
 ///
 /// Runs in parallel (rayon) above [`PARALLEL_THRESHOLD`] tracks.
-pub fn triangulate_tracks<'c>(
-    cameras: &'c [Camera],
+pub fn triangulate_tracks(
+    cameras: &[Camera],
     tracks: &[Track],
     method: Method,
     options: &TriangulationOptions,
 ) -> Vec<Result<PointResult, TriangulationError>> {
-    let one = |views: &mut Vec<View<'c>>, track: &Track| {
-        collect_views(cameras, track, views)?;
+    map_tracks(cameras, tracks, |views| {
         triangulate_point(method, views, options)
-    };
-    if tracks.len() < PARALLEL_THRESHOLD {
-        let mut views = Vec::new();
-        tracks.iter().map(|track| one(&mut views, track)).collect()
-    } else {
-        tracks
-            .par_iter()
-            .map_init(Vec::new, |views, track| one(views, track))
-            .collect()
-    }
+    })
 }
 
 /// Like [`triangulate_tracks`] but without the per-point diagnostics: the method's
@@ -56,15 +46,25 @@ pub fn triangulate_tracks<'c>(
 /// The lean path for large batches: parallel rays and degenerate geometry stay errors
 /// ([`TriangulationError::ParallelRays`], [`TriangulationError::Degenerate`]) instead of
 /// becoming a [`super::Status`], and nothing is allocated per point.
-pub fn triangulate_positions<'c>(
-    cameras: &'c [Camera],
+pub fn triangulate_positions(
+    cameras: &[Camera],
     tracks: &[Track],
     method: Method,
     options: &TriangulationOptions,
 ) -> Vec<Result<Estimate, TriangulationError>> {
+    map_tracks(cameras, tracks, |views| method.triangulate(views, options))
+}
+
+/// Applies `solve` to the views of every track, in input order: on the calling thread below
+/// [`PARALLEL_THRESHOLD`] tracks, on rayon's pool above, reusing one views buffer per worker.
+fn map_tracks<'c, T: Send>(
+    cameras: &'c [Camera],
+    tracks: &[Track],
+    solve: impl Fn(&[View<'c>]) -> Result<T, TriangulationError> + Sync,
+) -> Vec<Result<T, TriangulationError>> {
     let one = |views: &mut Vec<View<'c>>, track: &Track| {
         collect_views(cameras, track, views)?;
-        method.triangulate(views, options)
+        solve(views)
     };
     if tracks.len() < PARALLEL_THRESHOLD {
         let mut views = Vec::new();
