@@ -1,0 +1,109 @@
+//! End-to-end speed of `POST /v1/triangulate` on loopback: the service runs in-process on
+//! port 0 (as the integration tests spawn it) and a reqwest client posts pre-serialised
+//! bodies, so each sample covers parsing, validation, triangulation, diagnostics and
+//! serialisation of the response, and reading it back.
+//!
+//! - `triangulate_100k_midpoint`: 100 000 two-view points, `midpoint` (issue 5 target:
+//!   <= 150 ms);
+//! - `triangulate_1_point`: one two-view point, one request at a time (latency; the
+//!   throughput target of >= 20 000 requests/s is measured with wrk by
+//!   `scripts/load-test.sh`).
+//!
+//! Run: `cargo bench --bench api`.
+
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
+use trilab::api::{App, Config};
+
+/// Two cameras one unit apart looking down +z at points 4 to 8 units away.
+fn body(points: usize, seed: u64) -> Vec<u8> {
+    let (f, cx, cy) = (800.0, 640.0, 480.0);
+    let centers = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+    let cameras: Vec<Value> = centers
+        .iter()
+        .map(|center| {
+            json!({
+                "intrinsics": {"fx": f, "fy": f, "cx": cx, "cy": cy},
+                "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                "center": center,
+            })
+        })
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let points: Vec<Value> = (0..points)
+        .map(|_| {
+            let point = [
+                rng.random_range(-1.5..2.5),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(4.0..8.0),
+            ];
+            let observations: Vec<Value> = centers
+                .iter()
+                .enumerate()
+                .map(|(camera, center)| {
+                    let z = point[2] - center[2];
+                    let u = f * (point[0] - center[0]) / z + cx + rng.random_range(-0.5..0.5);
+                    let v = f * (point[1] - center[1]) / z + cy + rng.random_range(-0.5..0.5);
+                    json!({"camera": camera, "pixel": [u, v]})
+                })
+                .collect();
+            json!({"observations": observations})
+        })
+        .collect();
+    serde_json::to_vec(&json!({"cameras": cameras, "points": points, "methods": ["midpoint"]}))
+        .expect("serialisable body")
+}
+
+fn bench(c: &mut Criterion) {
+    let runtime = tokio::runtime::Runtime::new().expect("tokio runtime");
+    let data_dir = tempfile::tempdir().expect("temporary directory");
+    let address = runtime.block_on(async {
+        let config = Config::new("127.0.0.1:0".parse().unwrap(), data_dir.path());
+        let app = App::build(config).await.expect("app builds");
+        let address = format!("http://127.0.0.1:{}/v1/triangulate", app.port());
+        tokio::spawn(app.run_until(std::future::pending::<()>()));
+        address
+    });
+    let client = reqwest::Client::new();
+    let post = |body: Vec<u8>| {
+        let request = client
+            .post(&address)
+            .header("content-type", "application/json")
+            .body(body);
+        async move {
+            let response = request.send().await.expect("request sent");
+            assert!(
+                response.status().is_success(),
+                "status {}",
+                response.status()
+            );
+            response.bytes().await.expect("response body")
+        }
+    };
+
+    let mut group = c.benchmark_group("api");
+    group.sample_size(20);
+    group.measurement_time(Duration::from_secs(10));
+    let large = body(100_000, 1);
+    eprintln!(
+        "100k-point request body: {:.1} MB",
+        large.len() as f64 / 1e6
+    );
+    group.bench_function("triangulate_100k_midpoint", |b| {
+        b.to_async(&runtime).iter(|| post(large.clone()));
+    });
+    group.sample_size(100);
+    group.measurement_time(Duration::from_secs(5));
+    let small = body(1, 2);
+    group.bench_function("triangulate_1_point", |b| {
+        b.to_async(&runtime).iter(|| post(small.clone()));
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
