@@ -1,5 +1,7 @@
 use thiserror::Error;
 
+use super::ShardKey;
+
 /// A semantic error in an experiment spec: where (a JSON pointer into the spec, e.g.
 /// `/levels/2`) and why.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -37,4 +39,10 @@ pub enum ExperimentError {
     Cancelled,
     #[error("{pointer}: no point of the region is visible in every camera after {attempts} draws")]
     NoVisiblePoint { pointer: String, attempts: usize },
+    #[error("{key} is not a shard of this spec (it has {shards} shards)")]
+    UnknownShard { key: ShardKey, shards: usize },
+    /// Shard outputs that do not make up the spec's result (one missing, given twice, or
+    /// of the wrong shape).
+    #[error("cannot assemble the result: {0}")]
+    Assembly(String),
 }

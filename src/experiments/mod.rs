@@ -2,8 +2,9 @@
 //! specs run deterministically in parallel, with JSON results and SVG figures.
 //!
 //! [`run`] takes an [`ExperimentSpec`] (tagged by `kind`) and a [`Progress`] sink and
-//! returns an [`ExperimentResult`]; [`presets`] lists one spec per paper figure;
-//! [`figures`] draws a result as SVG.
+//! returns an [`ExperimentResult`]; [`shards`], [`run_shard`] and [`assemble`] split the
+//! same run across processes with a byte-identical result; [`presets`] lists one spec per
+//! paper figure; [`figures`] draws a result as SVG.
 
 mod error;
 pub mod figures;
@@ -17,9 +18,11 @@ mod result;
 mod run;
 mod scene;
 mod sensitivity;
+mod shard;
 mod spec;
 mod statistics;
 mod stream;
+mod sweep;
 
 pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
@@ -34,6 +37,9 @@ pub use scene::{
     RigCamera,
 };
 pub use sensitivity::metric_error;
+pub use shard::{
+    MAX_SHARDS, Outcomes, ShardKey, ShardOutput, UNITS_PER_SHARD, assemble, run_shard, shards,
+};
 pub use spec::{
     ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, MAX_TRIALS, Metric,
     ReconstructionSpec, SensitivitySpec, SpecOverrides, default_methods,

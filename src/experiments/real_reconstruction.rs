@@ -2,13 +2,14 @@
 //! correspondences of a real dataset, per subset of views and run, against the reference
 //! points triangulated with the ground-truth cameras.
 
-use rayon::prelude::*;
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::spec::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
-use super::{ExperimentError, Progress, Series, SpecError, Statistics};
+use super::{ExperimentError, Series, SpecError, Statistics};
 use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
 use crate::sfm::{GroundTruth, ReconstructionInput, ReconstructionOptions, reconstruct};
 use crate::triangulation::{Method, UnknownMethod};
@@ -174,72 +175,84 @@ pub fn subset_label(dataset: &Dataset, views: &[usize]) -> String {
         .join("-")
 }
 
-/// Runs a validated spec with its defaults filled in.
+/// A validated spec with its defaults filled in, ready to run: one work unit per (subset,
+/// run), in that nesting order.
 ///
-/// Returns one series per (subset, method) whose values are the run means and whose
-/// `level` is the subset's 1-based number, then one series per method labelled
-/// [`ALL_SUBSETS`] (level 0) pooling every run mean.
-pub fn run_real_reconstruction(
-    spec: &RealReconstructionSpec,
-    progress: &dyn Progress,
-) -> Result<Vec<Series>, ExperimentError> {
-    let stored = bundled(&spec.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
-    let rereferenced;
-    let dataset = match &spec.reference_method {
-        None => stored,
-        Some(id) => {
-            let method: Method = id
-                .parse()
-                .map_err(|e: UnknownMethod| SpecError::new("/reference_method", e.to_string()))?;
-            rereferenced = stored
-                .with_reference_method(method)
-                .map_err(|e| SpecError::new("/reference_method", e.to_string()))?;
-            &rereferenced
-        }
-    };
-    let methods = parse_methods(&spec.methods);
-    let jobs: Vec<(usize, usize)> = (0..spec.subsets.len())
-        .flat_map(|s| (0..spec.runs).map(move |r| (s, r)))
-        .collect();
-    let runs: Vec<Vec<Option<f64>>> = jobs
-        .par_iter()
-        .map(|&(s, r)| {
-            if progress.is_cancelled() {
-                return Err(ExperimentError::Cancelled);
+/// Its series: one per (subset, method) whose values are the run means and whose `level`
+/// is the subset's 1-based number, then one per method labelled [`ALL_SUBSETS`] (level 0)
+/// pooling every run mean.
+#[derive(Debug)]
+pub(super) struct RealReconstructionSweep<'a> {
+    spec: &'a RealReconstructionSpec,
+    /// The bundled dataset, or a copy with its reference points recomputed.
+    dataset: Cow<'static, Dataset>,
+    methods: Vec<Method>,
+}
+
+impl<'a> RealReconstructionSweep<'a> {
+    pub(super) fn new(spec: &'a RealReconstructionSpec) -> Result<Self, ExperimentError> {
+        let stored =
+            bundled(&spec.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
+        let dataset = match &spec.reference_method {
+            None => Cow::Borrowed(stored),
+            Some(id) => {
+                let method: Method = id.parse().map_err(|e: UnknownMethod| {
+                    SpecError::new("/reference_method", e.to_string())
+                })?;
+                Cow::Owned(
+                    stored
+                        .with_reference_method(method)
+                        .map_err(|e| SpecError::new("/reference_method", e.to_string()))?,
+                )
             }
-            let means = one_run(dataset, &spec.subsets[s], spec, &methods, s, r);
-            progress.advance(1);
-            Ok(means)
+        };
+        Ok(Self {
+            spec,
+            dataset,
+            methods: parse_methods(&spec.methods),
         })
-        .collect::<Result<_, _>>()?;
-    let mut series = Vec::new();
-    for (s, views) in spec.subsets.iter().enumerate() {
-        let label = subset_label(dataset, views);
+    }
+
+    /// Work unit `unit`: every method's mean point error in run `unit % runs` of subset
+    /// `unit / runs`.
+    pub(super) fn unit(&self, unit: usize) -> Vec<Option<f64>> {
+        let (subset, run) = (unit / self.spec.runs, unit % self.spec.runs);
+        let views = &self.spec.subsets[subset];
+        one_run(&self.dataset, views, self.spec, &self.methods, subset, run)
+    }
+
+    /// The series of every work unit's outcome, given in unit order.
+    pub(super) fn series(&self, runs: &[Vec<Option<f64>>]) -> Vec<Series> {
+        let spec = self.spec;
+        let mut series = Vec::new();
+        for (s, views) in spec.subsets.iter().enumerate() {
+            let label = subset_label(&self.dataset, views);
+            for (m, id) in spec.methods.iter().enumerate() {
+                let values: Vec<Option<f64>> =
+                    (0..spec.runs).map(|r| runs[s * spec.runs + r][m]).collect();
+                series.push(Series {
+                    configuration: label.clone(),
+                    level: (s + 1) as f64,
+                    method: id.clone(),
+                    statistics: Statistics::of(&values),
+                    values,
+                    runs: Vec::new(),
+                });
+            }
+        }
         for (m, id) in spec.methods.iter().enumerate() {
-            let values: Vec<Option<f64>> =
-                (0..spec.runs).map(|r| runs[s * spec.runs + r][m]).collect();
+            let values: Vec<Option<f64>> = runs.iter().map(|run| run[m]).collect();
             series.push(Series {
-                configuration: label.clone(),
-                level: (s + 1) as f64,
+                configuration: ALL_SUBSETS.into(),
+                level: 0.0,
                 method: id.clone(),
                 statistics: Statistics::of(&values),
                 values,
                 runs: Vec::new(),
             });
         }
+        series
     }
-    for (m, id) in spec.methods.iter().enumerate() {
-        let values: Vec<Option<f64>> = runs.iter().map(|run| run[m]).collect();
-        series.push(Series {
-            configuration: ALL_SUBSETS.into(),
-            level: 0.0,
-            method: id.clone(),
-            statistics: Statistics::of(&values),
-            values,
-            runs: Vec::new(),
-        });
-    }
-    Ok(series)
 }
 
 /// Mean point error after alignment of each method in one run; `None` where the run or
@@ -277,6 +290,7 @@ fn one_run(
                     .iter()
                     .all(Option::is_some)
                     .then_some(evaluation.stats.mean)
+                    .filter(|mean| mean.is_finite())
             })
             .collect(),
         Err(_) => vec![None; methods.len()],

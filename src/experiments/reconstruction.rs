@@ -2,18 +2,18 @@
 
 use nalgebra::Vector3;
 use rand::RngExt;
-use rayon::prelude::*;
 
 use super::noise::perturb_pixel;
 use super::scene::{MAX_DRAWS, RigCamera, sample_visible};
 use super::spec::parse_methods;
 use super::stream::trial_rng;
-use super::{ExperimentError, Progress, ReconstructionSpec, RunSummary, Series, Statistics};
+use super::{ExperimentError, ReconstructionSpec, RunSummary, Series, Statistics};
 use crate::sfm::{GroundTruth, ReconstructionInput, reconstruct};
 use crate::triangulation::{Method, Observation, Track};
 
-/// Runs a validated reconstruction spec (methods filled in): one series per method whose
-/// values are the runs' mean point errors, with every run's statistics.
+/// A validated reconstruction spec (methods filled in) ready to run: one work unit per
+/// run; one series per method whose values are the runs' mean point errors, with every
+/// run's statistics.
 ///
 /// # Method
 /// Per run (own random stream): draw `num_points` points uniformly in the region,
@@ -32,50 +32,56 @@ use crate::triangulation::{Method, Observation, Track};
 /// A pipeline error fails the run for every method (the reason is kept); a method that
 /// leaves a point untriangulated fails the run for that method. Failed runs are counted
 /// in `failures`, never dropped.
-pub fn run_reconstruction(
-    spec: &ReconstructionSpec,
-    progress: &dyn Progress,
-) -> Result<Vec<Series>, ExperimentError> {
-    let methods = parse_methods(&spec.methods);
-    let cameras = spec.rig.cameras()?;
-    let runs: Vec<Vec<RunSummary>> = (0..spec.trials)
-        .into_par_iter()
-        .map(|run| {
-            if progress.is_cancelled() {
-                return Err(ExperimentError::Cancelled);
-            }
-            let outcome = run_once(spec, &cameras, &methods, run);
-            progress.advance(1);
-            outcome
+#[derive(Debug)]
+pub(super) struct ReconstructionSweep<'a> {
+    spec: &'a ReconstructionSpec,
+    methods: Vec<Method>,
+    cameras: Vec<RigCamera>,
+}
+
+impl<'a> ReconstructionSweep<'a> {
+    pub(super) fn new(spec: &'a ReconstructionSpec) -> Result<Self, ExperimentError> {
+        Ok(Self {
+            spec,
+            methods: parse_methods(&spec.methods),
+            cameras: spec.rig.cameras()?,
         })
-        .collect::<Result<_, _>>()?;
-    let level = spec.pixel_sigma_px;
-    Ok(methods
-        .iter()
-        .enumerate()
-        .map(|(m, method)| {
-            let runs: Vec<RunSummary> = runs
-                .iter()
-                .map(|per_method| per_method[m].clone())
-                .collect();
-            let values: Vec<Option<f64>> = runs
-                .iter()
-                .map(|r| {
-                    (r.error.is_none() && r.statistics.failures == 0)
-                        .then_some(r.statistics.mean)
-                        .flatten()
-                })
-                .collect();
-            Series {
-                configuration: spec.rig.name(),
-                level,
-                method: method.id().to_owned(),
-                statistics: Statistics::of(&values),
-                values,
-                runs,
-            }
-        })
-        .collect())
+    }
+
+    /// Work unit `run`: the summary of every method's point errors in that run.
+    pub(super) fn unit(&self, run: usize) -> Result<Vec<RunSummary>, ExperimentError> {
+        run_once(self.spec, &self.cameras, &self.methods, run)
+    }
+
+    /// The series of every run's outcome, given in run order.
+    pub(super) fn series(&self, runs: &[Vec<RunSummary>]) -> Vec<Series> {
+        self.methods
+            .iter()
+            .enumerate()
+            .map(|(m, method)| {
+                let runs: Vec<RunSummary> = runs
+                    .iter()
+                    .map(|per_method| per_method[m].clone())
+                    .collect();
+                let values: Vec<Option<f64>> = runs
+                    .iter()
+                    .map(|r| {
+                        (r.error.is_none() && r.statistics.failures == 0)
+                            .then_some(r.statistics.mean)
+                            .flatten()
+                    })
+                    .collect();
+                Series {
+                    configuration: self.spec.rig.name(),
+                    level: self.spec.pixel_sigma_px,
+                    method: method.id().to_owned(),
+                    statistics: Statistics::of(&values),
+                    values,
+                    runs,
+                }
+            })
+            .collect()
+    }
 }
 
 /// One run: the summary of every method's point errors.

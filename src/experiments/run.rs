@@ -1,15 +1,17 @@
-//! Running a spec: validation, the sweep, and the result with its provenance.
+//! Running a spec in one process: every shard of it in parallel, then assembled.
 
-use super::real_reconstruction::run_real_reconstruction;
-use super::reconstruction::run_reconstruction;
-use super::result::SCHEMA_VERSION;
-use super::sensitivity::run_sensitivity;
+use rayon::prelude::*;
+
+use super::shard::{assemble_planned, plan, run_planned};
+use super::sweep::Sweep;
 use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress};
 
 /// Validates and runs an experiment, reporting progress and honouring cancellation.
 ///
-/// Trials run in parallel on rayon's current pool; the result does not depend on the
-/// number of threads.
+/// Runs the shards of [`super::shards`] in parallel on rayon's current pool (their
+/// trials too) and assembles them as [`super::assemble`] does, so the result does not
+/// depend on the number of threads, and equals a run of the same shards spread over
+/// several processes.
 ///
 /// # Errors
 /// [`ExperimentError::InvalidSpec`] before any work, [`ExperimentError::Cancelled`] soon
@@ -22,62 +24,11 @@ pub fn run(
     spec.validate()?;
     let spec = spec.with_defaults();
     progress.set_total(spec.work());
-    let result = match &spec {
-        ExperimentSpec::Sensitivity(s) => {
-            let series = run_sensitivity(s, progress)?;
-            let n = s.noise;
-            ExperimentResult {
-                schema_version: SCHEMA_VERSION,
-                trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
-                kind: spec.kind().to_owned(),
-                seed: s.seed,
-                metric: s.metric.id().to_owned(),
-                unit: s.metric.unit().to_owned(),
-                level_label: format!(
-                    "noise level L (sigma_c = {} L, sigma_r = {} L deg, sigma_px = {} L px)",
-                    n.position_sigma, n.rotation_sigma_deg, n.pixel_sigma_px
-                ),
-                configurations: s.configurations.iter().map(|r| r.name()).collect(),
-                methods: s.methods.clone(),
-                series,
-                spec: spec.clone(),
-            }
-        }
-        ExperimentSpec::SyntheticReconstruction(s) => ExperimentResult {
-            schema_version: SCHEMA_VERSION,
-            trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
-            kind: spec.kind().to_owned(),
-            seed: s.seed,
-            metric: "reconstruction".to_owned(),
-            unit: "world units".to_owned(),
-            level_label: "pixel noise sigma (px)".to_owned(),
-            configurations: vec![s.rig.name()],
-            methods: s.methods.clone(),
-            series: run_reconstruction(s, progress)?,
-            spec: spec.clone(),
-        },
-        ExperimentSpec::RealReconstruction(s) => {
-            let series = run_real_reconstruction(s, progress)?;
-            let mut configurations: Vec<String> =
-                series.iter().map(|x| x.configuration.clone()).collect();
-            configurations.dedup();
-            ExperimentResult {
-                schema_version: SCHEMA_VERSION,
-                trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
-                kind: spec.kind().to_owned(),
-                seed: s.seed,
-                metric: "position".to_owned(),
-                unit: "dataset units (metres)".to_owned(),
-                level_label: format!(
-                    "subset of {} views (0 = every run of every subset)",
-                    s.views_per_subset
-                ),
-                configurations,
-                methods: s.methods.clone(),
-                series,
-                spec: spec.clone(),
-            }
-        }
-    };
-    Ok(result)
+    let sweep = Sweep::new(&spec)?;
+    let plan = plan(&spec);
+    let outputs = plan
+        .par_iter()
+        .map(|key| run_planned(&sweep, key, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    assemble_planned(&sweep, &plan, outputs)
 }

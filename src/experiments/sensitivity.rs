@@ -1,19 +1,19 @@
 //! The sensitivity sweep of figs 3 to 5: triangulation error under camera-pose noise.
 
 use nalgebra::{Vector2, Vector3};
-use rayon::prelude::*;
 
 use super::noise::{perturb_camera, perturb_pixel};
 use super::scene::{RigCamera, sample_visible};
 use super::spec::parse_methods;
 use super::stream::trial_rng;
-use super::{ExperimentError, Metric, NoiseSpec, Progress, SensitivitySpec, Series, Statistics};
+use super::{ExperimentError, Metric, NoiseSpec, SensitivitySpec, Series, Statistics};
 use crate::geometry::Camera;
 use crate::geometry::rotation::angle_between_vectors;
 use crate::triangulation::noise::rotation_sigma_per_axis;
 use crate::triangulation::{Method, TriangulationOptions, View};
 
-/// Runs a validated sensitivity spec (methods filled in); one series per (configuration,
+/// A validated sensitivity spec (methods filled in) ready to run: one work unit per
+/// (configuration, level, trial), in that nesting order; one series per (configuration,
 /// level, method).
 ///
 /// # Method
@@ -31,55 +31,66 @@ use crate::triangulation::{Method, TriangulationOptions, View};
 /// # Degenerate cases
 /// A method that returns no point for any of the trial's points fails the trial: its
 /// value is `null` and it is counted in `failures`.
-pub fn run_sensitivity(
-    spec: &SensitivitySpec,
-    progress: &dyn Progress,
-) -> Result<Vec<Series>, ExperimentError> {
-    let methods = parse_methods(&spec.methods);
-    let rigs: Vec<Vec<RigCamera>> = spec
-        .configurations
-        .iter()
-        .map(|rig| rig.cameras())
-        .collect::<Result<_, _>>()?;
-    let (levels, trials) = (spec.levels.len(), spec.trials);
-    let outcomes: Vec<Vec<Option<f64>>> = (0..rigs.len() * levels * trials)
-        .into_par_iter()
-        .map(|index| {
-            if progress.is_cancelled() {
-                return Err(ExperimentError::Cancelled);
-            }
-            let (configuration, rest) = (index / (levels * trials), index % (levels * trials));
-            let (level, trial) = (rest / trials, rest % trials);
-            let outcome = run_trial(
-                spec,
-                &rigs[configuration],
-                &methods,
-                configuration,
-                level,
-                trial,
-            );
-            progress.advance(1);
-            outcome
+#[derive(Debug)]
+pub(super) struct SensitivitySweep<'a> {
+    spec: &'a SensitivitySpec,
+    methods: Vec<Method>,
+    rigs: Vec<Vec<RigCamera>>,
+}
+
+impl<'a> SensitivitySweep<'a> {
+    pub(super) fn new(spec: &'a SensitivitySpec) -> Result<Self, ExperimentError> {
+        let rigs = spec
+            .configurations
+            .iter()
+            .map(|rig| rig.cameras())
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            spec,
+            methods: parse_methods(&spec.methods),
+            rigs,
         })
-        .collect::<Result<_, _>>()?;
-    let mut series = Vec::with_capacity(rigs.len() * levels * methods.len());
-    for (c, rig) in spec.configurations.iter().enumerate() {
-        for (l, &level) in spec.levels.iter().enumerate() {
-            let block = &outcomes[(c * levels + l) * trials..][..trials];
-            for (m, method) in methods.iter().enumerate() {
-                let values: Vec<Option<f64>> = block.iter().map(|trial| trial[m]).collect();
-                series.push(Series {
-                    configuration: rig.name(),
-                    level,
-                    method: method.id().to_owned(),
-                    statistics: Statistics::of(&values),
-                    values,
-                    runs: Vec::new(),
-                });
+    }
+
+    /// Work unit `unit`: the error of every method (`None` where it failed) in trial
+    /// `unit % trials` of level `unit / trials % levels` of configuration
+    /// `unit / (trials * levels)`.
+    pub(super) fn unit(&self, unit: usize) -> Result<Vec<Option<f64>>, ExperimentError> {
+        let (levels, trials) = (self.spec.levels.len(), self.spec.trials);
+        let (configuration, rest) = (unit / (levels * trials), unit % (levels * trials));
+        let (level, trial) = (rest / trials, rest % trials);
+        run_trial(
+            self.spec,
+            &self.rigs[configuration],
+            &self.methods,
+            configuration,
+            level,
+            trial,
+        )
+    }
+
+    /// The series of every work unit's outcome, given in unit order.
+    pub(super) fn series(&self, outcomes: &[Vec<Option<f64>>]) -> Vec<Series> {
+        let (levels, trials) = (self.spec.levels.len(), self.spec.trials);
+        let mut series = Vec::with_capacity(self.rigs.len() * levels * self.methods.len());
+        for (c, rig) in self.spec.configurations.iter().enumerate() {
+            for (l, &level) in self.spec.levels.iter().enumerate() {
+                let block = &outcomes[(c * levels + l) * trials..][..trials];
+                for (m, method) in self.methods.iter().enumerate() {
+                    let values: Vec<Option<f64>> = block.iter().map(|trial| trial[m]).collect();
+                    series.push(Series {
+                        configuration: rig.name(),
+                        level,
+                        method: method.id().to_owned(),
+                        statistics: Statistics::of(&values),
+                        values,
+                        runs: Vec::new(),
+                    });
+                }
             }
         }
+        series
     }
-    Ok(series)
 }
 
 /// One trial: the error of every method (`None` where it failed).

@@ -1,0 +1,265 @@
+//! Sharding an experiment: its work units split into blocks that any process can run in
+//! any order, and the result assembled from their outputs, byte-identical to [`super::run`].
+//!
+//! A shard is a contiguous block `[start, end)` of the spec's work units in their flat
+//! order (see [`super::sweep`]): the trials of one (configuration, level) and the next,
+//! or the runs of one subset and the next. A unit's random stream is
+//! [`trial_rng`](super::trial_rng)`(seed, c, l, t)` with `(c, l, t)` derived from its
+//! position alone, so a shard's output depends on the spec and the key only: whichever
+//! process runs it, on however many threads, and whatever ran before.
+//!
+//! # Shard sizes
+//! A shard holds [`UNITS_PER_SHARD`] units of its kind (the last one fewer), more when
+//! that would make over [`MAX_SHARDS`] shards. The sizes keep a shard at roughly 0.1 to
+//! 1 s of one core, long against the few milliseconds a worker spends claiming it and
+//! storing its output, short enough that a paper sweep spreads over every replica and a
+//! replica that dies loses little work:
+//! - sensitivity: 100 trials, one (configuration, level) of the paper's 100 trials
+//!   (30 shards for figs 3 to 5);
+//! - synthetic_reconstruction: 10 runs (10 shards for figs 6 to 11);
+//! - real_reconstruction: 10 runs, one subset of the paper's 10 runs (36 shards for
+//!   fig 12, 84 for fig 14).
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::sweep::Sweep;
+use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress, RunSummary};
+
+/// Work units per shard, by kind: (sensitivity trials, synthetic_reconstruction runs,
+/// real_reconstruction runs); see the module documentation.
+pub const UNITS_PER_SHARD: (u64, u64, u64) = (100, 10, 10);
+
+/// Most shards of one spec; larger specs get larger shards.
+pub const MAX_SHARDS: u64 = 10_000;
+
+/// One shard of a spec: work units `[start, end)`, the `index`-th block of [`shards`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct ShardKey {
+    pub index: usize,
+    /// First work unit, inclusive.
+    pub start: u64,
+    /// Last work unit, exclusive.
+    pub end: u64,
+}
+
+impl ShardKey {
+    /// Units of work of the shard (what it adds to the job's progress).
+    pub fn work(&self) -> u64 {
+        self.end - self.start
+    }
+}
+
+impl fmt::Display for ShardKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "shard {} (units {}..{})",
+            self.index, self.start, self.end
+        )
+    }
+}
+
+/// What one shard measured: its key and the outcome of each of its units, in unit order.
+/// Serialises to JSON losslessly (serde_json's `float_roundtrip`), for storing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardOutput {
+    pub key: ShardKey,
+    pub outcomes: Outcomes,
+}
+
+/// The outcomes of consecutive work units, each with one entry per method of the spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcomes {
+    /// sensitivity and real_reconstruction: every method's error (`null` = failed).
+    Values(Vec<Vec<Option<f64>>>),
+    /// synthetic_reconstruction: the statistics of every method's point errors.
+    Runs(Vec<Vec<RunSummary>>),
+}
+
+impl Outcomes {
+    /// Number of units.
+    pub fn len(&self) -> usize {
+        match self {
+            Outcomes::Values(v) => v.len(),
+            Outcomes::Runs(r) => r.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The variant's name, as serialised.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcomes::Values(_) => "values",
+            Outcomes::Runs(_) => "runs",
+        }
+    }
+
+    /// Index and method count of the first unit whose method count is not `methods`.
+    fn misfit(&self, methods: usize) -> Option<(usize, usize)> {
+        let widths: Vec<usize> = match self {
+            Outcomes::Values(v) => v.iter().map(Vec::len).collect(),
+            Outcomes::Runs(r) => r.iter().map(Vec::len).collect(),
+        };
+        widths.into_iter().enumerate().find(|&(_, w)| w != methods)
+    }
+
+    /// Appends `other`, which must be of the same variant.
+    fn append(&mut self, other: Outcomes) -> Result<(), Outcomes> {
+        match (self, other) {
+            (Outcomes::Values(a), Outcomes::Values(b)) => a.extend(b),
+            (Outcomes::Runs(a), Outcomes::Runs(b)) => a.extend(b),
+            (_, other) => return Err(other),
+        }
+        Ok(())
+    }
+}
+
+/// The shards of `spec`, in index order; their [`ShardKey::work`] sums to the spec's
+/// work (the progress total of [`super::run`]).
+///
+/// # Errors
+/// [`ExperimentError::InvalidSpec`].
+pub fn shards(spec: &ExperimentSpec) -> Result<Vec<ShardKey>, ExperimentError> {
+    spec.validate()?;
+    Ok(plan(&spec.with_defaults()))
+}
+
+/// Runs one shard of `spec` on rayon's current pool.
+///
+/// Reports `progress.advance(1)` per unit and never calls `set_total` (the job's total
+/// is the spec's work, of which the shard is [`ShardKey::work`]).
+///
+/// # Errors
+/// [`ExperimentError::InvalidSpec`]; [`ExperimentError::UnknownShard`] for a key that is
+/// not one of [`shards`]; [`ExperimentError::Cancelled`] soon after
+/// `progress.is_cancelled()` turns true; [`ExperimentError::NoVisiblePoint`].
+pub fn run_shard(
+    spec: &ExperimentSpec,
+    key: &ShardKey,
+    progress: &dyn Progress,
+) -> Result<ShardOutput, ExperimentError> {
+    spec.validate()?;
+    let spec = spec.with_defaults();
+    let plan = plan(&spec);
+    if plan.get(key.index) != Some(key) {
+        return Err(ExperimentError::UnknownShard {
+            key: *key,
+            shards: plan.len(),
+        });
+    }
+    run_planned(&Sweep::new(&spec)?, key, progress)
+}
+
+/// The result of `spec` from the outputs of all of its shards, given in any order:
+/// byte-identical (as JSON) to [`super::run`] of the spec.
+///
+/// # Errors
+/// [`ExperimentError::InvalidSpec`]; [`ExperimentError::UnknownShard`] for an output
+/// whose key is not one of [`shards`]; [`ExperimentError::Assembly`] for a shard missing
+/// or given twice, or an output whose outcomes do not fit its key or the spec.
+pub fn assemble(
+    spec: &ExperimentSpec,
+    outputs: Vec<ShardOutput>,
+) -> Result<ExperimentResult, ExperimentError> {
+    spec.validate()?;
+    let spec = spec.with_defaults();
+    assemble_planned(&Sweep::new(&spec)?, &plan(&spec), outputs)
+}
+
+/// The shards of a spec with its defaults filled in.
+pub(super) fn plan(spec: &ExperimentSpec) -> Vec<ShardKey> {
+    let base = match spec {
+        ExperimentSpec::Sensitivity(_) => UNITS_PER_SHARD.0,
+        ExperimentSpec::SyntheticReconstruction(_) => UNITS_PER_SHARD.1,
+        ExperimentSpec::RealReconstruction(_) => UNITS_PER_SHARD.2,
+    };
+    let total = spec.work();
+    let size = base.max(total.div_ceil(MAX_SHARDS));
+    (0..total.div_ceil(size))
+        .map(|i| ShardKey {
+            index: i as usize,
+            start: i * size,
+            end: ((i + 1) * size).min(total),
+        })
+        .collect()
+}
+
+/// Runs a key of the sweep's plan.
+pub(super) fn run_planned(
+    sweep: &Sweep,
+    key: &ShardKey,
+    progress: &dyn Progress,
+) -> Result<ShardOutput, ExperimentError> {
+    let outcomes = sweep.run(key.start as usize..key.end as usize, progress)?;
+    Ok(ShardOutput {
+        key: *key,
+        outcomes,
+    })
+}
+
+/// Checks that `outputs` are those of every key of `plan` (the sweep's), once each and
+/// of the right shape, and builds the result from them in key order.
+pub(super) fn assemble_planned(
+    sweep: &Sweep,
+    plan: &[ShardKey],
+    mut outputs: Vec<ShardOutput>,
+) -> Result<ExperimentResult, ExperimentError> {
+    outputs.sort_by_key(|o| o.key.index);
+    for (i, output) in outputs.iter().enumerate() {
+        let key = output.key;
+        if plan.get(key.index) != Some(&key) {
+            return Err(ExperimentError::UnknownShard {
+                key,
+                shards: plan.len(),
+            });
+        }
+        if i > 0 && outputs[i - 1].key == key {
+            return Err(ExperimentError::Assembly(format!("{key} is given twice")));
+        }
+        if output.outcomes.len() as u64 != key.work() {
+            return Err(ExperimentError::Assembly(format!(
+                "{key} holds {} outcomes for its {} units",
+                output.outcomes.len(),
+                key.work()
+            )));
+        }
+        if let Some((unit, width)) = output.outcomes.misfit(sweep.methods()) {
+            return Err(ExperimentError::Assembly(format!(
+                "unit {} of {key} has {width} method outcomes, the spec has {} methods",
+                key.start + unit as u64,
+                sweep.methods()
+            )));
+        }
+    }
+    if outputs.len() < plan.len() {
+        // `outputs` are distinct keys of `plan` in index order: the first gap is missing.
+        let missing = (0..outputs.len())
+            .find(|&i| outputs[i].key.index != i)
+            .unwrap_or(outputs.len());
+        return Err(ExperimentError::Assembly(format!(
+            "{} is missing ({} of {} shards given)",
+            plan[missing],
+            outputs.len(),
+            plan.len()
+        )));
+    }
+    let mut all = sweep.no_outcomes();
+    for output in outputs {
+        all.append(output.outcomes).map_err(|other| {
+            ExperimentError::Assembly(format!(
+                "{} holds {} outcomes, a {} spec gives {}",
+                output.key,
+                other.name(),
+                sweep.spec().kind(),
+                sweep.no_outcomes().name()
+            ))
+        })?;
+    }
+    sweep.result(&all)
+}

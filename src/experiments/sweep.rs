@@ -1,0 +1,194 @@
+//! An experiment ready to run: its work units (trials or runs) in one flat order, each
+//! kind's trial, and the result with its provenance.
+//!
+//! Work unit `u` of a spec is the trial or run whose random stream is
+//! [`trial_rng`](super::trial_rng)`(seed, c, l, t)`:
+//! - sensitivity: `c = u / (levels * trials)`, `l = u / trials % levels`, `t = u % trials`;
+//! - synthetic_reconstruction: `(0, 0, u)`;
+//! - real_reconstruction: `c = u / runs` (the subset), `l = 0`, `t = u % runs`.
+//!
+//! A unit's outcome therefore depends on the spec and `u` only, whoever runs it and in
+//! whichever order; [`super::run`] and the shards of [`super::shard`] share this code.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use super::real_reconstruction::RealReconstructionSweep;
+use super::reconstruction::ReconstructionSweep;
+use super::result::SCHEMA_VERSION;
+use super::sensitivity::SensitivitySweep;
+use super::shard::Outcomes;
+use super::{
+    ExperimentError, ExperimentResult, ExperimentSpec, Progress, RealReconstructionSpec,
+    ReconstructionSpec, SensitivitySpec,
+};
+
+/// A validated spec with its defaults filled in, with what its trials need prepared once
+/// (parsed methods, rig cameras, the dataset).
+#[derive(Debug)]
+pub(super) struct Sweep<'a> {
+    spec: &'a ExperimentSpec,
+    kind: KindSweep<'a>,
+}
+
+#[derive(Debug)]
+enum KindSweep<'a> {
+    Sensitivity(&'a SensitivitySpec, SensitivitySweep<'a>),
+    Synthetic(&'a ReconstructionSpec, ReconstructionSweep<'a>),
+    /// Boxed: it holds the dataset when re-referenced.
+    Real(&'a RealReconstructionSpec, Box<RealReconstructionSweep<'a>>),
+}
+
+impl<'a> Sweep<'a> {
+    /// Prepares `spec`, which must be validated and have its defaults filled in.
+    ///
+    /// # Errors
+    /// Those of building a custom rig's cameras or re-referencing a dataset.
+    pub(super) fn new(spec: &'a ExperimentSpec) -> Result<Self, ExperimentError> {
+        let kind = match spec {
+            ExperimentSpec::Sensitivity(s) => KindSweep::Sensitivity(s, SensitivitySweep::new(s)?),
+            ExperimentSpec::SyntheticReconstruction(s) => {
+                KindSweep::Synthetic(s, ReconstructionSweep::new(s)?)
+            }
+            ExperimentSpec::RealReconstruction(s) => {
+                KindSweep::Real(s, Box::new(RealReconstructionSweep::new(s)?))
+            }
+        };
+        Ok(Self { spec, kind })
+    }
+
+    pub(super) fn spec(&self) -> &ExperimentSpec {
+        self.spec
+    }
+
+    /// Number of methods, the length of every unit's outcome.
+    pub(super) fn methods(&self) -> usize {
+        match self.kind {
+            KindSweep::Sensitivity(s, _) => s.methods.len(),
+            KindSweep::Synthetic(s, _) => s.methods.len(),
+            KindSweep::Real(s, _) => s.methods.len(),
+        }
+    }
+
+    /// An empty outcome list of this kind.
+    pub(super) fn no_outcomes(&self) -> Outcomes {
+        match self.kind {
+            KindSweep::Synthetic(..) => Outcomes::Runs(Vec::new()),
+            KindSweep::Sensitivity(..) | KindSweep::Real(..) => Outcomes::Values(Vec::new()),
+        }
+    }
+
+    /// Runs the work units `units` in parallel on rayon's current pool, polling
+    /// `progress.is_cancelled()` before each and calling `progress.advance(1)` after each.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Cancelled`] once cancelled; [`ExperimentError::NoVisiblePoint`]
+    /// when a custom rig and region share (almost) no visible point.
+    pub(super) fn run(
+        &self,
+        units: Range<usize>,
+        progress: &dyn Progress,
+    ) -> Result<Outcomes, ExperimentError> {
+        Ok(match &self.kind {
+            KindSweep::Sensitivity(_, s) => Outcomes::Values(each(units, progress, |u| s.unit(u))?),
+            KindSweep::Synthetic(_, s) => Outcomes::Runs(each(units, progress, |u| s.unit(u))?),
+            KindSweep::Real(_, s) => Outcomes::Values(each(units, progress, |u| Ok(s.unit(u)))?),
+        })
+    }
+
+    /// The result of the outcomes of every unit in unit order, each with
+    /// [`Self::methods`] entries (checked by the caller).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Assembly`] for outcomes of another kind.
+    pub(super) fn result(&self, outcomes: &Outcomes) -> Result<ExperimentResult, ExperimentError> {
+        let spec = self.spec;
+        let base = |metric: &str, unit: &str, level_label: String| ExperimentResult {
+            schema_version: SCHEMA_VERSION,
+            trilab_version: env!("CARGO_PKG_VERSION").to_owned(),
+            kind: spec.kind().to_owned(),
+            seed: spec.seed(),
+            metric: metric.to_owned(),
+            unit: unit.to_owned(),
+            level_label,
+            configurations: Vec::new(),
+            methods: Vec::new(),
+            series: Vec::new(),
+            spec: spec.clone(),
+        };
+        Ok(match (&self.kind, outcomes) {
+            (KindSweep::Sensitivity(s, sweep), Outcomes::Values(values)) => {
+                let n = s.noise;
+                ExperimentResult {
+                    configurations: s.configurations.iter().map(|r| r.name()).collect(),
+                    methods: s.methods.clone(),
+                    series: sweep.series(values),
+                    ..base(
+                        s.metric.id(),
+                        s.metric.unit(),
+                        format!(
+                            "noise level L (sigma_c = {} L, sigma_r = {} L deg, sigma_px = {} L px)",
+                            n.position_sigma, n.rotation_sigma_deg, n.pixel_sigma_px
+                        ),
+                    )
+                }
+            }
+            (KindSweep::Synthetic(s, sweep), Outcomes::Runs(runs)) => ExperimentResult {
+                configurations: vec![s.rig.name()],
+                methods: s.methods.clone(),
+                series: sweep.series(runs),
+                ..base(
+                    "reconstruction",
+                    "world units",
+                    "pixel noise sigma (px)".to_owned(),
+                )
+            },
+            (KindSweep::Real(s, sweep), Outcomes::Values(values)) => {
+                let series = sweep.series(values);
+                let mut configurations: Vec<String> =
+                    series.iter().map(|x| x.configuration.clone()).collect();
+                configurations.dedup();
+                ExperimentResult {
+                    configurations,
+                    methods: s.methods.clone(),
+                    series,
+                    ..base(
+                        "position",
+                        "dataset units (metres)",
+                        format!(
+                            "subset of {} views (0 = every run of every subset)",
+                            s.views_per_subset
+                        ),
+                    )
+                }
+            }
+            (_, other) => {
+                return Err(ExperimentError::Assembly(format!(
+                    "{} outcomes do not fit a {} spec",
+                    other.name(),
+                    spec.kind()
+                )));
+            }
+        })
+    }
+}
+
+/// `unit` over `units` in parallel with progress and cancellation, in unit order.
+fn each<T: Send>(
+    units: Range<usize>,
+    progress: &dyn Progress,
+    unit: impl Fn(usize) -> Result<T, ExperimentError> + Sync,
+) -> Result<Vec<T>, ExperimentError> {
+    units
+        .into_par_iter()
+        .map(|u| {
+            if progress.is_cancelled() {
+                return Err(ExperimentError::Cancelled);
+            }
+            let outcome = unit(u);
+            progress.advance(1);
+            outcome
+        })
+        .collect()
+}
