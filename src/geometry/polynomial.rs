@@ -1,6 +1,8 @@
 //! Real roots of a univariate polynomial of degree at most [`MAX_DEGREE`], without an
 //! eigen-solver and without allocation.
 
+mod sturm;
+
 use std::ops::Deref;
 
 use thiserror::Error;
@@ -61,14 +63,21 @@ impl Deref for Roots {
 /// coefficients): roots beyond it are not reported. Roots are returned sorted ascending, each once, polished to a few ulps.
 ///
 /// # Method
+/// Degree 3 and above: a Sturm sequence isolates the roots by bisection on its sign changes
+/// and each isolated root is refined by a bracketed Newton iteration (`polynomial/sturm.rs`,
+/// as PoseLib does for the five-point solver); about twice as fast as the critical-point
+/// isolation below, which takes over whenever the floating-point Sturm sequence cannot be
+/// trusted (multiple or clustered roots, ill-conditioned remainders; the conditions are
+/// listed in `sturm.rs`) and for degrees 1 and 2.
+///
 /// Isolation by critical points (the recursive-derivative scheme, e.g. Yuksel, "High-Performance
 /// Polynomial Root Finding for Graphics", HPG 2022): between two consecutive real roots of
 /// `p'` the polynomial is monotone, so it has at most one root there, found by a bracketed
 /// Newton iteration that falls back to bisection. The roots of `p'` come from the same
 /// procedure applied to `p''`, down to the linear derivative `p^(n-1)`, solved in closed form.
-/// Bisection splits the bracket at the midpoint of the doubles' ordered bit patterns, so a
-/// bracket of any width, even `[-1e300, 1e300]`, shrinks to adjacent doubles in at most 64
-/// steps.
+/// Half the bisections split the bracket at the midpoint of the doubles' ordered bit
+/// patterns, so a bracket of any width, even `[-1e300, 1e300]`, shrinks to adjacent
+/// doubles in at most about 128 steps.
 ///
 /// A critical point `c` where `|p(c)|` lies within the rounding bound of evaluating `p`
 /// (`n eps sum_i |a_i| |c|^i`, half the worst-case bound) is reported as a root: that is a multiple root (or a
@@ -109,17 +118,28 @@ pub fn real_roots(coefficients: &[f64], lower: f64, upper: f64) -> Result<Roots,
     if degree > MAX_DEGREE {
         return Err(PolynomialError::DegreeTooHigh { degree });
     }
-    let mut roots = Roots::empty();
     if degree == 0 {
-        return Ok(roots);
+        return Ok(Roots::empty());
     }
     let p = &coefficients[..=degree];
     let bound = fujiwara_bound(p).min(overflow_bound(p));
     let (lo, hi) = (lower.max(-bound), upper.min(bound));
     if !(lo <= hi) {
-        return Ok(roots);
+        return Ok(Roots::empty());
     }
+    if degree >= 3
+        && let Some(found) = sturm::sturm_roots(p, lo, hi)
+    {
+        return Ok(found);
+    }
+    Ok(critical_point_roots(p, lo, hi))
+}
 
+/// The distinct roots in the finite `[lo, hi]` of `p` (degree `n >= 1`, `p[n] != 0`) by
+/// critical-point isolation (see [`real_roots`]).
+fn critical_point_roots(p: &[f64], lo: f64, hi: f64) -> Roots {
+    let degree = p.len() - 1;
+    let mut roots = Roots::empty();
     // derivatives[k] holds the coefficients of p^(k), of degree `degree - k`.
     let mut derivatives = [[0.0; MAX_DEGREE + 1]; MAX_DEGREE];
     derivatives[0][..=degree].copy_from_slice(p);
@@ -147,7 +167,7 @@ pub fn real_roots(coefficients: &[f64], lower: f64, upper: f64) -> Result<Roots,
             &mut roots,
         );
     }
-    Ok(roots)
+    roots
 }
 
 /// Roots of `p` in `[lo, hi]`, given the sorted roots `critical` of `dp = p'` in that
@@ -184,7 +204,7 @@ fn roots_between_critical_points(
         if fb == 0.0 {
             roots.push(b);
         } else if fa != 0.0 && (fa < 0.0) != (fb < 0.0) {
-            roots.push(bracketed_newton(p, dp, a, b, fa));
+            roots.push(bracketed_newton(p, dp, a, b, fa, midpoint(a, b)));
         }
         a = b;
         fa = fb;
@@ -192,16 +212,20 @@ fn roots_between_critical_points(
 }
 
 /// The root of `p` in `(a, b)`, where `p` is monotone and `p(a)`, `p(b)` have opposite
-/// signs (`fa = p(a)`): Newton steps kept inside the shrinking bracket, and a bisection
-/// whenever Newton would leave the bracket or its step is not at most half the step before
-/// last (Newton from far away is only linearly convergent), as in Numerical Recipes'
-/// `rtsafe`.
-fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
+/// signs (`fa = p(a)`), from `start` inside the bracket: Newton steps kept inside the
+/// shrinking bracket, and a bisection whenever Newton would leave the bracket or its step
+/// is not at most half the step before last (Newton from far away is only linearly
+/// convergent), as in Numerical Recipes' `rtsafe`. Converged when the Newton step is within
+/// two ulps of the iterate. Every second bisection splits at [`midpoint`] (which halves
+/// the bracket in bit-pattern space, so that any bracket shrinks to adjacent doubles within
+/// the 200 iterations), the others at the arithmetic midpoint (the faster cut of an
+/// ordinary bracket such as `[0, b]`).
+fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64, start: f64) -> f64 {
     let a_negative = fa < 0.0;
-    let mut x = midpoint(a, b);
+    let mut x = start;
     let mut step = f64::INFINITY;
     let mut step_before = f64::INFINITY;
-    // Bisections halve the bracket in bit-pattern space (64 bits); Newton only helps.
+    let mut bisections = 0u32;
     for _ in 0..200 {
         let (fx, dfx) = evaluate_with_derivative(p, dp, x);
         if fx == 0.0 {
@@ -214,13 +238,22 @@ fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64) -> f
         }
         let newton = x - fx / dfx;
         let newton_step = (newton - x).abs();
+        if newton_step <= 2.0 * f64::EPSILON * x.abs() {
+            return if newton >= a && newton <= b {
+                newton
+            } else {
+                x
+            };
+        }
         let next = if newton > a && newton < b && 2.0 * newton_step <= step_before {
-            if newton_step <= 2.0 * f64::EPSILON * newton.abs() {
-                return newton;
-            }
             newton
         } else {
-            let m = midpoint(a, b);
+            bisections += 1;
+            let m = if bisections % 2 == 1 {
+                0.5 * a + 0.5 * b
+            } else {
+                midpoint(a, b)
+            };
             if !(m > a && m < b) {
                 // a and b are adjacent doubles: x is as close as the format allows.
                 return x;
@@ -236,7 +269,16 @@ fn bracketed_newton(p: &[f64], dp: &[f64], mut a: f64, mut b: f64, fa: f64) -> f
 
 /// `(p(x), dp(x))` by Horner, `dp` the coefficients of `p'`.
 fn evaluate_with_derivative(p: &[f64], dp: &[f64], x: f64) -> (f64, f64) {
-    (evaluate(p, x), evaluate(dp, x))
+    // One loop for both Horner chains (the same operations as two `evaluate` calls, so the
+    // same results): their latencies overlap.
+    let n = dp.len();
+    let mut value = p[n];
+    let mut slope = 0.0;
+    for i in (0..n).rev() {
+        value = value * x + p[i];
+        slope = slope * x + dp[i];
+    }
+    (value, slope)
 }
 
 /// Coefficients (ascending powers) of the product `a * b`, written to
@@ -409,6 +451,42 @@ mod tests {
             );
             assert_matches(&found, &roots, 1e-7, &format!("trial {trial}"));
         }
+    }
+
+    #[test]
+    fn sturm_and_critical_point_isolation_agree_and_the_fallback_is_exercised() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut fast, mut fallback) = (0, 0);
+        for trial in 0..3000 {
+            let degree = rng.random_range(3..=MAX_DEGREE);
+            let p: Vec<f64> = (0..=degree)
+                .map(|_| rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-3..=3)))
+                .collect();
+            let bound = fujiwara_bound(&p).min(overflow_bound(&p));
+            let reference = critical_point_roots(&p, -bound, bound);
+            match sturm::sturm_roots(&p, -bound, bound) {
+                Some(found) => {
+                    fast += 1;
+                    assert_eq!(found.len(), reference.len(), "trial {trial}: {p:?}");
+                    for (f, r) in found.iter().zip(reference.iter()) {
+                        assert!(
+                            (f - r).abs() <= 1e-9 * r.abs().max(1.0),
+                            "trial {trial}: {found:?} vs {reference:?}"
+                        );
+                    }
+                }
+                None => fallback += 1,
+            }
+        }
+        // Degrees up to 12 with coefficients over six decades: about half are trusted to
+        // the Sturm path (1663 of 3000 when written), the rest exercise the fallback.
+        assert!(
+            fast > 1500 && fallback > 1000,
+            "{fast} fast, {fallback} fallback"
+        );
+        // A double root: the exact sequence ends early, so the fallback decides.
+        let double = from_factors(1.0, &[0.7, 0.7, -2.0], &[]);
+        assert!(sturm::sturm_roots(&double, -10.0, 10.0).is_none());
     }
 
     #[test]
