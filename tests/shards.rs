@@ -7,24 +7,30 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trilab::experiments::{
     AtomicProgress, ExperimentError, ExperimentSpec, MAX_SHARDS, NoProgress, Outcomes,
-    SensitivitySpec, ShardKey, ShardOutput, SpecOverrides, assemble, presets, run, run_shard,
-    shards,
+    SensitivitySpec, ShardKey, ShardOutput, SpecOverrides, UNITS_PER_SHARD, assemble, presets, run,
+    run_shard, shards,
 };
 
-/// Every distinct preset spec with few trials (or runs), so that each still has several
-/// shards, some of them crossing a (configuration, level) or subset boundary.
+/// Every distinct preset spec with just enough trials (or runs) for two or more shards, the
+/// first boundary inside a (configuration, level) block or a subset.
 fn reduced_presets() -> Vec<(String, ExperimentSpec)> {
+    let (sensitivity, synthetic, real) = UNITS_PER_SHARD;
     let mut specs: Vec<(String, ExperimentSpec)> = Vec::new();
     for preset in presets() {
-        let trials = match preset.spec {
-            ExperimentSpec::Sensitivity(_) => 7,
-            ExperimentSpec::SyntheticReconstruction(_) => 23,
-            ExperimentSpec::RealReconstruction(_) => 2,
+        let trials = match &preset.spec {
+            ExperimentSpec::Sensitivity(s) => {
+                let blocks = (s.configurations.len() * s.levels.len()) as u64;
+                (sensitivity + 1).div_ceil(blocks) | 1
+            }
+            ExperimentSpec::SyntheticReconstruction(_) => synthetic + 7,
+            ExperimentSpec::RealReconstruction(s) => {
+                (real + 1).div_ceil(s.subsets.len() as u64) | 1
+            }
         };
         let spec = preset
             .spec
             .with_overrides(&SpecOverrides {
-                trials: Some(trials),
+                trials: Some(trials as usize),
                 ..SpecOverrides::default()
             })
             .unwrap();
@@ -88,25 +94,25 @@ fn shards_tile_the_work_in_order() {
         }
         assert_eq!(next, spec.with_defaults().work(), "{id}");
     }
-    // Paper-size sweeps: one shard per configuration and level, per 10 runs, per subset.
+    // Paper-size sweeps.
     let count = |id: &str| shards(&trilab::experiments::preset(id).unwrap().spec).unwrap();
-    assert_eq!(count("fig3-position").len(), 30);
-    assert_eq!(count("fig6-two-camera-scene").len(), 10);
-    assert_eq!(count("fig12-fountain-pairs").len(), 36);
-    assert_eq!(count("fig14-fountain-three-view-summary").len(), 84);
+    assert_eq!(count("fig3-position").len(), 1);
+    assert_eq!(count("fig6-two-camera-scene").len(), 1);
+    assert_eq!(count("fig12-fountain-pairs").len(), 2);
+    assert_eq!(count("fig14-fountain-three-view-summary").len(), 4);
 }
 
 #[test]
 fn a_huge_spec_gets_at_most_max_shards() {
     let spec = ExperimentSpec::Sensitivity(SensitivitySpec {
         trials: 100_000,
-        levels: (0..100).map(f64::from).collect(),
+        levels: (0..200).map(f64::from).collect(),
         ..SensitivitySpec::default()
     });
     let keys = shards(&spec).unwrap();
     assert_eq!(keys.len() as u64, MAX_SHARDS);
-    assert_eq!(keys.last().unwrap().end, 3 * 100 * 100_000);
-    assert!(keys.iter().all(|k| k.work() == 3_000));
+    assert_eq!(keys.last().unwrap().end, 3 * 200 * 100_000);
+    assert!(keys.iter().all(|k| k.work() == 6_000));
 }
 
 #[test]

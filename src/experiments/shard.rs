@@ -10,15 +10,20 @@
 //!
 //! # Shard sizes
 //! A shard holds [`UNITS_PER_SHARD`] units of its kind (the last one fewer), more when
-//! that would make over [`MAX_SHARDS`] shards. The sizes keep a shard at roughly 0.1 to
-//! 1 s of one core, long against the few milliseconds a worker spends claiming it and
-//! storing its output, short enough that a paper sweep spreads over every replica and a
-//! replica that dies loses little work:
-//! - sensitivity: 100 trials, one (configuration, level) of the paper's 100 trials
-//!   (30 shards for figs 3 to 5);
-//! - synthetic_reconstruction: 10 runs (10 shards for figs 6 to 11);
-//! - real_reconstruction: 10 runs, one subset of the paper's 10 runs (36 shards for
-//!   fig 12, 84 for fig 14).
+//! that would make over [`MAX_SHARDS`] shards: about 0.1 s of one core each, measured on
+//! the paper's presets (CPU time of `trilab run --threads 1`, this repository's dev
+//! profile): sensitivity trials take 13 to 45 us, synthetic runs 0.3 to 0.4 ms, real runs
+//! 0.36 to 0.43 ms. That is long against the few milliseconds a worker spends claiming a
+//! shard and storing its output, and short enough that a large sweep spreads over every
+//! replica and a replica that dies loses little work:
+//! - sensitivity: 5000 trials (figs 3 to 5, 3000 trials, are one shard; 100 000 trials of
+//!   10 levels of 3 rigs are 600);
+//! - synthetic_reconstruction: 250 runs;
+//! - real_reconstruction: 250 runs (fig 12, 36 subsets of 10 runs, is 2 shards; fig 14, 84
+//!   subsets, is 4).
+//!
+//! The paper's own sweeps take well under a second of one core: sharding pays off for the
+//! large ones.
 
 use std::fmt;
 
@@ -29,7 +34,7 @@ use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress, RunSumm
 
 /// Work units per shard, by kind: (sensitivity trials, synthetic_reconstruction runs,
 /// real_reconstruction runs); see the module documentation.
-pub const UNITS_PER_SHARD: (u64, u64, u64) = (100, 10, 10);
+pub const UNITS_PER_SHARD: (u64, u64, u64) = (5000, 250, 250);
 
 /// Most shards of one spec; larger specs get larger shards.
 pub const MAX_SHARDS: u64 = 10_000;
