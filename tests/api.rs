@@ -6,6 +6,8 @@ mod common;
 
 #[path = "api/bodies.rs"]
 mod bodies;
+#[path = "api/datasets.rs"]
+mod datasets;
 #[path = "api/errors.rs"]
 mod errors;
 #[path = "api/jobs.rs"]
@@ -14,8 +16,12 @@ mod jobs;
 mod openapi;
 #[path = "api/process.rs"]
 mod process;
+#[path = "api/reconstructions.rs"]
+mod reconstructions;
 #[path = "api/restart.rs"]
 mod restart;
+#[path = "sfm_support/mod.rs"]
+mod sfm_support;
 #[path = "api/system.rs"]
 mod system;
 #[path = "api/triangulate.rs"]

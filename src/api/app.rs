@@ -18,10 +18,11 @@ use super::config::{Config, Limits};
 use super::error::{method_not_allowed, not_found};
 use super::extract::BodyLimit;
 use super::kinds::experiment::ExperimentJob;
+use super::kinds::reconstruction::ReconstructionJob;
 use super::kinds::triangulation::TriangulationJob;
 use super::metrics::{self, Metrics};
-use super::openapi::{ApiDoc, add_problem_responses};
-use super::routes::{experiments, jobs, methods, system, triangulate};
+use super::openapi::{ApiDoc, add_problem_responses, name_experiment_variants};
+use super::routes::{datasets, experiments, jobs, methods, reconstructions, system, triangulate};
 use super::state::AppState;
 use crate::jobs::{FileStore, JobKind, JobQueue, JobStore, StoreError};
 
@@ -55,8 +56,11 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(methods::list_methods))
         .routes(routes!(triangulate::triangulate))
         .routes(routes!(triangulate::submit_triangulation))
+        .routes(routes!(reconstructions::submit_reconstruction))
         .routes(routes!(experiments::submit_experiment))
         .routes(routes!(experiments::list_presets))
+        .routes(routes!(datasets::list_datasets))
+        .routes(routes!(datasets::get_dataset))
         .routes(routes!(jobs::list_jobs))
         .routes(routes!(jobs::get_job, jobs::delete_job))
         .routes(routes!(jobs::get_result))
@@ -77,6 +81,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 fn complete(spec: &mut utoipa::openapi::OpenApi) {
     add_problem_responses(spec);
     allow_experiment_tags(spec);
+    name_experiment_variants(spec);
 }
 
 /// The experiment specs are internally tagged (`kind` sits beside the variant's fields), which
@@ -104,6 +109,7 @@ fn kinds(limits: Limits) -> Vec<Arc<dyn JobKind>> {
     vec![
         Arc::new(TriangulationJob { limits }),
         Arc::new(ExperimentJob),
+        Arc::new(ReconstructionJob { limits }),
     ]
 }
 

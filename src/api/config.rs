@@ -52,6 +52,9 @@ pub struct Limits {
     pub max_trials_per_sweep: usize,
     /// Jobs waiting to run (429 above). Default 64.
     pub max_queued_jobs: usize,
+    /// Cameras per reconstruction request (422 above). Every pair is estimated, so the work
+    /// grows with the square of this. Default 64.
+    pub max_reconstruction_cameras: usize,
 }
 
 impl Default for Limits {
@@ -62,6 +65,7 @@ impl Default for Limits {
             max_views_per_point: 1_000,
             max_trials_per_sweep: 100_000,
             max_queued_jobs: 64,
+            max_reconstruction_cameras: 64,
         }
     }
 }

@@ -24,11 +24,17 @@ pixel (0, 0) is the centre of the top-left pixel, u right, v down. Every error i
 problem document (`application/problem+json`).",
         license(name = "MIT OR Apache-2.0")
     ),
-    components(schemas(Problem, crate::experiments::ExperimentResult)),
+    components(schemas(
+        Problem,
+        crate::experiments::ExperimentResult,
+        crate::api::dto::reconstruction_result::ReconstructionResultDto
+    )),
     tags(
         (name = "system", description = "liveness, readiness, metrics"),
         (name = "triangulation", description = "triangulation methods and requests"),
+        (name = "reconstruction", description = "calibrated structure from motion, as jobs"),
         (name = "experiments", description = "the paper's sweeps and custom ones, as jobs"),
+        (name = "datasets", description = "the bundled real datasets"),
         (name = "jobs", description = "asynchronous jobs: status, results, figures, events"),
     )
 )]
@@ -149,7 +155,15 @@ pub fn add_problem_responses(openapi: &mut utoipa::openapi::OpenApi) {
                     Some("/cameras/1/rotation"),
                 );
             }
-            if path.contains("{id}") {
+            if path.starts_with("/v1/datasets/") {
+                add(
+                    operation,
+                    404,
+                    "no such dataset",
+                    "no dataset with id 'fountain-p12' (see GET /v1/datasets)",
+                    None,
+                );
+            } else if path.contains("{id}") {
                 add(
                     operation,
                     404,
@@ -213,4 +227,59 @@ pub fn add_problem_responses(openapi: &mut utoipa::openapi::OpenApi) {
             "bearer",
             SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
         );
+}
+
+/// Gives each variant of the internally tagged `ExperimentSpec` a name of its own
+/// (`SensitivityExperiment`, ...) and makes the `oneOf` a list of references. utoipa inlines
+/// each variant as `allOf: [Variant, {kind}]`, which client generators such as
+/// openapi-python-client cannot turn into types (they drop every operation that uses it).
+pub fn name_experiment_variants(openapi: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::schema::Schema;
+    let Some(components) = openapi.components.as_mut() else {
+        return;
+    };
+    let Some(RefOr::T(Schema::OneOf(one_of))) = components.schemas.get_mut("ExperimentSpec") else {
+        return;
+    };
+    let mut named = Vec::new();
+    for item in &mut one_of.items {
+        let RefOr::T(Schema::AllOf(all_of)) = item else {
+            continue;
+        };
+        let Some(kind) = all_of.items.iter().find_map(kind_tag) else {
+            continue;
+        };
+        let name = format!("{}Experiment", pascal_case(&kind));
+        let variant = std::mem::replace(item, RefOr::Ref(Ref::from_schema_name(&name)));
+        named.push((name, variant));
+    }
+    components.schemas.extend(named);
+}
+
+/// The `kind` value an `allOf` member pins (`{"properties": {"kind": {"enum": [k]}}}`).
+fn kind_tag(schema: &RefOr<utoipa::openapi::schema::Schema>) -> Option<String> {
+    use utoipa::openapi::schema::Schema;
+    let RefOr::T(Schema::Object(object)) = schema else {
+        return None;
+    };
+    let RefOr::T(Schema::Object(kind)) = object.properties.get("kind")? else {
+        return None;
+    };
+    match kind.enum_values.as_deref() {
+        Some([serde_json::Value::String(kind)]) => Some(kind.clone()),
+        _ => None,
+    }
+}
+
+/// `synthetic_reconstruction` -> `SyntheticReconstruction`.
+fn pascal_case(snake: &str) -> String {
+    snake
+        .split('_')
+        .map(|word| {
+            let mut chars = word.chars();
+            chars.next().map_or_else(String::new, |first| {
+                first.to_ascii_uppercase().to_string() + chars.as_str()
+            })
+        })
+        .collect()
 }

@@ -36,6 +36,9 @@ pub struct Args {
     /// Jobs waiting to run before submissions get 429.
     #[arg(long, env = "TRILAB_MAX_QUEUED_JOBS", default_value_t = Limits::default().max_queued_jobs)]
     max_queued_jobs: usize,
+    /// Cameras per reconstruction request (every pair is estimated).
+    #[arg(long, env = "TRILAB_MAX_RECONSTRUCTION_CAMERAS", default_value_t = Limits::default().max_reconstruction_cameras)]
+    max_reconstruction_cameras: usize,
 }
 
 impl Args {
@@ -51,6 +54,7 @@ impl Args {
             max_views_per_point: self.max_views_per_point,
             max_trials_per_sweep: self.max_trials_per_sweep,
             max_queued_jobs: self.max_queued_jobs,
+            max_reconstruction_cameras: self.max_reconstruction_cameras,
         };
         config
     }

@@ -166,6 +166,15 @@ impl TestApp {
             .await
     }
 
+    pub async fn get_datasets(&self) -> Response {
+        self.request(Method::GET, "/v1/datasets", None).await
+    }
+
+    pub async fn get_dataset(&self, id: &str) -> Response {
+        self.request(Method::GET, &format!("/v1/datasets/{id}"), None)
+            .await
+    }
+
     /// `GET /v1/jobs?<query>` (query without the `?`).
     pub async fn get_jobs(&self, query: &str) -> Response {
         self.request(Method::GET, &format!("/v1/jobs?{query}"), None)

@@ -128,3 +128,36 @@ pub struct FigureLinkDto {
     /// `/v1/jobs/{id}/figures/{name}.svg`.
     pub href: String,
 }
+
+/// One server-sent event of `GET /v1/jobs/{id}/events`: `event` is `progress` each time the
+/// job changes and `end` once with its final state; `data` is the job (a `JobDto`) as JSON.
+/// Only the schema of the event exists as a type; the handler writes the events itself.
+#[derive(Debug)]
+pub struct JobEventDto;
+
+impl utoipa::PartialSchema for JobEventDto {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, Type};
+        use utoipa::openapi::{Ref, RefOr};
+        let mut data = ObjectBuilder::new()
+            .schema_type(Type::String)
+            .description(Some("the job as JSON"))
+            .build();
+        data.content_media_type = "application/json".to_owned();
+        data.content_schema = Some(Box::new(RefOr::Ref(Ref::from_schema_name("JobDto"))));
+        ObjectBuilder::new()
+            .description(Some("one server-sent event"))
+            .property(
+                "event",
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some(["progress", "end"])),
+            )
+            .property("data", data)
+            .required("event")
+            .required("data")
+            .into()
+    }
+}
+
+impl ToSchema for JobEventDto {}

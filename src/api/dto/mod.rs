@@ -1,6 +1,9 @@
 //! Request and response bodies of the API and their conversion to library types.
 
 pub mod camera;
+pub mod dataset;
 pub mod job;
 pub mod method;
+pub mod reconstruction;
+pub mod reconstruction_result;
 pub mod triangulate;

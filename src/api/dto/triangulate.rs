@@ -44,7 +44,7 @@ pub struct PointDto {
     pub observations: Vec<ObservationDto>,
 }
 
-fn default_methods() -> Vec<MethodId> {
+pub fn default_methods() -> Vec<MethodId> {
     vec![MethodId(Method::Midpoint)]
 }
 
@@ -159,9 +159,11 @@ pub fn convert_cameras(
     Ok((out, ids))
 }
 
-/// Tracks with camera references resolved to indices; errors point at the observation.
+/// Tracks with camera references resolved to indices; errors point at the observation
+/// under `base` (`/points` here, `/tracks` in a reconstruction).
 pub fn convert_points(
     points: &[PointDto],
+    base: &str,
     cameras: usize,
     ids: &HashMap<String, usize>,
     limits: &Limits,
@@ -169,10 +171,11 @@ pub fn convert_points(
     if points.len() > limits.max_points {
         return Err(ApiError::invalid(
             InvalidKind::Limit,
-            "/points",
+            base,
             format!(
-                "{} points exceed the limit of {}",
+                "{} {} exceed the limit of {}",
                 points.len(),
+                base.trim_start_matches('/'),
                 limits.max_points
             ),
         ));
@@ -184,7 +187,7 @@ pub fn convert_points(
             if point.observations.len() > limits.max_views_per_point {
                 return Err(ApiError::invalid(
                     InvalidKind::Limit,
-                    format!("/points/{i}/observations"),
+                    format!("{base}/{i}/observations"),
                     format!(
                         "{} observations exceed the limit of {}",
                         point.observations.len(),
@@ -197,7 +200,7 @@ pub fn convert_points(
                 .iter()
                 .enumerate()
                 .map(|(j, o)| {
-                    let at = || format!("/points/{i}/observations/{j}/camera");
+                    let at = || format!("{base}/{i}/observations/{j}/camera");
                     let camera = match &o.camera {
                         CameraRef::Index(index) if *index < cameras => *index,
                         CameraRef::Index(index) => {
@@ -228,8 +231,13 @@ pub fn convert_points(
         .collect()
 }
 
-/// Checks every point's view count against every method before any work is done.
-pub fn check_view_counts(tracks: &[Track], methods: &[MethodId]) -> Result<(), ApiError> {
+/// Checks every point's view count against every method before any work is done; errors
+/// point under `base` (`/points` or `/tracks`).
+pub fn check_view_counts(
+    tracks: &[Track],
+    base: &str,
+    methods: &[MethodId],
+) -> Result<(), ApiError> {
     for method in methods {
         let expected = method.0.info().views;
         if let Some(i) = tracks
@@ -243,7 +251,7 @@ pub fn check_view_counts(tracks: &[Track], methods: &[MethodId]) -> Result<(), A
             };
             return Err(ApiError::invalid(
                 InvalidKind::Observation,
-                format!("/points/{i}/observations"),
+                format!("{base}/{i}/observations"),
                 error,
             ));
         }
@@ -257,7 +265,7 @@ pub fn triangulate(
     limits: &Limits,
 ) -> Result<TriangulateResponse, ApiError> {
     let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
-    let tracks = convert_points(&request.points, cameras.len(), &ids, limits)?;
+    let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
     if request.methods.is_empty() {
         return Err(ApiError::invalid(
             InvalidKind::Method,
@@ -265,7 +273,7 @@ pub fn triangulate(
             "give at least one method",
         ));
     }
-    check_view_counts(&tracks, &request.methods)?;
+    check_view_counts(&tracks, "/points", &request.methods)?;
     let options = request.options.to_options("/options")?;
     let results = request
         .methods

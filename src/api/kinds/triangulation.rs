@@ -25,8 +25,14 @@ impl TriangulationJob {
     /// Everything `run` checks, done at submission so errors are 422s with pointers.
     pub fn validate(&self, request: &TriangulateRequest) -> Result<(), ApiError> {
         let (cameras, ids) = convert_cameras(&request.cameras, &self.limits)?;
-        let tracks = convert_points(&request.points, cameras.len(), &ids, &self.limits)?;
-        check_view_counts(&tracks, &request.methods)?;
+        let tracks = convert_points(
+            &request.points,
+            "/points",
+            cameras.len(),
+            &ids,
+            &self.limits,
+        )?;
+        check_view_counts(&tracks, "/points", &request.methods)?;
         request.options.to_options("/options")?;
         Ok(())
     }
@@ -46,9 +52,15 @@ impl JobKind for TriangulationJob {
         let request: TriangulateRequest = serde_json::from_value(input.clone())
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
         let (cameras, ids) = convert_cameras(&request.cameras, &self.limits).map_err(failed)?;
-        let tracks =
-            convert_points(&request.points, cameras.len(), &ids, &self.limits).map_err(failed)?;
-        check_view_counts(&tracks, &request.methods).map_err(failed)?;
+        let tracks = convert_points(
+            &request.points,
+            "/points",
+            cameras.len(),
+            &ids,
+            &self.limits,
+        )
+        .map_err(failed)?;
+        check_view_counts(&tracks, "/points", &request.methods).map_err(failed)?;
         let options = request.options.to_options("/options").map_err(failed)?;
         progress.set_total((tracks.len() * request.methods.len()) as u64);
         let mut results = Vec::with_capacity(request.methods.len());

@@ -188,9 +188,9 @@ pub async fn get_figure(
 /// `end` event with its final state.
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 200, description = "an event stream; each `data` is a job", content_type = "text/event-stream",
-               body = String,
-               example = "event: progress\ndata: {\"id\":\"...\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}\n\nevent: end\ndata: {\"id\":\"...\",\"status\":\"succeeded\"}\n\n")))]
+    responses((status = 200, description = "an event stream (the schema is that of one event)",
+               content_type = "text/event-stream", body = crate::api::dto::job::JobEventDto,
+               example = json!({"event": "progress", "data": "{\"id\":\"3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11\",\"kind\":\"experiment\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}"}))))]
 pub async fn job_events(
     State(state): State<AppState>,
     JobId(id): JobId,

@@ -1,7 +1,9 @@
 //! Handlers, one file per resource.
 
+pub mod datasets;
 pub mod experiments;
 pub mod jobs;
 pub mod methods;
+pub mod reconstructions;
 pub mod system;
 pub mod triangulate;

@@ -1,0 +1,429 @@
+//! `POST /v1/reconstructions`: poses and points recovered from synthetic tracks, evaluated
+//! against the scene's ground truth, and every rejection with its status and pointer.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde_json::{Value, json};
+
+use crate::common::app::{TestApp, problem};
+use crate::sfm_support::{Scene, scene};
+
+/// The request body of a scene: camera `i` named `c{i}`, track `t` named `t{t}`, observed
+/// by camera id; the ground truth of the scene's points and poses.
+fn body(scene: &Scene, methods: &[&str], options: Value) -> Value {
+    let cameras: Vec<Value> = scene
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let k = c.intrinsics();
+            json!({"id": format!("c{i}"),
+                   "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy}})
+        })
+        .collect();
+    let tracks: Vec<Value> = scene
+        .tracks
+        .iter()
+        .enumerate()
+        .map(|(t, track)| {
+            let observations: Vec<Value> = track
+                .observations
+                .iter()
+                .map(|o| json!({"camera": format!("c{}", o.camera), "pixel": [o.pixel.x, o.pixel.y]}))
+                .collect();
+            json!({"id": format!("t{t}"), "observations": observations})
+        })
+        .collect();
+    let points: Vec<[f64; 3]> = scene.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let poses: Vec<Value> = scene
+        .poses()
+        .iter()
+        .map(|p| {
+            let r = p.rotation;
+            json!({"rotation": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                                [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                                [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
+                   "translation": [p.translation.x, p.translation.y, p.translation.z]})
+        })
+        .collect();
+    json!({"cameras": cameras, "tracks": tracks, "methods": methods,
+           "ground_truth": {"points": points, "cameras": poses}, "options": options})
+}
+
+fn seeded_scene(seed: u64, cameras: usize, points: usize, sigma: f64) -> Scene {
+    scene(&mut ChaCha8Rng::seed_from_u64(seed), cameras, points, sigma)
+}
+
+/// Submits, checks the 202 and its Location, waits, and returns the job and its result.
+async fn run(app: &TestApp, body: &Value) -> (Value, Value) {
+    let response = app.post_reconstructions(body).await;
+    assert_eq!(response.status(), 202);
+    let location = response.headers()["location"].to_str().unwrap().to_owned();
+    let job: Value = response.json().await.unwrap();
+    assert_eq!(job["kind"], "reconstruction");
+    let id = job["id"].as_str().unwrap().to_owned();
+    assert_eq!(location, format!("/v1/jobs/{id}"));
+    let job = app.wait_until_finished(&id).await;
+    let result = app.get_job_result(&id).await;
+    if job["status"] != "succeeded" {
+        return (job, Value::Null);
+    }
+    assert_eq!(result.status(), 200);
+    (job, result.json().await.unwrap())
+}
+
+fn max_camera_errors(result: &Value) -> (f64, f64) {
+    let errors = result["camera_errors"].as_array().expect("camera errors");
+    let max = |field: &str| {
+        errors
+            .iter()
+            .map(|e| e[field].as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    (
+        max("rotation_error_deg"),
+        max("translation_direction_error_deg"),
+    )
+}
+
+#[tokio::test]
+async fn a_noise_free_scene_is_recovered_exactly() {
+    let app = TestApp::spawn().await;
+    let scene = seeded_scene(1, 4, 60, 0.0);
+    let (job, result) = run(&app, &body(&scene, &["midpoint", "l2"], json!({}))).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["progress"], json!({"done": 1, "total": 1}));
+
+    let cameras = result["cameras"].as_array().unwrap();
+    assert_eq!(cameras.len(), 4);
+    assert_eq!(cameras[2]["id"], "c2");
+    assert_eq!(
+        cameras[0]["rotation"],
+        json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    );
+    assert_eq!(result["pairs"].as_array().unwrap().len(), 6);
+    assert!(
+        result["pairs"][0]["iterations"].as_u64().unwrap() > 0,
+        "ransac by default"
+    );
+    let (rotation, direction) = max_camera_errors(&result);
+    assert!(
+        rotation < 1e-6 && direction < 1e-6,
+        "{rotation} {direction}"
+    );
+
+    let results = result["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2);
+    for (method, expected) in results.iter().zip(["midpoint", "l2"]) {
+        assert_eq!(method["method"], expected);
+        assert_eq!(method["points"].as_array().unwrap().len(), 60);
+        assert_eq!(method["points"][7]["id"], "t7");
+        assert_eq!(method["summary"]["ok"], 60);
+        let evaluation = &method["evaluation"];
+        assert_eq!(evaluation["stats"]["count"], 60);
+        let max = evaluation["stats"]["max"].as_f64().unwrap();
+        assert!(max < 1e-6, "{expected}: aligned point error {max}");
+        assert!(method["evaluation_error"].is_null());
+        // The alignment maps the estimated points onto the truth (scale 1 = unit baseline).
+        let scale = evaluation["alignment"]["scale"].as_f64().unwrap();
+        assert!(scale.is_finite() && scale > 0.0);
+    }
+}
+
+#[tokio::test]
+async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result() {
+    let app = TestApp::spawn().await;
+    let scene = seeded_scene(2, 2, 150, 0.5);
+    let request = body(&scene, &["midpoint", "l2"], json!({"seed": 11}));
+    let (job, result) = run(&app, &request).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    // A narrow field of view couples rotation and translation errors: about 0.8 degrees
+    // each for this scene (measured), zero without noise (the test above).
+    let (rotation, direction) = max_camera_errors(&result);
+    assert!(
+        (1e-3..2.0).contains(&rotation) && (1e-3..2.0).contains(&direction),
+        "{rotation} {direction}"
+    );
+    assert!(result["pairs"][0]["inliers"].as_u64().unwrap() >= 140);
+    for method in result["results"].as_array().unwrap() {
+        let stats = &method["evaluation"]["stats"];
+        let mean = stats["mean"].as_f64().unwrap();
+        // Points span a 4-unit cube seen from about 10 units; 0.5 px is about 0.01 units.
+        assert!(
+            mean > 1e-4 && mean < 0.1,
+            "{}: mean error {mean}",
+            method["method"]
+        );
+        assert!(
+            method["summary"]["mean_reprojection_error_px"]
+                .as_f64()
+                .unwrap()
+                < 1.5
+        );
+    }
+    let (_, again) = run(&app, &request).await;
+    assert_eq!(again, result, "deterministic in the request and seed");
+}
+
+#[tokio::test]
+async fn all_points_estimation_and_no_ground_truth() {
+    let app = TestApp::spawn().await;
+    let scene = seeded_scene(3, 3, 40, 0.0);
+    let mut request = body(
+        &scene,
+        &[],
+        json!({"estimation": "all_points", "solver": "eight_point",
+               "rotation_averaging": "robust_l1"}),
+    );
+    request.as_object_mut().unwrap().remove("ground_truth");
+    let (job, result) = run(&app, &request).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert!(result["camera_errors"].is_null());
+    assert_eq!(result["results"], json!([]));
+    assert!(
+        result["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["iterations"] == 0 && p["inliers"] == 40)
+    );
+    let listed: Value = app
+        .get_jobs("kind=reconstruction")
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(listed["total"], 1);
+}
+
+#[tokio::test]
+async fn the_default_method_is_midpoint_and_points_alone_may_be_the_truth() {
+    let app = TestApp::spawn().await;
+    let scene = seeded_scene(4, 2, 30, 0.0);
+    let mut request = body(&scene, &[], json!({}));
+    let object = request.as_object_mut().unwrap();
+    object.remove("methods");
+    object["ground_truth"]
+        .as_object_mut()
+        .unwrap()
+        .remove("cameras");
+    let (job, result) = run(&app, &request).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(result["results"][0]["method"], "midpoint");
+    assert!(result["camera_errors"].is_null());
+    assert!(
+        result["results"][0]["evaluation"]["stats"]["max"]
+            .as_f64()
+            .unwrap()
+            < 1e-6
+    );
+}
+
+/// Sets `value` at `pointer` (which must exist) in a copy of `body`.
+fn with(body: &Value, pointer: &str, value: Value) -> Value {
+    let mut body = body.clone();
+    *body
+        .pointer_mut(pointer)
+        .unwrap_or_else(|| panic!("{pointer}")) = value;
+    body
+}
+
+#[tokio::test]
+async fn invalid_requests_are_422_with_the_field_pointer() {
+    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+    let scene = seeded_scene(5, 3, 12, 0.0);
+    let good = body(&scene, &["midpoint"], json!({}));
+    let reflection = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]);
+    let mut one_camera = good.clone();
+    one_camera["cameras"].as_array_mut().unwrap().truncate(1);
+    let mut disconnected = good.clone();
+    for track in disconnected["tracks"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .skip(3)
+    {
+        track["observations"].as_array_mut().unwrap().truncate(2);
+    }
+    let cases: Vec<(Value, &str, &str)> = vec![
+        (
+            one_camera,
+            "/cameras",
+            "a reconstruction needs at least 2 cameras, got 1",
+        ),
+        (
+            with(&good, "/cameras/1/intrinsics/fx", json!(-5.0)),
+            "/cameras/1/intrinsics",
+            "focal lengths must be positive",
+        ),
+        (
+            with(&good, "/cameras/2/id", json!("c0")),
+            "/cameras/2/id",
+            "duplicate camera id 'c0'",
+        ),
+        (
+            with(&good, "/tracks/3/observations/1/camera", json!("nope")),
+            "/tracks/3/observations/1/camera",
+            "no camera with id 'nope'",
+        ),
+        (
+            with(&good, "/tracks/4/observations/2/camera", json!(7)),
+            "/tracks/4/observations/2/camera",
+            "camera index 7 out of range (there are 3 cameras)",
+        ),
+        (
+            with(&good, "/tracks/2/observations/1/camera", json!("c0")),
+            "/tracks/2/observations/1/camera",
+            "camera 0 is already observed by observation 0 of this track",
+        ),
+        (
+            with(
+                &good,
+                "/tracks/5/observations",
+                json!([{"camera": 0, "pixel": [1.0, 2.0]}]),
+            ),
+            "/tracks/5/observations",
+            "a track needs at least 2 observations, got 1",
+        ),
+        (
+            with(&good, "/tracks/0/observations/0/pixel", json!([1.0])),
+            "/tracks/0/observations/0/pixel",
+            "invalid length 1, expected an array of length 2",
+        ),
+        (
+            with(&good, "/methods", json!(["l7"])),
+            "/methods/0",
+            "unknown method 'l7'",
+        ),
+        (
+            with(&good, "/methods", json!(["lindstrom"])),
+            "/tracks/0/observations",
+            "exactly 2 views",
+        ),
+        (
+            disconnected,
+            "/tracks",
+            "cameras [2] are not linked to camera 0 by pairs sharing at least 5 tracks",
+        ),
+        (
+            with(&good, "/ground_truth/points", json!([[0.0, 0.0, 0.0]])),
+            "/ground_truth/points",
+            "expected 12 entries (one per track), got 1",
+        ),
+        (
+            with(&good, "/ground_truth/cameras/1/rotation", reflection),
+            "/ground_truth/cameras/1/rotation",
+            "not a rotation: det = -1.000",
+        ),
+        (
+            with(
+                &good,
+                "/ground_truth/cameras/0",
+                json!({"rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}),
+            ),
+            "/ground_truth/cameras/0/translation",
+            "missing: give exactly one of translation or center",
+        ),
+        (
+            with(&good, "/options", json!({"threshold_px": 0.0})),
+            "/options/threshold_px",
+            "must be a positive number, got 0",
+        ),
+        (
+            with(
+                &good,
+                "/options",
+                json!({"estimation": "all_points", "ransac": {}}),
+            ),
+            "/options/ransac",
+            "only used with estimation ransac, not all_points",
+        ),
+        (
+            with(&good, "/options", json!({"ransac": {"confidence": 1.5}})),
+            "/options/ransac/confidence",
+            "must be in (0, 1), got 1.5",
+        ),
+        (
+            with(
+                &good,
+                "/options",
+                json!({"ransac": {"max_iterations": 1000000}}),
+            ),
+            "/options/ransac/max_iterations",
+            "must be between 1 and 100000, got 1000000",
+        ),
+        (
+            with(
+                &good,
+                "/options",
+                json!({"ransac": {"max_iterations": 5, "min_iterations": 6}}),
+            ),
+            "/options/ransac/min_iterations",
+            "must be at most max_iterations (5), got 6",
+        ),
+        (
+            with(
+                &good,
+                "/options",
+                json!({"triangulation": {"tolerance": 2.0}}),
+            ),
+            "/options/triangulation/tolerance",
+            "must be in (0, 1), got 2",
+        ),
+        (
+            with(&good, "/options", json!({"estimation": "lmeds"})),
+            "/options/estimation",
+            "unknown variant `lmeds`",
+        ),
+        (
+            with(&good, "/options", json!({"seed": -1})),
+            "/options/seed",
+            "invalid value: integer `-1`",
+        ),
+    ];
+    for (request, pointer, detail) in cases {
+        let body = problem(app.post_reconstructions(&request).await, 422).await;
+        assert_eq!(body["pointer"], pointer, "{body}");
+        assert!(
+            body["detail"].as_str().unwrap().contains(detail),
+            "{pointer}: {body}"
+        );
+    }
+    let jobs: Value = app.get_jobs("").await.json().await.unwrap();
+    assert_eq!(jobs["total"], 0, "no invalid request became a job");
+}
+
+#[tokio::test]
+async fn limits_size_and_content_type_are_enforced() {
+    let app = TestApp::spawn_with(|c| {
+        c.workers = 0;
+        c.limits.max_reconstruction_cameras = 2;
+        c.limits.max_points = 10;
+        c.limits.max_body_bytes = 16 * 1024;
+    })
+    .await;
+    let three = body(&seeded_scene(6, 3, 8, 0.0), &["midpoint"], json!({}));
+    let limited = problem(app.post_reconstructions(&three).await, 422).await;
+    assert_eq!(limited["type"], "/problems/limit-exceeded");
+    assert_eq!(limited["pointer"], "/cameras");
+    assert_eq!(limited["detail"], "3 cameras exceed the limit of 2");
+    let mut many = body(&seeded_scene(6, 2, 11, 0.0), &["midpoint"], json!({}));
+    many.as_object_mut().unwrap().remove("ground_truth");
+    let limited = problem(app.post_reconstructions(&many).await, 422).await;
+    assert_eq!(limited["pointer"], "/tracks");
+    assert_eq!(limited["detail"], "11 tracks exceed the limit of 10");
+    let large = body(&seeded_scene(6, 2, 200, 0.0), &["midpoint"], json!({}));
+    problem(app.post_reconstructions(&large).await, 413).await;
+    let text = app
+        .post_raw("/v1/reconstructions", Some("text/plain"), b"{}".to_vec())
+        .await;
+    problem(text, 415).await;
+    let malformed = app
+        .post_raw(
+            "/v1/reconstructions",
+            Some("application/json"),
+            b"{\"cameras\": [".to_vec(),
+        )
+        .await;
+    problem(malformed, 400).await;
+}
