@@ -125,20 +125,41 @@ async fn a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409() {
 
 #[tokio::test]
 async fn a_running_job_stops_when_cancelled() {
+    // Three rigs x every noise level x 100 000 trials: far longer than the test, so the job
+    // is still running when the cancel arrives; it checks for cancellation between trials.
     let app = TestApp::spawn_with(|c| c.workers = 1).await;
-    let id = submit(&app, &two_view_request(100_000)).await;
-    app.wait_for_job(&id, Duration::from_secs(60), |j| j["status"] != "queued")
+    let response = app
+        .post_experiments(&serde_json::json!({"preset": "fig3-position", "trials": 100_000}))
         .await;
+    assert_eq!(response.status(), 202);
+    let id = response.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let running = app
+        .wait_for_job(&id, Duration::from_secs(60), |j| {
+            j["status"] == "running" && j["progress"]["done"].as_u64() > Some(0)
+        })
+        .await;
+    let total = running["progress"]["total"].as_u64().unwrap();
+    assert!(total >= 300_000, "{running}");
     let response = app.post_job_cancel(&id).await;
-    if response.status() == 409 {
-        // It finished before the cancel arrived: nothing to check on this machine.
-        return;
-    }
     assert_eq!(response.status(), 202);
     let job = app.wait_until_finished(&id).await;
     assert_eq!(job["status"], "cancelled", "{job}");
-    assert!(job["progress"]["done"].as_u64().unwrap() < 100_000);
-    problem(app.get_job_result(&id).await, 409).await;
+    assert!(job["progress"]["done"].as_u64().unwrap() < total, "{job}");
+    assert!(job["finished_at"].is_string());
+    let result = problem(app.get_job_result(&id).await, 409).await;
+    assert!(
+        result["detail"]
+            .as_str()
+            .unwrap()
+            .ends_with("is cancelled, it has no result"),
+        "{result}"
+    );
+    let figures: Vec<Value> = app.get_job_figures(&id).await.json().await.unwrap();
+    assert!(figures.is_empty());
+    problem(app.post_job_cancel(&id).await, 409).await;
 }
 
 #[tokio::test]
