@@ -26,3 +26,5 @@ mod sfm_support;
 mod system;
 #[path = "api/triangulate.rs"]
 mod triangulate;
+#[path = "api/uncertainty.rs"]
+mod uncertainty;

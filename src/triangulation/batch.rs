@@ -1,4 +1,4 @@
-use nalgebra::Vector2;
+use nalgebra::{Matrix2, Matrix6, Vector2};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,32 @@ pub fn triangulate_tracks(
     method: Method,
     options: &TriangulationOptions,
 ) -> Vec<Result<PointResult, TriangulationError>> {
-    map_tracks(cameras, tracks, |views| {
+    map_tracks(cameras, tracks, None, |views| {
+        triangulate_point(method, views, options)
+    })
+}
+
+/// The uncertainties of a batch (see [`View`] for the conventions and defaults).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BatchUncertainty<'a> {
+    /// One per camera of the set; a missing entry or `None` is an exact pose.
+    pub pose_covariances: &'a [Option<Matrix6<f64>>],
+    /// One list per track with one entry per observation (px^2); a missing entry or
+    /// `None` is the default 1 px isotropic.
+    pub pixel_covariances: &'a [Vec<Option<Matrix2<f64>>>],
+}
+
+/// [`triangulate_tracks`] with the cameras' pose covariances and the observations' pixel
+/// covariances attached to the views (used by the `uncertainty` method and by
+/// `options.covariance`).
+pub fn triangulate_tracks_with_uncertainty(
+    cameras: &[Camera],
+    tracks: &[Track],
+    uncertainty: &BatchUncertainty<'_>,
+    method: Method,
+    options: &TriangulationOptions,
+) -> Vec<Result<PointResult, TriangulationError>> {
+    map_tracks(cameras, tracks, Some(uncertainty), |views| {
         triangulate_point(method, views, options)
     })
 }
@@ -52,7 +77,9 @@ pub fn triangulate_positions(
     method: Method,
     options: &TriangulationOptions,
 ) -> Vec<Result<Estimate, TriangulationError>> {
-    map_tracks(cameras, tracks, |views| method.triangulate(views, options))
+    map_tracks(cameras, tracks, None, |views| {
+        method.triangulate(views, options)
+    })
 }
 
 /// Applies `solve` to the views of every track, in input order: on the calling thread below
@@ -60,20 +87,47 @@ pub fn triangulate_positions(
 fn map_tracks<'c, T: Send>(
     cameras: &'c [Camera],
     tracks: &[Track],
+    uncertainty: Option<&BatchUncertainty<'_>>,
     solve: impl Fn(&[View<'c>]) -> Result<T, TriangulationError> + Sync,
 ) -> Vec<Result<T, TriangulationError>> {
-    let one = |views: &mut Vec<View<'c>>, track: &Track| {
+    let one = |views: &mut Vec<View<'c>>, (index, track): (usize, &Track)| {
         collect_views(cameras, track, views)?;
+        if let Some(uncertainty) = uncertainty {
+            attach_uncertainty(uncertainty, index, track, views);
+        }
         solve(views)
     };
     if tracks.len() < PARALLEL_THRESHOLD {
         let mut views = Vec::new();
-        tracks.iter().map(|track| one(&mut views, track)).collect()
+        tracks
+            .iter()
+            .enumerate()
+            .map(|entry| one(&mut views, entry))
+            .collect()
     } else {
         tracks
             .par_iter()
-            .map_init(Vec::new, |views, track| one(views, track))
+            .enumerate()
+            .map_init(Vec::new, |views, entry| one(views, entry))
             .collect()
+    }
+}
+
+/// Sets the pose and pixel covariances of track `index`'s views.
+fn attach_uncertainty(
+    uncertainty: &BatchUncertainty<'_>,
+    index: usize,
+    track: &Track,
+    views: &mut [View<'_>],
+) {
+    let pixels = uncertainty.pixel_covariances.get(index);
+    for (j, (view, observation)) in views.iter_mut().zip(&track.observations).enumerate() {
+        view.pose_covariance = uncertainty
+            .pose_covariances
+            .get(observation.camera)
+            .copied()
+            .flatten();
+        view.pixel_covariance = pixels.and_then(|p| p.get(j)).copied().flatten();
     }
 }
 

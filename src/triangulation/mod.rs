@@ -35,7 +35,8 @@ pub use angular_l1::AngularL1;
 pub use angular_l2::AngularL2;
 pub use angular_linf::AngularLinf;
 pub use batch::{
-    Observation, PARALLEL_THRESHOLD, Track, triangulate_positions, triangulate_tracks,
+    BatchUncertainty, Observation, PARALLEL_THRESHOLD, Track, triangulate_positions,
+    triangulate_tracks, triangulate_tracks_with_uncertainty,
 };
 pub use covariance::{point_covariance, propagated_covariance};
 pub use diagnostics::{

@@ -81,6 +81,24 @@ pub struct CameraDto {
     /// 3x4 projection matrix `K [R | t]`, row-major, any non-zero scale.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub projection: Option<[[f64; 4]; 3]>,
+    /// Covariance (6x6, row-major, symmetric positive semi-definite) of the pose error
+    /// `(w, n)`: `w` (entries 0-2) the rotation vector in radians, `n` (entries 3-5) the
+    /// centre error in world units, defined by `R_given = R_true exp([w]x)` and
+    /// `c_given = c_true + n` with `R` the `cam_from_world` rotation (so `w` is in world
+    /// axes). Used by the `uncertainty` method and `options.covariance`. Give it or the
+    /// sigmas, not both. Default: the pose is exact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_covariance: Option<[[f64; 6]; 6]>,
+    /// Isotropic centre noise, world units, standard deviation per axis (`n ~ N(0, s^2 I3)`).
+    /// Default 0 (when `rotation_sigma_deg` is given) or an exact pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sigma: Option<f64>,
+    /// Isotropic orientation noise, degrees, standard deviation per axis of the rotation
+    /// vector `w` (`w ~ N(0, s^2 I3)`). Not the paper's rotation-noise angle: the paper draws
+    /// a total angle `theta ~ N(0, s_r^2)` about a uniform random axis, whose per-axis
+    /// sigma is `s_r / sqrt(3)`. Default 0 (when `position_sigma` is given) or exact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_sigma_deg: Option<f64>,
 }
 
 impl CameraDto {
@@ -155,6 +173,9 @@ impl From<&Camera> for CameraDto {
             translation: Some([t.x, t.y, t.z]),
             center: None,
             projection: None,
+            pose_covariance: None,
+            position_sigma: None,
+            rotation_sigma_deg: None,
         }
     }
 }
@@ -194,6 +215,9 @@ mod tests {
             translation: None,
             center: Some([0.0, 0.0, -5.0]),
             projection: None,
+            pose_covariance: None,
+            position_sigma: None,
+            rotation_sigma_deg: None,
         }
     }
 

@@ -62,7 +62,8 @@ impl From<ViewCount> for ViewsDto {
     "id": "midpoint", "name": "mid-point",
     "cost": "sum of squared 3D distances from the point to the rays",
     "views": {"at_least": 2},
-    "reference": "Nasiri, Hosseini, Moradi, eq. (2); Hartley & Sturm, CVIU 1997, section 5.3"
+    "reference": "Nasiri, Hosseini, Moradi, eq. (2); Hartley & Sturm, CVIU 1997, section 5.3",
+    "uncertainty_inputs": []
 }))]
 pub struct MethodInfoDto {
     pub id: MethodId,
@@ -70,7 +71,19 @@ pub struct MethodInfoDto {
     pub cost: String,
     pub views: ViewsDto,
     pub reference: String,
+    /// The uncertainty fields of the request the method's estimate depends on, with their
+    /// defaults; empty for a method that ignores them (every method uses them for
+    /// `options.covariance`).
+    pub uncertainty_inputs: Vec<String>,
 }
+
+/// What the `uncertainty` method reads (docs/uncertainty.md).
+const UNCERTAINTY_INPUTS: [&str; 2] = [
+    "cameras/*/pose_covariance, or cameras/*/position_sigma and rotation_sigma_deg (per axis): \
+     the pose noise; default exact pose",
+    "points/*/observations/*/pixel_sigma or pixel_covariance: the pixel noise; default 1 px \
+     per coordinate (with nothing given the method is first-order L2 reprojection)",
+];
 
 impl From<Method> for MethodInfoDto {
     fn from(method: Method) -> Self {
@@ -81,6 +94,10 @@ impl From<Method> for MethodInfoDto {
             cost: info.cost.to_owned(),
             views: info.views.into(),
             reference: info.reference.to_owned(),
+            uncertainty_inputs: match method {
+                Method::Uncertainty => UNCERTAINTY_INPUTS.iter().map(|s| (*s).to_owned()).collect(),
+                _ => Vec::new(),
+            },
         }
     }
 }
@@ -126,6 +143,10 @@ pub struct OptionsDto {
     /// Points whose parallax is below this are flagged `low_parallax`, 0 to 180. Default 0.01.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_parallax_deg: Option<f64>,
+    /// Return each point's first-order 3x3 covariance (`covariance` in the result), for
+    /// every method. Default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<bool>,
 }
 
 /// Largest accepted `max_iterations` (keeps a request's cost bounded).
@@ -163,7 +184,7 @@ impl OptionsDto {
             max_iterations,
             tolerance,
             min_parallax_deg,
-            ..defaults
+            covariance: self.covariance.unwrap_or(defaults.covariance),
         })
     }
 }

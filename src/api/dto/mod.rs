@@ -7,3 +7,4 @@ pub mod method;
 pub mod reconstruction;
 pub mod reconstruction_result;
 pub mod triangulate;
+pub mod uncertainty;

@@ -10,6 +10,7 @@ use utoipa::ToSchema;
 use super::camera::IntrinsicsDto;
 use super::method::{MethodId, OptionsDto};
 use super::triangulate::{PointDto, check_view_counts, convert_points, default_methods};
+use super::uncertainty::reject_pixel_uncertainties;
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::geometry::{GeometryError, Pose};
@@ -215,6 +216,7 @@ impl ReconstructionRequest {
             }
         }
         let tracks = convert_points(&self.tracks, "/tracks", n, &ids, limits)?;
+        reject_pixel_uncertainties(&self.tracks, "/tracks")?;
         check_tracks(&tracks)?;
         check_view_counts(&tracks, "/tracks", &self.methods)?;
         let options = self.options.to_options()?;

@@ -9,12 +9,13 @@ use utoipa::ToSchema;
 
 use super::camera::CameraDto;
 use super::method::{MethodId, OptionsDto, StatusDto};
+use super::uncertainty::Uncertainties;
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::geometry::Camera;
 use crate::triangulation::{
-    Method, Observation, PointResult, Status, Track, TriangulationError, TriangulationOptions,
-    triangulate_tracks,
+    BatchUncertainty, Method, Observation, PointResult, Status, Track, TriangulationError,
+    TriangulationOptions, triangulate_tracks_with_uncertainty,
 };
 
 /// Which camera an observation was made in: its index in `cameras`, or its `id`.
@@ -25,13 +26,22 @@ pub enum CameraRef {
     Id(String),
 }
 
-/// A pixel observation `[u, v]` (pixel (0, 0) is the centre of the top-left pixel).
+/// A pixel observation `[u, v]` (pixel (0, 0) is the centre of the top-left pixel), with
+/// an optional pixel uncertainty: `pixel_sigma` or `pixel_covariance`, not both.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
-#[schema(example = json!({"camera": 0, "pixel": [320.0, 240.0]}))]
+#[schema(example = json!({"camera": 0, "pixel": [320.0, 240.0], "pixel_sigma": 0.5}))]
 pub struct ObservationDto {
     pub camera: CameraRef,
     pub pixel: [f64; 2],
+    /// Isotropic pixel noise, pixels, standard deviation per coordinate (`>= 0`). Used by
+    /// the `uncertainty` method and `options.covariance`. Default 1 px.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel_sigma: Option<f64>,
+    /// 2x2 covariance of the pixel error `[du, dv]`, px^2, row-major, symmetric positive
+    /// semi-definite. Default `I` (1 px per coordinate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel_covariance: Option<[[f64; 2]; 2]>,
 }
 
 /// One 3D point to triangulate from its observations.
@@ -89,6 +99,14 @@ pub struct PointResultDto {
     pub depths: Vec<f64>,
     /// Largest angle between two rays to the point; null without a position.
     pub parallax_deg: Option<f64>,
+    /// First-order 3x3 covariance of `position` (world units squared, row-major), from the
+    /// cameras' and observations' uncertainties (defaults: 1 px, exact poses); the
+    /// `uncertainty` method gives its inverse Fisher information, every other method the
+    /// propagation of the input covariances through it. Present only with
+    /// `options.covariance: true`; null when it does not exist (no position, parallel rays).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[[f64; 3]; 3]>, nullable)]
+    pub covariance: Option<Option<[[f64; 3]; 3]>>,
 }
 
 /// Counts per status and reprojection error statistics over every positioned point.
@@ -274,32 +292,53 @@ pub fn triangulate(
         ));
     }
     check_view_counts(&tracks, "/points", &request.methods)?;
+    let uncertainties = check_uncertainties(request, &tracks)?;
     let options = request.options.to_options("/options")?;
     let results = request
         .methods
         .iter()
-        .map(|&method| method_result(&cameras, &tracks, &request.points, method, &options))
+        .map(|&method| {
+            method_result(
+                &cameras,
+                &tracks,
+                &uncertainties.batch(0, tracks.len()),
+                &request.points,
+                method,
+                &options,
+            )
+        })
         .collect::<Result<_, _>>()?;
     Ok(TriangulateResponse { results })
+}
+
+/// The request's uncertainties, validated against its methods.
+pub fn check_uncertainties(
+    request: &TriangulateRequest,
+    tracks: &[Track],
+) -> Result<Uncertainties, ApiError> {
+    let uncertainties = Uncertainties::from_request(&request.cameras, &request.points)?;
+    let methods: Vec<Method> = request.methods.iter().map(|m| m.0).collect();
+    uncertainties.check_rays(tracks, &methods)?;
+    Ok(uncertainties)
 }
 
 fn method_result(
     cameras: &[Camera],
     tracks: &[Track],
+    uncertainty: &BatchUncertainty<'_>,
     points: &[PointDto],
     method: MethodId,
     options: &TriangulationOptions,
 ) -> Result<MethodResultDto, ApiError> {
-    let results = triangulate_tracks(cameras, tracks, method.0, options);
+    let results =
+        triangulate_tracks_with_uncertainty(cameras, tracks, uncertainty, method.0, options);
     let points = results
         .into_iter()
         .zip(points)
         .enumerate()
         .map(|(i, (result, point))| {
-            let result = result.map_err(|e| {
-                ApiError::invalid(InvalidKind::Observation, format!("/points/{i}"), e)
-            })?;
-            Ok(point_result_dto(point.id.clone(), result))
+            let result = result.map_err(|e| point_error(i, e))?;
+            Ok(requested_point_dto(point.id.clone(), result, options))
         })
         .collect::<Result<Vec<_>, ApiError>>()?;
     let summary = summarise(&points);
@@ -310,6 +349,32 @@ fn method_result(
     })
 }
 
+/// A library error on point `i`, pointed at the observation it names when it names one.
+pub fn point_error(i: usize, error: TriangulationError) -> ApiError {
+    let pointer = match error {
+        TriangulationError::InvalidUncertainty { view, .. } => {
+            format!("/points/{i}/observations/{view}")
+        }
+        _ => format!("/points/{i}"),
+    };
+    ApiError::invalid(InvalidKind::Observation, pointer, error)
+}
+
+/// [`point_result_dto`] with `covariance` present (null where it does not exist) exactly
+/// when `options.covariance` asked for it.
+pub fn requested_point_dto(
+    id: Option<String>,
+    result: PointResult,
+    options: &TriangulationOptions,
+) -> PointResultDto {
+    let mut dto = point_result_dto(id, result);
+    if options.covariance {
+        dto.covariance.get_or_insert(None);
+    }
+    dto
+}
+
+/// The DTO of a point result; `covariance` present when the result carries one.
 pub fn point_result_dto(id: Option<String>, result: PointResult) -> PointResultDto {
     PointResultDto {
         id,
@@ -323,6 +388,9 @@ pub fn point_result_dto(id: Option<String>, result: PointResult) -> PointResultD
         angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
         depths: result.views.iter().map(|v| v.depth).collect(),
         parallax_deg: result.parallax_deg,
+        covariance: result
+            .covariance
+            .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
     }
 }
 

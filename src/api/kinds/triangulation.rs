@@ -3,12 +3,13 @@
 
 use crate::api::config::Limits;
 use crate::api::dto::triangulate::{
-    MethodResultDto, TriangulateRequest, TriangulateResponse, check_view_counts, convert_cameras,
-    convert_points, point_result_dto, summarise,
+    MethodResultDto, TriangulateRequest, TriangulateResponse, check_uncertainties,
+    check_view_counts, convert_cameras, convert_points, point_error, requested_point_dto,
+    summarise,
 };
 use crate::api::error::ApiError;
 use crate::jobs::{JobFailure, JobKind, JobOutput, JobProgress};
-use crate::triangulation::triangulate_tracks;
+use crate::triangulation::triangulate_tracks_with_uncertainty;
 
 /// Points triangulated between two progress reports and cancellation checks.
 pub const CHUNK: usize = 1024;
@@ -33,6 +34,7 @@ impl TriangulationJob {
             &self.limits,
         )?;
         check_view_counts(&tracks, "/points", &request.methods)?;
+        check_uncertainties(request, &tracks)?;
         request.options.to_options("/options")?;
         Ok(())
     }
@@ -61,21 +63,31 @@ impl JobKind for TriangulationJob {
         )
         .map_err(failed)?;
         check_view_counts(&tracks, "/points", &request.methods).map_err(failed)?;
+        let uncertainties = check_uncertainties(&request, &tracks).map_err(failed)?;
         let options = request.options.to_options("/options").map_err(failed)?;
         progress.set_total((tracks.len() * request.methods.len()) as u64);
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {
             let mut points = Vec::with_capacity(tracks.len());
-            for (chunk, dtos) in tracks.chunks(CHUNK).zip(request.points.chunks(CHUNK)) {
+            for (c, (chunk, dtos)) in tracks
+                .chunks(CHUNK)
+                .zip(request.points.chunks(CHUNK))
+                .enumerate()
+            {
                 if progress.is_cancelled() {
                     return Err(JobFailure::Cancelled);
                 }
-                for (result, dto) in triangulate_tracks(&cameras, chunk, method.0, &options)
-                    .into_iter()
-                    .zip(dtos)
-                {
-                    let result = result.map_err(|e| JobFailure::Failed(e.to_string()))?;
-                    points.push(point_result_dto(dto.id.clone(), result));
+                let uncertainty = uncertainties.batch(c * CHUNK, chunk.len());
+                let results = triangulate_tracks_with_uncertainty(
+                    &cameras,
+                    chunk,
+                    &uncertainty,
+                    method.0,
+                    &options,
+                );
+                for (k, (result, dto)) in results.into_iter().zip(dtos).enumerate() {
+                    let result = result.map_err(|e| failed(point_error(c * CHUNK + k, e)))?;
+                    points.push(requested_point_dto(dto.id.clone(), result, &options));
                 }
                 progress.advance(chunk.len() as u64);
             }
