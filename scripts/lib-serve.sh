@@ -1,0 +1,34 @@
+# Sourced by the scripts that test a running server: `start_server` runs `trilab serve` on a
+# free loopback port with a temporary data directory and sets BASE_URL; `stop_server` stops
+# it (SIGTERM, graceful) and removes the directory. Needs TRILAB_BIN (a built binary).
+
+start_server() {
+    DATA_DIR=$(mktemp -d)
+    SERVER_LOG="$DATA_DIR/server.log"
+    RUST_LOG=${RUST_LOG:-warn,trilab=info} "$TRILAB_BIN" serve --bind 127.0.0.1:0 \
+        --data-dir "$DATA_DIR/data" "$@" >"$SERVER_LOG" 2>&1 &
+    SERVER_PID=$!
+    trap stop_server EXIT
+    local address=""
+    for _ in $(seq 1 300); do
+        address=$(grep -o 'address=127\.0\.0\.1:[0-9]*' "$SERVER_LOG" | head -n 1 | cut -d= -f2 || true)
+        [ -n "$address" ] && break
+        kill -0 "$SERVER_PID" 2>/dev/null || { cat "$SERVER_LOG"; return 1; }
+        sleep 0.1
+    done
+    [ -n "$address" ] || { echo "server did not start:"; cat "$SERVER_LOG"; return 1; }
+    BASE_URL="http://$address"
+    export BASE_URL
+}
+
+stop_server() {
+    if [ -n "${SERVER_PID:-}" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
+        kill -TERM "$SERVER_PID"
+        wait "$SERVER_PID" || true
+    fi
+    SERVER_PID=""
+    if [ -n "${DATA_DIR:-}" ]; then
+        rm -rf "$DATA_DIR"
+        DATA_DIR=""
+    fi
+}
