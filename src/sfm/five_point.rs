@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 
 use super::SfmError;
-use crate::geometry::polynomial::real_roots;
+use crate::geometry::polynomial::{multiply, real_roots};
 
 /// Fewest correspondences the five-point method takes.
 pub const FIVE_POINT_MIN: usize = 5;
@@ -95,6 +95,8 @@ const QUAD_LIN: [[usize; 4]; 10] = {
 type Linear = [f64; 4];
 type Quadratic = [f64; 10];
 type Cubic = [f64; 20];
+/// A polynomial in z, ascending, degree <= 4.
+type ZPolynomial = [f64; 5];
 
 fn lin_lin(a: &Linear, b: &Linear) -> Quadratic {
     let mut out = [0.0; 10];
@@ -307,33 +309,36 @@ fn solve_from_basis(basis: &[[f64; 9]; 4]) -> Vec<Matrix3<f64>> {
     let Some(g) = left.lu().solve(&right) else {
         return Vec::new();
     };
-    // Columns of `rest`: xz^2 xz x yz^2 yz y z^3 z^2 z 1.
-    let b_row = |upper: usize, lower: usize| -> [Vec<f64>; 3] {
+    // Columns of `rest`: xz^2 xz x yz^2 yz y z^3 z^2 z 1. Entries of B(z) as ascending
+    // polynomials in z, padded to degree 4 (exact zeros).
+    let b_row = |upper: usize, lower: usize| -> [ZPolynomial; 3] {
         let (u, l) = (g.row(upper), g.row(lower));
         [
-            vec![u[2], u[1] - l[2], u[0] - l[1], -l[0]],
-            vec![u[5], u[4] - l[5], u[3] - l[4], -l[3]],
-            vec![u[9], u[8] - l[9], u[7] - l[8], u[6] - l[7], -l[6]],
+            [u[2], u[1] - l[2], u[0] - l[1], -l[0], 0.0],
+            [u[5], u[4] - l[5], u[3] - l[4], -l[3], 0.0],
+            [u[9], u[8] - l[9], u[7] - l[8], u[6] - l[7], -l[6]],
         ]
     };
     // Rows e..j are x^2z, x^2, y^2z, y^2, xyz, xy (indices 4..9).
     let b = [b_row(4, 5), b_row(6, 7), b_row(8, 9)];
-    let det = poly_sub(
-        &poly_add(
-            &poly_mul(
-                &b[0][0],
-                &poly_sub(&poly_mul(&b[1][1], &b[2][2]), &poly_mul(&b[1][2], &b[2][1])),
-            ),
-            &poly_mul(
-                &b[0][2],
-                &poly_sub(&poly_mul(&b[1][0], &b[2][1]), &poly_mul(&b[1][1], &b[2][0])),
-            ),
-        ),
-        &poly_mul(
-            &b[0][1],
-            &poly_sub(&poly_mul(&b[1][0], &b[2][2]), &poly_mul(&b[1][2], &b[2][0])),
-        ),
+    let minor = |i: usize, j: usize, k: usize, l: usize| -> [f64; 9] {
+        let (mut p, mut q) = ([0.0; 9], [0.0; 9]);
+        multiply(&b[1][i], &b[2][j], &mut p);
+        multiply(&b[1][k], &b[2][l], &mut q);
+        std::array::from_fn(|t| p[t] - q[t])
+    };
+    let cofactor = |column: usize, minor: &[f64; 9]| -> [f64; 13] {
+        let mut out = [0.0; 13];
+        multiply(&b[0][column], minor, &mut out);
+        out
+    };
+    let (c0, c1, c2) = (
+        cofactor(0, &minor(1, 2, 2, 1)),
+        cofactor(1, &minor(0, 2, 2, 0)),
+        cofactor(2, &minor(0, 1, 1, 0)),
     );
+    // det B = b00 m00 + b02 m02 - b01 m01, degree 10 (the padding gives exact zeros above).
+    let det: [f64; 11] = std::array::from_fn(|t| (c0[t] + c2[t]) - c1[t]);
     let Ok(roots) = real_roots(&det, f64::NEG_INFINITY, f64::INFINITY) else {
         return Vec::new();
     };
@@ -396,41 +401,35 @@ fn essential_residual(e: &Matrix3<f64>) -> f64 {
 const POLISH_STEPS: usize = 10;
 
 /// Gauss-Newton steps on the 10 cubic constraints `M m(x, y, z) = 0` (kept only when
-/// they reduce the residual, at most [`POLISH_STEPS`]; the caller keeps the polished point only when its unit-norm
+/// they reduce the residual, at most [`POLISH_STEPS`], ending after a step within a few
+/// ulps of the point; the caller keeps the polished point only when its unit-norm
 /// E satisfies the essential constraints better): the root of `det B` and the null vector of `B(z)` carry the
 /// rounding of the elimination, the polished point satisfies the constraints to ~1e-15.
 fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
     let residual_and_jacobian = |p: [f64; 3]| {
-        let mut r = SMatrix::<f64, 10, 1>::zeros();
-        let mut j = SMatrix::<f64, 10, 3>::zeros();
+        // Powers 0..=3 of x, y, z; the monomials and their partial derivatives as the
+        // columns (value, d/dx, d/dy, d/dz) of a 20 x 4 matrix, then one product with M.
+        let powers = p.map(|v| [1.0, v, v * v, v * v * v]);
+        let mut monomials = SMatrix::<f64, 20, 4>::zeros();
         for (k, e) in CUBIC.iter().enumerate() {
-            let power = |v: f64, n: u8| v.powi(n as i32);
-            let (px, py, pz) = (power(p[0], e[0]), power(p[1], e[1]), power(p[2], e[2]));
-            let value = px * py * pz;
-            let dx = if e[0] > 0 {
-                e[0] as f64 * power(p[0], e[0] - 1) * py * pz
-            } else {
-                0.0
-            };
-            let dy = if e[1] > 0 {
-                e[1] as f64 * px * power(p[1], e[1] - 1) * pz
-            } else {
-                0.0
-            };
-            let dz = if e[2] > 0 {
-                e[2] as f64 * px * py * power(p[2], e[2] - 1)
-            } else {
-                0.0
-            };
-            for row in 0..10 {
-                let c = m[(row, k)];
-                r[row] += c * value;
-                j[(row, 0)] += c * dx;
-                j[(row, 1)] += c * dy;
-                j[(row, 2)] += c * dz;
+            let [ex, ey, ez] = e.map(usize::from);
+            let (px, py, pz) = (powers[0][ex], powers[1][ey], powers[2][ez]);
+            monomials[(k, 0)] = px * py * pz;
+            if ex > 0 {
+                monomials[(k, 1)] = ex as f64 * powers[0][ex - 1] * py * pz;
+            }
+            if ey > 0 {
+                monomials[(k, 2)] = ey as f64 * px * powers[1][ey - 1] * pz;
+            }
+            if ez > 0 {
+                monomials[(k, 3)] = ez as f64 * px * py * powers[2][ez - 1];
             }
         }
-        (r, j)
+        let rj = m * monomials;
+        (
+            rj.fixed_view::<10, 1>(0, 0).into_owned(),
+            rj.fixed_view::<10, 3>(0, 1).into_owned(),
+        )
     };
     let mut best = start;
     let (mut r, mut j) = residual_and_jacobian(best);
@@ -447,34 +446,14 @@ fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
             break;
         }
         (best, r, j) = (next, r_next, j_next);
-    }
-    best
-}
-
-fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            out[i + j] += x * y;
+        // A step within a few ulps of the point cannot move it further: converged (near a
+        // double root the steps shrink only linearly, so their size, not the gain, decides).
+        let size = best.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        if step.amax() <= 4.0 * f64::EPSILON * size {
+            break;
         }
     }
-    out
-}
-
-fn poly_add(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; a.len().max(b.len())];
-    for (i, x) in a.iter().enumerate() {
-        out[i] += x;
-    }
-    for (i, y) in b.iter().enumerate() {
-        out[i] += y;
-    }
-    out
-}
-
-fn poly_sub(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let negated: Vec<f64> = b.iter().map(|v| -v).collect();
-    poly_add(a, &negated)
+    best
 }
 
 #[cfg(test)]
