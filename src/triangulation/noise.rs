@@ -70,12 +70,22 @@ impl RayNoise {
     /// The model of observation `index` (its pixel covariance defaulting to
     /// [`DEFAULT_PIXEL_SIGMA`], its pose to exact).
     pub fn new(index: usize, view: &View<'_>) -> Result<Self, TriangulationError> {
-        let pixel_covariance = view
-            .pixel_covariance
-            .unwrap_or_else(|| Matrix2::identity() * DEFAULT_PIXEL_SIGMA.powi(2));
-        validate_covariance(&pixel_covariance, index, "pixel_covariance")?;
-        let pose_covariance = view.pose_covariance.unwrap_or_else(Matrix6::zeros);
-        validate_covariance(&pose_covariance, index, "pose_covariance")?;
+        // Only given covariances are validated: the defaults are valid by construction
+        // (and the eigenvalue check is most of the cost of this model).
+        let pixel_covariance = match view.pixel_covariance {
+            Some(covariance) => {
+                validate_covariance(&covariance, index, "pixel_covariance")?;
+                covariance
+            }
+            None => Matrix2::identity() * DEFAULT_PIXEL_SIGMA.powi(2),
+        };
+        let pose_covariance = match view.pose_covariance {
+            Some(covariance) => {
+                validate_covariance(&covariance, index, "pose_covariance")?;
+                covariance
+            }
+            None => Matrix6::zeros(),
+        };
 
         let camera = view.camera;
         let direction = camera.direction_in_world(&view.pixel);
