@@ -130,11 +130,14 @@ pub fn diagnose(
 /// Parallax: the largest angle, in degrees, between the rays from two camera centres to the
 /// point (COLMAP's triangulation angle, maximised over the pairs of views).
 pub fn parallax_deg(views: &[View<'_>], point: &Vector3<f64>) -> f64 {
-    let rays: Vec<Vector3<f64>> = views.iter().map(|v| point - v.camera.center()).collect();
+    // The rays are recomputed per pair (three subtractions) rather than collected: no
+    // allocation per point.
+    let ray = |view: &View<'_>| point - view.camera.center();
     let mut largest: f64 = 0.0;
-    for (i, a) in rays.iter().enumerate() {
-        for b in &rays[i + 1..] {
-            largest = largest.max(angle_between_vectors(a, b));
+    for (i, first) in views.iter().enumerate() {
+        let a = ray(first);
+        for second in &views[i + 1..] {
+            largest = largest.max(angle_between_vectors(&a, &ray(second)));
         }
     }
     largest.to_degrees()
