@@ -1,5 +1,6 @@
-//! Integration tests of the HTTP service: the app on port 0 with a temporary data directory,
-//! driven through one helper per endpoint (`tests/common/app.rs`).
+//! Integration tests of the HTTP service on the file store: the app on port 0 with a temporary
+//! data directory, driven through one helper per endpoint (`tests/common/app.rs`).
+//! `tests/api_pg.rs` runs the same modules on PostgreSQL: keep the two lists equal.
 
 #[allow(clippy::collapsible_if)]
 mod common;

@@ -24,7 +24,10 @@ use super::metrics::{self, Metrics};
 use super::openapi::{ApiDoc, add_problem_responses, name_experiment_variants};
 use super::routes::{datasets, experiments, jobs, methods, reconstructions, system, triangulate};
 use super::state::AppState;
-use crate::jobs::{FileStore, JobKind, JobQueue, JobStore, StoreError};
+use crate::jobs::{
+    FileStore, JobKind, JobQueue, JobService, JobStore, PgStore, SharedQueue, SharedQueueConfig,
+    StoreError,
+};
 
 /// Why the app could not start.
 #[derive(Debug, thiserror::Error)]
@@ -43,7 +46,7 @@ pub enum BuildError {
 pub struct App {
     listener: TcpListener,
     router: Router,
-    jobs: Arc<JobQueue>,
+    jobs: Arc<dyn JobService>,
     address: SocketAddr,
 }
 
@@ -113,18 +116,35 @@ fn kinds(limits: Limits) -> Vec<Arc<dyn JobKind>> {
     ]
 }
 
+/// The queue of `config`: shared through PostgreSQL, or in this process on the file store.
+async fn jobs(config: &Config) -> Result<Arc<dyn JobService>, BuildError> {
+    let kinds = kinds(config.limits);
+    let max_queued = config.limits.max_queued_jobs;
+    Ok(match &config.database_url {
+        Some(url) => {
+            // Requests, events streams and each worker's renewals share the pool.
+            let connections = u32::try_from(2 * config.workers + 10).unwrap_or(u32::MAX);
+            let pg = PgStore::connect(url, connections).await?;
+            let shared = SharedQueueConfig {
+                workers: config.workers,
+                max_queued,
+                lease: config.lease,
+            };
+            SharedQueue::start(pg, kinds, shared)
+        }
+        None => {
+            let store: Arc<dyn JobStore> = Arc::new(FileStore::open(&config.data_dir)?);
+            JobQueue::start(store, kinds, config.workers, max_queued).await?
+        }
+    })
+}
+
 impl App {
-    /// Opens the file store in `config.data_dir`, re-queues unfinished jobs, starts the
-    /// workers and binds `config.bind`.
+    /// Opens the store (the database of `config.database_url`, else the file store in
+    /// `config.data_dir`, re-queueing its unfinished jobs), starts the workers and binds
+    /// `config.bind`.
     pub async fn build(config: Config) -> Result<Self, BuildError> {
-        let store: Arc<dyn JobStore> = Arc::new(FileStore::open(&config.data_dir)?);
-        let jobs = JobQueue::start(
-            store,
-            kinds(config.limits),
-            config.workers,
-            config.limits.max_queued_jobs,
-        )
-        .await?;
+        let jobs = jobs(&config).await?;
         let state = AppState {
             limits: config.limits,
             jobs: Arc::clone(&jobs),

@@ -4,14 +4,21 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// Everything [`super::App::build`] needs.
 #[derive(Debug, Clone)]
 pub struct Config {
     /// Address to listen on; port 0 picks a free port (tests).
     pub bind: SocketAddr,
-    /// Directory of the file job store (created if missing).
+    /// Directory of the file job store (created if missing); unused with `database_url`.
     pub data_dir: PathBuf,
+    /// A `postgres://` URL: jobs live in that database, shared with every replica started
+    /// on it (see `docs/scale-out.md`), instead of in `data_dir`.
+    pub database_url: Option<String>,
+    /// With a database: how long claimed work stays this replica's without a renewal
+    /// (a replica that died loses its work to the others after this long).
+    pub lease: Duration,
     /// When set, POST and DELETE requests need `Authorization: Bearer <token>`.
     pub api_token: Option<String>,
     /// How many jobs run at once; 0 accepts and stores jobs without running them (an API-only
@@ -26,12 +33,17 @@ impl Config {
         Self {
             bind,
             data_dir: data_dir.into(),
+            database_url: None,
+            lease: DEFAULT_LEASE,
             api_token: None,
             workers: default_workers(),
             limits: Limits::default(),
         }
     }
 }
+
+/// Default [`Config::lease`].
+pub const DEFAULT_LEASE: Duration = Duration::from_secs(30);
 
 /// One worker per core, at least one.
 pub fn default_workers() -> usize {

@@ -4,12 +4,12 @@ use std::sync::Arc;
 
 use super::config::Limits;
 use super::metrics::Metrics;
-use crate::jobs::JobQueue;
+use crate::jobs::JobService;
 
 /// What every handler can reach; cheap to clone.
 #[derive(Debug, Clone)]
 pub struct AppState {
     pub limits: Limits,
-    pub jobs: Arc<JobQueue>,
+    pub jobs: Arc<dyn JobService>,
     pub metrics: Arc<Metrics>,
 }

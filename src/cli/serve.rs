@@ -3,6 +3,9 @@
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
+use std::time::Duration;
+
+use trilab::api::config::DEFAULT_LEASE;
 use trilab::api::{App, Config, Limits};
 
 use super::CliError;
@@ -12,9 +15,18 @@ pub struct Args {
     /// Address to listen on.
     #[arg(long, env = "TRILAB_BIND", default_value = "127.0.0.1:8080")]
     bind: SocketAddr,
-    /// Directory of the job store (created if missing).
+    /// Directory of the job store (created if missing); unused with --database-url.
     #[arg(long, env = "TRILAB_DATA_DIR", default_value = "trilab-data")]
     data_dir: PathBuf,
+    /// PostgreSQL URL (`postgres://user@host:port/db`): keep jobs there, shared with every
+    /// replica on the same database, instead of in --data-dir.
+    #[arg(long, env = "DATABASE_URL", hide_env_values = true)]
+    database_url: Option<String>,
+    /// With --database-url: seconds claimed work stays this replica's without a renewal
+    /// (a replica that died loses its work to the others after this long).
+    #[arg(long, env = "TRILAB_LEASE_SECONDS", default_value_t = DEFAULT_LEASE.as_secs_f64(),
+          value_parser = lease_seconds)]
+    lease_seconds: f64,
     /// Bearer token required on POST and DELETE requests.
     #[arg(long, env = "TRILAB_API_TOKEN", hide_env_values = true)]
     api_token: Option<String>,
@@ -41,10 +53,20 @@ pub struct Args {
     max_reconstruction_cameras: usize,
 }
 
+/// A lease of at least one second (renewals come several times per lease).
+fn lease_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(seconds) if seconds.is_finite() && seconds >= 1.0 => Ok(seconds),
+        _ => Err(format!("'{text}' is not a number of seconds >= 1")),
+    }
+}
+
 impl Args {
     fn config(self) -> Config {
         let mut config = Config::new(self.bind, self.data_dir);
         config.api_token = self.api_token.filter(|t| !t.is_empty());
+        config.database_url = self.database_url.filter(|u| !u.is_empty());
+        config.lease = Duration::from_secs_f64(self.lease_seconds);
         if let Some(workers) = self.workers {
             config.workers = workers;
         }

@@ -50,6 +50,41 @@ pub trait JobKind: Send + Sync + 'static {
         input: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<JobOutput, JobFailure>;
+    /// The kind's split into shards, when it has one: a queue shared by several replicas
+    /// then runs the shards anywhere and assembles the output (the one-process queue always
+    /// calls [`JobKind::run`]).
+    fn sharded(&self) -> Option<&dyn ShardedKind> {
+        None
+    }
+}
+
+/// The shards of a job: keys planned at submission, run independently (on any replica, again
+/// after a lost lease), assembled into the output [`JobKind::run`] would give, exactly.
+pub trait ShardedKind: Send + Sync {
+    /// The shard keys of `input` (opaque JSON) and the job's total work units.
+    fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure>;
+    /// Runs one shard; `advance` counts its units, `set_total` is not called. The output
+    /// must survive a JSON round trip exactly.
+    fn run_shard(
+        &self,
+        input: &serde_json::Value,
+        key: &serde_json::Value,
+        progress: &dyn JobProgress,
+    ) -> Result<serde_json::Value, JobFailure>;
+    /// The job's output from every shard's output, in plan order.
+    fn assemble(
+        &self,
+        input: &serde_json::Value,
+        outputs: Vec<serde_json::Value>,
+    ) -> Result<JobOutput, JobFailure>;
+}
+
+/// What [`ShardedKind::plan`] gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShardPlan {
+    pub keys: Vec<serde_json::Value>,
+    /// Work units of the whole job (the progress total).
+    pub total: u64,
 }
 
 /// True for names usable as a figure file name.

@@ -9,7 +9,7 @@
 //! because jobs are deterministic.
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -18,8 +18,12 @@ use tokio::sync::{Notify, watch};
 use tokio::task::JoinHandle;
 use uuid::Uuid;
 
+use futures::FutureExt;
+use futures::future::BoxFuture;
+
+use super::progress::SharedProgress;
 use super::store::{JobStore, StoreError};
-use super::{JobFailure, JobKind, JobOutput, JobProgress, JobRecord, JobStatus, Progress};
+use super::{JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStatus, Progress};
 
 /// How often a running job's progress is sampled.
 pub const TICK: Duration = Duration::from_millis(100);
@@ -214,17 +218,6 @@ impl JobQueue {
             .map(|live| live.updates.subscribe())
     }
 
-    /// Jobs by status, for metrics.
-    pub async fn counts_by_status(&self) -> Vec<(&'static str, usize)> {
-        match self.store.counts().await {
-            Ok(counts) => counts.into_iter().map(|(s, n)| (s.as_str(), n)).collect(),
-            Err(error) => {
-                tracing::warn!(%error, "counting jobs");
-                Vec::new()
-            }
-        }
-    }
-
     /// Stops taking jobs, tells running jobs to stop and waits for the workers; interrupted
     /// jobs stay `running` in the store and run again at the next start.
     pub async fn shutdown(&self) {
@@ -285,12 +278,10 @@ impl JobQueue {
         tracing::info!(%id, kind = %record.kind, attempt = record.attempts, "job started");
 
         let input = self.store.input(id).await?;
-        let progress = Arc::new(SharedProgress {
-            done: AtomicU64::new(0),
-            total: AtomicU64::new(0),
-            cancel: Arc::clone(&cancel),
-            shutdown: Arc::clone(&self.shutdown),
-        });
+        let progress = Arc::new(SharedProgress::new(
+            Arc::clone(&cancel),
+            Arc::clone(&self.shutdown),
+        ));
         let ticker = self.spawn_ticker(record.clone(), Arc::clone(&progress), updates);
         let worker_progress = Arc::clone(&progress);
         let outcome =
@@ -387,34 +378,47 @@ impl Live {
     }
 }
 
-/// Progress counters shared between the blocking job and the ticker.
-#[derive(Debug)]
-struct SharedProgress {
-    done: AtomicU64,
-    total: AtomicU64,
-    cancel: Arc<AtomicBool>,
-    shutdown: Arc<AtomicBool>,
-}
-
-impl SharedProgress {
-    fn snapshot(&self) -> Progress {
-        Progress {
-            done: self.done.load(Ordering::Relaxed),
-            total: self.total.load(Ordering::Relaxed),
+/// Jobs by status from a store, for metrics (empty when the store does not answer).
+pub(crate) async fn counts_by_status(store: &dyn JobStore) -> Vec<(&'static str, usize)> {
+    match store.counts().await {
+        Ok(counts) => counts.into_iter().map(|(s, n)| (s.as_str(), n)).collect(),
+        Err(error) => {
+            tracing::warn!(%error, "counting jobs");
+            Vec::new()
         }
     }
 }
 
-impl JobProgress for SharedProgress {
-    fn set_total(&self, total: u64) {
-        self.total.store(total, Ordering::Relaxed);
+impl JobService for JobQueue {
+    fn store(&self) -> &Arc<dyn JobStore> {
+        &self.store
     }
 
-    fn advance(&self, units: u64) {
-        self.done.fetch_add(units, Ordering::Relaxed);
+    fn submit<'a>(
+        &'a self,
+        kind: &'a str,
+        input: serde_json::Value,
+    ) -> BoxFuture<'a, Result<JobRecord, QueueError>> {
+        JobQueue::submit(self, kind, input).boxed()
     }
 
-    fn is_cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed) || self.shutdown.load(Ordering::Relaxed)
+    fn cancel(&self, id: Uuid) -> BoxFuture<'_, Result<JobRecord, QueueError>> {
+        JobQueue::cancel(self, id).boxed()
+    }
+
+    fn delete(&self, id: Uuid) -> BoxFuture<'_, Result<(), QueueError>> {
+        JobQueue::delete(self, id).boxed()
+    }
+
+    fn subscribe(&self, current: &JobRecord) -> Option<watch::Receiver<JobRecord>> {
+        JobQueue::subscribe(self, current.id)
+    }
+
+    fn counts_by_status(&self) -> BoxFuture<'_, Vec<(&'static str, usize)>> {
+        counts_by_status(&*self.store).boxed()
+    }
+
+    fn shutdown(&self) -> BoxFuture<'_, ()> {
+        JobQueue::shutdown(self).boxed()
     }
 }

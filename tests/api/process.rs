@@ -5,14 +5,17 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::common::app::{Backing, Store};
+
 const BINARY: &str = env!("CARGO_BIN_EXE_trilab");
 
 #[test]
 fn serve_stops_on_sigterm_and_healthcheck_follows_it() {
-    let data = tempfile::tempdir().unwrap();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let backing = runtime.block_on(Backing::new(Store::of_this_binary()));
     let mut child = Command::new(BINARY)
-        .args(["serve", "--bind", "127.0.0.1:0", "--data-dir"])
-        .arg(data.path())
+        .args(["serve", "--bind", "127.0.0.1:0"])
+        .args(backing.serve_args())
         .env("RUST_LOG", "info")
         .env("NO_COLOR", "1")
         .stdout(Stdio::piped())

@@ -4,10 +4,10 @@
 use std::time::Duration;
 
 use serde_json::Value;
-use trilab::jobs::{FileStore, JobRecord, JobStatus, JobStore};
+use trilab::jobs::{JobRecord, JobStatus};
 
 use crate::bodies::two_view_request;
-use crate::common::app::TestApp;
+use crate::common::app::{Backing, Store, TestApp};
 
 async fn submit(app: &TestApp, body: &Value) -> String {
     let response = app.post_triangulations(body).await;
@@ -68,8 +68,8 @@ async fn queued_jobs_and_finished_jobs_are_all_listed_after_a_restart() {
 #[tokio::test]
 async fn a_job_left_running_by_a_killed_process_runs_again() {
     // What a SIGKILL leaves behind: the record says `running`, there is no result.
-    let temp = std::sync::Arc::new(tempfile::tempdir().unwrap());
-    let store = FileStore::open(temp.path()).unwrap();
+    let backing = Backing::new(Store::of_this_binary()).await;
+    let store = backing.open_store().await;
     let mut record = JobRecord::new("triangulation");
     record.status = JobStatus::Running;
     record.attempts = 1;
@@ -77,7 +77,7 @@ async fn a_job_left_running_by_a_killed_process_runs_again() {
     store.insert(record.clone(), body.clone()).await.unwrap();
     drop(store);
 
-    let app = TestApp::spawn_in(temp, |_| {}).await;
+    let app = TestApp::spawn_in(backing, |_| {}).await;
     let id = record.id.to_string();
     let job = app.wait_until_finished(&id).await;
     assert_eq!(

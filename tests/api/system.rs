@@ -11,7 +11,7 @@ async fn health_and_ready_answer_ok() {
 #[tokio::test]
 async fn ready_reports_an_unwritable_store_as_503() {
     let app = TestApp::spawn().await;
-    std::fs::remove_dir_all(app.data_dir().join("jobs")).unwrap();
+    app.break_store().await;
     let body = problem(app.get_ready().await, 503).await;
     assert_eq!(body["detail"], "job store is not writable");
     assert_eq!(

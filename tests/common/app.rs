@@ -1,5 +1,8 @@
-//! `TestApp`: the service spawned on port 0 with a temporary data directory, and one
-//! reqwest helper per endpoint. Shared by the API tests and the figure-replay client.
+//! `TestApp`: the service spawned on port 0 on a fresh store, and one reqwest helper per
+//! endpoint. Shared by the API tests and the figure-replay client.
+//!
+//! The store is the file store, except in the test binary `api_pg` (`tests/api_pg.rs`),
+//! which runs the same API suite on PostgreSQL: one suite, two stores.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -10,6 +13,84 @@ use serde_json::Value;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 use trilab::api::{App, Config};
+use trilab::jobs::{FileStore, JobStore, PgStore};
+
+use super::postgres;
+
+/// Which job store a [`TestApp`] runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Store {
+    File,
+    Postgres,
+}
+
+impl Store {
+    /// PostgreSQL in the `api_pg` test binary, files everywhere else. With
+    /// `TRILAB_SKIP_POSTGRES_TESTS=1`, `api_pg` runs on files too (and says so).
+    pub fn of_this_binary() -> Self {
+        if env!("CARGO_CRATE_NAME") != "api_pg" {
+            return Store::File;
+        }
+        if postgres::skipped() {
+            eprintln!("TRILAB_SKIP_POSTGRES_TESTS=1: the api_pg suite runs on the file store");
+            return Store::File;
+        }
+        Store::Postgres
+    }
+}
+
+/// What a [`TestApp`] keeps across a restart: its data directory and, on PostgreSQL, its
+/// own database.
+#[derive(Debug)]
+pub struct Backing {
+    pub temp: tempfile::TempDir,
+    pub database_url: Option<String>,
+}
+
+impl Backing {
+    /// A fresh data directory, and a fresh database when `store` is PostgreSQL.
+    pub async fn new(store: Store) -> Arc<Self> {
+        let database_url = match store {
+            Store::File => None,
+            Store::Postgres => Some(
+                postgres::fresh_database()
+                    .await
+                    .expect("Store::of_this_binary gives Postgres only when not skipped"),
+            ),
+        };
+        Arc::new(Self {
+            temp: tempfile::tempdir().expect("temporary directory"),
+            database_url,
+        })
+    }
+
+    pub fn store(&self) -> Store {
+        if self.database_url.is_some() {
+            Store::Postgres
+        } else {
+            Store::File
+        }
+    }
+
+    /// The store itself, opened beside (or instead of) a running app.
+    pub async fn open_store(&self) -> Arc<dyn JobStore> {
+        match &self.database_url {
+            Some(url) => Arc::new(PgStore::connect(url, 2).await.expect("database opens")),
+            None => Arc::new(FileStore::open(self.temp.path()).expect("store opens")),
+        }
+    }
+
+    /// The `trilab serve` arguments that select this store.
+    pub fn serve_args(&self) -> Vec<String> {
+        match &self.database_url {
+            Some(url) => vec!["--database-url".to_owned(), url.clone()],
+            None => vec![
+                "--data-dir".to_owned(),
+                self.temp.path().display().to_string(),
+            ],
+        }
+    }
+}
 
 /// A running service and a client for it.
 pub struct TestApp {
@@ -19,31 +100,29 @@ pub struct TestApp {
     /// Sent as `Authorization: Bearer` on every request when set.
     pub token: Option<String>,
     pub data_dir: PathBuf,
-    /// Keeps the temporary directory alive across restarts.
-    pub temp: Arc<tempfile::TempDir>,
+    /// Keeps the store alive across restarts.
+    pub backing: Arc<Backing>,
     stop: Option<oneshot::Sender<()>>,
     handle: Option<JoinHandle<std::io::Result<()>>>,
 }
 
 impl TestApp {
-    /// The service with default settings on a fresh data directory.
+    /// The service with default settings on a fresh store.
     pub async fn spawn() -> Self {
         Self::spawn_with(|_| {}).await
     }
 
-    /// The service on a fresh data directory, with `configure` applied to the config.
+    /// The service on a fresh store, with `configure` applied to the config.
     pub async fn spawn_with(configure: impl FnOnce(&mut Config)) -> Self {
-        let temp = Arc::new(tempfile::tempdir().expect("temporary directory"));
-        Self::spawn_in(temp, configure).await
+        let backing = Backing::new(Store::of_this_binary()).await;
+        Self::spawn_in(backing, configure).await
     }
 
-    /// The service on an existing (possibly used) temporary data directory.
-    pub async fn spawn_in(
-        temp: Arc<tempfile::TempDir>,
-        configure: impl FnOnce(&mut Config),
-    ) -> Self {
-        let data_dir = temp.path().to_path_buf();
+    /// The service on an existing (possibly used) store.
+    pub async fn spawn_in(backing: Arc<Backing>, configure: impl FnOnce(&mut Config)) -> Self {
+        let data_dir = backing.temp.path().to_path_buf();
         let mut config = Config::new("127.0.0.1:0".parse().unwrap(), &data_dir);
+        config.database_url = backing.database_url.clone();
         config.workers = 2;
         configure(&mut config);
         let token = config.api_token.clone();
@@ -58,15 +137,28 @@ impl TestApp {
             client: reqwest::Client::new(),
             token,
             data_dir,
-            temp,
+            backing,
             stop: Some(stop),
             handle: Some(handle),
         }
     }
 
-    /// Stops the service gracefully (running jobs are interrupted) and returns its data
-    /// directory for a restart with [`TestApp::spawn_in`].
-    pub async fn stop(mut self) -> Arc<tempfile::TempDir> {
+    /// A client of a service running elsewhere (another process) on `backing`.
+    pub fn attach(address: String, backing: Arc<Backing>) -> Self {
+        Self {
+            address,
+            client: reqwest::Client::new(),
+            token: None,
+            data_dir: backing.temp.path().to_path_buf(),
+            backing,
+            stop: None,
+            handle: None,
+        }
+    }
+
+    /// Stops the service gracefully (running jobs are interrupted) and returns its store
+    /// for a restart with [`TestApp::spawn_in`].
+    pub async fn stop(mut self) -> Arc<Backing> {
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
         }
@@ -76,11 +168,20 @@ impl TestApp {
                 .expect("server task")
                 .expect("server stops cleanly");
         }
-        Arc::clone(&self.temp)
+        Arc::clone(&self.backing)
     }
 
     pub fn data_dir(&self) -> &Path {
         &self.data_dir
+    }
+
+    /// Makes the store unwritable under the running app: the file store loses its
+    /// directory, the database turns read-only.
+    pub async fn break_store(&self) {
+        match &self.backing.database_url {
+            Some(url) => postgres::make_read_only(url).await,
+            None => std::fs::remove_dir_all(self.data_dir.join("jobs")).unwrap(),
+        }
     }
 
     /// Any request, with the token when set.

@@ -3,4 +3,5 @@
 
 pub mod app;
 pub mod pencil;
+pub mod postgres;
 pub mod scenes;

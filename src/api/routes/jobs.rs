@@ -196,7 +196,7 @@ pub async fn job_events(
     JobId(id): JobId,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
     let current = record(&state, id).await?;
-    let updates = state.jobs.subscribe(id);
+    let updates = state.jobs.subscribe(&current);
     let store = std::sync::Arc::clone(state.jobs.store());
     // If the live stream closes before showing the final state, read it from the store.
     let last = futures::stream::once(async move { store.get(id).await.ok().flatten() })

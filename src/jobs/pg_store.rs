@@ -1,0 +1,358 @@
+//! The shared job store: PostgreSQL tables (`migrations/`, applied at start-up) that every
+//! replica reads and writes.
+//!
+//! Records are columns of `jobs`; inputs are JSONB; results are kept as the exact serialised
+//! text (JSONB would reorder keys and lose `-0.0`, and the API serves the stored bytes);
+//! figures are rows of `job_figures`. The queue's claims and leases are in
+//! [`super::SharedQueue`], on the same pool.
+
+use std::time::Duration;
+
+use futures::FutureExt;
+use futures::future::BoxFuture;
+use sqlx::postgres::{PgConnection, PgPool, PgPoolOptions, PgRow};
+use sqlx::{Postgres, QueryBuilder, Row};
+use uuid::Uuid;
+
+use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
+use super::{Figure, JobRecord, JobStatus, Progress, is_valid_figure_name};
+
+/// The columns of a [`JobRecord`], in the order [`record_from_row`] reads them.
+pub(crate) const RECORD_COLUMNS: &str = "id, kind, status, progress_done, progress_total, \
+     created_at, started_at, finished_at, error, figures, attempts";
+
+/// How long a request waits for a connection before the store reports itself unavailable.
+const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(3);
+
+/// A [`JobStore`] on a PostgreSQL database.
+#[derive(Debug, Clone)]
+pub struct PgStore {
+    pool: PgPool,
+}
+
+pub(crate) fn db(error: sqlx::Error) -> StoreError {
+    match error {
+        sqlx::Error::ColumnDecode { .. } | sqlx::Error::Decode(_) => {
+            StoreError::Corrupt(error.to_string())
+        }
+        other => StoreError::Io(format!("database: {other}")),
+    }
+}
+
+/// A job record from a row selected with [`RECORD_COLUMNS`].
+pub(crate) fn record_from_row(row: &PgRow) -> StoreResult<JobRecord> {
+    let status: String = row.try_get("status").map_err(db)?;
+    let count = |name: &str| -> StoreResult<u64> {
+        let value: i64 = row.try_get(name).map_err(db)?;
+        u64::try_from(value).map_err(|_| StoreError::Corrupt(format!("{name} = {value}")))
+    };
+    let attempts: i32 = row.try_get("attempts").map_err(db)?;
+    Ok(JobRecord {
+        id: row.try_get("id").map_err(db)?,
+        kind: row.try_get("kind").map_err(db)?,
+        status: status.parse().map_err(StoreError::Corrupt)?,
+        progress: Progress {
+            done: count("progress_done")?,
+            total: count("progress_total")?,
+        },
+        created_at: row.try_get("created_at").map_err(db)?,
+        started_at: row.try_get("started_at").map_err(db)?,
+        finished_at: row.try_get("finished_at").map_err(db)?,
+        error: row.try_get("error").map_err(db)?,
+        figures: row.try_get("figures").map_err(db)?,
+        attempts: u32::try_from(attempts)
+            .map_err(|_| StoreError::Corrupt(format!("attempts = {attempts}")))?,
+    })
+}
+
+pub(crate) fn to_i64(value: u64) -> i64 {
+    i64::try_from(value).unwrap_or(i64::MAX)
+}
+
+/// Stores a job's result text and figures (in the caller's transaction).
+pub(crate) async fn write_result(
+    conn: &mut PgConnection,
+    id: Uuid,
+    result: Vec<u8>,
+    figures: &[Figure],
+) -> StoreResult<()> {
+    let text = String::from_utf8(result)
+        .map_err(|e| StoreError::Corrupt(format!("result is not utf-8: {e}")))?;
+    for figure in figures {
+        if !is_valid_figure_name(&figure.name) {
+            return Err(StoreError::Corrupt(format!(
+                "invalid figure name '{}'",
+                figure.name
+            )));
+        }
+        sqlx::query(
+            "INSERT INTO job_figures (job_id, name, svg) VALUES ($1, $2, $3) \
+             ON CONFLICT (job_id, name) DO UPDATE SET svg = EXCLUDED.svg",
+        )
+        .bind(id)
+        .bind(&figure.name)
+        .bind(&figure.svg)
+        .execute(&mut *conn)
+        .await
+        .map_err(db)?;
+    }
+    let updated = sqlx::query("UPDATE jobs SET result = $2 WHERE id = $1")
+        .bind(id)
+        .bind(text)
+        .execute(&mut *conn)
+        .await
+        .map_err(db)?;
+    if updated.rows_affected() == 0 {
+        return Err(StoreError::NotFound(id));
+    }
+    Ok(())
+}
+
+impl PgStore {
+    /// Connects to `url` (a `postgres://` URL) with up to `max_connections` connections and
+    /// applies the committed migrations (concurrent replicas wait for each other).
+    pub async fn connect(url: &str, max_connections: u32) -> StoreResult<Self> {
+        let pool = PgPoolOptions::new()
+            .max_connections(max_connections)
+            .acquire_timeout(ACQUIRE_TIMEOUT)
+            .connect(url)
+            .await
+            .map_err(db)?;
+        sqlx::migrate!("./migrations")
+            .run(&pool)
+            .await
+            .map_err(|e| StoreError::Io(format!("applying migrations: {e}")))?;
+        Ok(Self { pool })
+    }
+
+    pub fn pool(&self) -> &PgPool {
+        &self.pool
+    }
+}
+
+/// Appends the `WHERE` clause of a listing.
+fn push_filter<'a>(query: &mut QueryBuilder<'a, Postgres>, filter: &'a JobFilter) {
+    query.push(" WHERE true");
+    if let Some(kind) = &filter.kind {
+        query.push(" AND kind = ").push_bind(kind);
+    }
+    if let Some(status) = filter.status {
+        query.push(" AND status = ").push_bind(status.as_str());
+    }
+}
+
+impl JobStore for PgStore {
+    fn insert(
+        &self,
+        record: JobRecord,
+        input: serde_json::Value,
+    ) -> BoxFuture<'_, StoreResult<()>> {
+        async move {
+            sqlx::query(
+                "INSERT INTO jobs (id, kind, status, progress_done, progress_total, created_at, \
+                 started_at, finished_at, error, figures, attempts, input) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12)",
+            )
+            .bind(record.id)
+            .bind(&record.kind)
+            .bind(record.status.as_str())
+            .bind(to_i64(record.progress.done))
+            .bind(to_i64(record.progress.total))
+            .bind(record.created_at)
+            .bind(record.started_at)
+            .bind(record.finished_at)
+            .bind(&record.error)
+            .bind(&record.figures)
+            .bind(i32::try_from(record.attempts).unwrap_or(i32::MAX))
+            .bind(input)
+            .execute(&self.pool)
+            .await
+            .map_err(db)?;
+            Ok(())
+        }
+        .boxed()
+    }
+
+    fn update(&self, record: JobRecord) -> BoxFuture<'_, StoreResult<()>> {
+        async move {
+            let updated = sqlx::query(
+                "UPDATE jobs SET status = $2, progress_done = $3, progress_total = $4, \
+                 started_at = $5, finished_at = $6, error = $7, figures = $8, attempts = $9 \
+                 WHERE id = $1",
+            )
+            .bind(record.id)
+            .bind(record.status.as_str())
+            .bind(to_i64(record.progress.done))
+            .bind(to_i64(record.progress.total))
+            .bind(record.started_at)
+            .bind(record.finished_at)
+            .bind(&record.error)
+            .bind(&record.figures)
+            .bind(i32::try_from(record.attempts).unwrap_or(i32::MAX))
+            .execute(&self.pool)
+            .await
+            .map_err(db)?;
+            if updated.rows_affected() == 0 {
+                return Err(StoreError::NotFound(record.id));
+            }
+            Ok(())
+        }
+        .boxed()
+    }
+
+    fn get(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<JobRecord>>> {
+        async move {
+            let row = sqlx::query(&format!("SELECT {RECORD_COLUMNS} FROM jobs WHERE id = $1"))
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await
+                .map_err(db)?;
+            row.as_ref().map(record_from_row).transpose()
+        }
+        .boxed()
+    }
+
+    fn list(&self, filter: JobFilter) -> BoxFuture<'_, StoreResult<JobPage>> {
+        async move {
+            let mut count = QueryBuilder::new("SELECT count(*) FROM jobs");
+            push_filter(&mut count, &filter);
+            let total: i64 = count
+                .build_query_scalar()
+                .fetch_one(&self.pool)
+                .await
+                .map_err(db)?;
+            let mut page = QueryBuilder::new(format!("SELECT {RECORD_COLUMNS} FROM jobs"));
+            push_filter(&mut page, &filter);
+            page.push(" ORDER BY created_at DESC, id DESC LIMIT ")
+                .push_bind(to_i64(filter.limit as u64))
+                .push(" OFFSET ")
+                .push_bind(to_i64(filter.offset as u64));
+            let rows = page.build().fetch_all(&self.pool).await.map_err(db)?;
+            Ok(JobPage {
+                jobs: rows
+                    .iter()
+                    .map(record_from_row)
+                    .collect::<StoreResult<_>>()?,
+                total: usize::try_from(total).unwrap_or(0),
+            })
+        }
+        .boxed()
+    }
+
+    fn unfinished(&self) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+        async move {
+            let rows = sqlx::query(&format!(
+                "SELECT {RECORD_COLUMNS} FROM jobs WHERE status IN ('queued', 'running') \
+                 ORDER BY created_at, id"
+            ))
+            .fetch_all(&self.pool)
+            .await
+            .map_err(db)?;
+            rows.iter().map(record_from_row).collect()
+        }
+        .boxed()
+    }
+
+    fn counts(&self) -> BoxFuture<'_, StoreResult<Vec<(JobStatus, usize)>>> {
+        async move {
+            let rows: Vec<(String, i64)> =
+                sqlx::query_as("SELECT status, count(*) FROM jobs GROUP BY status")
+                    .fetch_all(&self.pool)
+                    .await
+                    .map_err(db)?;
+            Ok(JobStatus::ALL
+                .into_iter()
+                .map(|status| {
+                    let n = rows
+                        .iter()
+                        .find(|(s, _)| s == status.as_str())
+                        .map_or(0, |(_, n)| usize::try_from(*n).unwrap_or(0));
+                    (status, n)
+                })
+                .collect())
+        }
+        .boxed()
+    }
+
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>> {
+        async move {
+            sqlx::query_scalar("SELECT input FROM jobs WHERE id = $1")
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await
+                .map_err(db)?
+                .ok_or(StoreError::NotFound(id))
+        }
+        .boxed()
+    }
+
+    fn put_result(
+        &self,
+        id: Uuid,
+        result: Vec<u8>,
+        figures: Vec<Figure>,
+    ) -> BoxFuture<'_, StoreResult<()>> {
+        async move {
+            let mut tx = self.pool.begin().await.map_err(db)?;
+            write_result(&mut tx, id, result, &figures).await?;
+            tx.commit().await.map_err(db)
+        }
+        .boxed()
+    }
+
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>> {
+        async move {
+            let text: Option<Option<String>> =
+                sqlx::query_scalar("SELECT result FROM jobs WHERE id = $1")
+                    .bind(id)
+                    .fetch_optional(&self.pool)
+                    .await
+                    .map_err(db)?;
+            Ok(text.flatten().map(String::into_bytes))
+        }
+        .boxed()
+    }
+
+    fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>> {
+        async move {
+            sqlx::query_scalar("SELECT svg FROM job_figures WHERE job_id = $1 AND name = $2")
+                .bind(id)
+                .bind(name)
+                .fetch_optional(&self.pool)
+                .await
+                .map_err(db)
+        }
+        .boxed()
+    }
+
+    fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>> {
+        async move {
+            // Figures and shards go with the job (ON DELETE CASCADE).
+            let deleted = sqlx::query("DELETE FROM jobs WHERE id = $1")
+                .bind(id)
+                .execute(&self.pool)
+                .await
+                .map_err(db)?;
+            Ok(deleted.rows_affected() > 0)
+        }
+        .boxed()
+    }
+
+    fn check_writable(&self) -> BoxFuture<'_, StoreResult<()>> {
+        async move {
+            let writable: bool = sqlx::query_scalar(
+                "SELECT NOT pg_is_in_recovery() \
+                 AND current_setting('transaction_read_only') = 'off'",
+            )
+            .fetch_one(&self.pool)
+            .await
+            .map_err(db)?;
+            if writable {
+                Ok(())
+            } else {
+                Err(StoreError::Io("the database is read-only".to_owned()))
+            }
+        }
+        .boxed()
+    }
+}

@@ -1,0 +1,13 @@
+//! Several trilab replicas on one PostgreSQL database (`TRILAB_TEST_DATABASE_URL`, started
+//! by `scripts/ci-postgres.sh` in CI): jobs seen from every replica, sharded sweeps finished
+//! by the survivors of a SIGKILL with the single-process result, and a database restart.
+
+#[allow(clippy::collapsible_if)]
+mod common;
+
+#[path = "scale_out/database_restart.rs"]
+mod database_restart;
+#[path = "scale_out/replica.rs"]
+mod replica;
+#[path = "scale_out/replicas.rs"]
+mod replicas;

@@ -1,0 +1,126 @@
+//! The database stopped and started again under a running replica.
+
+use std::process::Command;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+use crate::common::app::{Backing, TestApp, problem};
+use crate::common::postgres;
+use crate::replica::{result_bytes, single_process_result, submit, sweep};
+
+const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/ci-postgres.sh");
+
+/// A cluster of this test's own (the shared one must not restart under other tests).
+struct Cluster {
+    dir: tempfile::TempDir,
+    url: String,
+}
+
+impl Cluster {
+    fn start() -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let output = Command::new(SCRIPT)
+            .args(["start", &dir.path().join("pg").display().to_string()])
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let stdout = String::from_utf8(output.stdout).unwrap();
+        let url = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("export {}='", postgres::URL_VAR)))
+            .and_then(|l| l.strip_suffix('\''))
+            .expect("the script prints the url")
+            .to_owned();
+        Self { dir, url }
+    }
+
+    fn run(&self, command: &str) {
+        let status = Command::new(SCRIPT)
+            .args([command, &self.dir.path().join("pg").display().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success(), "ci-postgres.sh {command}");
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = Command::new(SCRIPT)
+            .args(["stop", &self.dir.path().join("pg").display().to_string()])
+            .status();
+    }
+}
+
+async fn wait_for_ready(app: &TestApp, status: u16) -> reqwest::Response {
+    let start = Instant::now();
+    loop {
+        let response = app.get_ready().await;
+        if response.status() == status {
+            return response;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "/ready never became {status}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn a_database_restart_is_reported_by_ready_and_loses_nothing() {
+    if postgres::server_url().is_none() {
+        return;
+    }
+    let cluster = Cluster::start();
+    let backing = Arc::new(Backing {
+        temp: tempfile::tempdir().unwrap(),
+        database_url: Some(postgres::fresh_database_on(&cluster.url).await),
+    });
+    let app = TestApp::spawn_in(backing, |c| {
+        c.workers = 1;
+        c.lease = Duration::from_secs(2);
+    })
+    .await;
+    let before = submit(
+        &app,
+        &serde_json::json!({"preset": "fig3-position", "trials": 2}),
+    )
+    .await;
+    assert_eq!(
+        app.wait_until_finished(&before).await["status"],
+        "succeeded"
+    );
+    let before_result = result_bytes(&app, &before).await;
+    let id = submit(&app, &sweep()).await;
+    app.wait_for_job(&id, Duration::from_secs(60), |j| {
+        j["progress"]["done"].as_u64() > Some(0)
+    })
+    .await;
+
+    cluster.run("stop");
+    let body = problem(wait_for_ready(&app, 503).await, 503).await;
+    assert_eq!(body["detail"], "job store is not writable");
+    assert_eq!(
+        app.get_health().await.status(),
+        200,
+        "liveness is unaffected"
+    );
+    cluster.run("resume");
+    wait_for_ready(&app, 200).await;
+
+    let job = app.wait_until_finished(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert!(
+        result_bytes(&app, &id).await == single_process_result(&sweep()).await,
+        "the result after the restart differs from the single-process one"
+    );
+    let listed: Value = app.get_jobs("").await.json().await.unwrap();
+    assert_eq!(listed["total"], 2);
+    assert_eq!(result_bytes(&app, &before).await, before_result);
+}

@@ -1,0 +1,90 @@
+//! Two replica processes on one database.
+
+use std::time::Duration;
+
+use serde_json::Value;
+use sqlx::Connection;
+
+use crate::replica::{Replica, database, result_bytes, single_process_result, submit, sweep};
+
+#[tokio::test(flavor = "multi_thread")]
+async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_other() {
+    let Some(backing) = database().await else {
+        return;
+    };
+    let a = Replica::spawn(&backing, 1);
+    let b = Replica::spawn(&backing, 1);
+    let id = submit(&a.app, &sweep()).await;
+
+    let listed: Value = b
+        .app
+        .get_jobs("kind=experiment")
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(listed["total"], 1);
+    assert_eq!(listed["jobs"][0]["id"], id.as_str());
+
+    let events = b.app.get_job_events(&id).await;
+    let (last_name, last) = events.last().unwrap();
+    assert_eq!(
+        (last_name.as_str(), last["status"].as_str()),
+        ("end", Some("succeeded"))
+    );
+    let done: Vec<u64> = events
+        .iter()
+        .map(|(_, e)| e["progress"]["done"].as_u64().unwrap())
+        .collect();
+    assert!(done.windows(2).all(|w| w[0] <= w[1]), "{done:?}");
+    assert_eq!(last["progress"]["done"], last["progress"]["total"]);
+
+    let on_b = result_bytes(&b.app, &id).await;
+    assert_eq!(on_b, result_bytes(&a.app, &id).await);
+    assert!(
+        on_b == single_process_result(&sweep()).await,
+        "the sharded result differs from the single-process one"
+    );
+    let figures: Vec<Value> = b.app.get_job_figures(&id).await.json().await.unwrap();
+    assert!(!figures.is_empty());
+    let name = figures[0]["name"].as_str().unwrap();
+    assert_eq!(a.app.get_job_figure(&id, name).await.status(), 200);
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result() {
+    let Some(backing) = database().await else {
+        return;
+    };
+    let doomed = Replica::spawn(&backing, 2);
+    let survivor = Replica::spawn(&backing, 1);
+    let id = submit(&survivor.app, &sweep()).await;
+    let job = survivor
+        .app
+        .wait_for_job(&id, Duration::from_secs(120), |job| {
+            job["progress"]["done"].as_u64().unwrap() > 0
+        })
+        .await;
+    assert_eq!(job["status"], "running", "{job}");
+    doomed.kill();
+
+    let job = survivor.app.wait_until_finished(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let mut db = sqlx::PgConnection::connect(backing.database_url.as_deref().unwrap())
+        .await
+        .unwrap();
+    let attempts: i32 =
+        sqlx::query_scalar("SELECT max(attempts) FROM job_shards WHERE job_id = $1::uuid")
+            .bind(&id)
+            .fetch_one(&mut db)
+            .await
+            .unwrap();
+    assert!(
+        attempts >= 2,
+        "no shard of the killed replica was run again"
+    );
+    assert!(
+        result_bytes(&survivor.app, &id).await == single_process_result(&sweep()).await,
+        "the result after the kill differs from the single-process one"
+    );
+}
