@@ -180,7 +180,7 @@ async fn claim_shard(pool: &PgPool, token: Uuid, lease: Duration) -> StoreResult
            AND (s.status = 'queued' OR (s.status = 'running' \
                 AND (s.lease_expires_at IS NULL OR s.lease_expires_at < now()))) \
            ORDER BY j.created_at, j.id, s.index LIMIT 1 FOR UPDATE OF s SKIP LOCKED) \
-         UPDATE job_shards s SET status = 'running', attempts = s.attempts + 1, done = 0, \
+         UPDATE job_shards s SET status = 'running', attempts = s.attempts + 1, \
            lease_owner = $1, lease_expires_at = now() + make_interval(secs => $2) \
          FROM next WHERE s.job_id = next.job_id AND s.index = next.index \
          RETURNING s.job_id, s.index, s.key",
@@ -194,11 +194,18 @@ async fn claim_shard(pool: &PgPool, token: Uuid, lease: Duration) -> StoreResult
         return Ok(None);
     };
     let job_id: Uuid = shard.try_get("job_id").map_err(db)?;
+    // Only a queued job's row is locked here (its first shard): shard completions lock the
+    // job row before their shard row, and the opposite order would deadlock with them.
+    sqlx::query(
+        "UPDATE jobs SET status = 'running', started_at = now(), attempts = attempts + 1 \
+         WHERE id = $1 AND status = 'queued'",
+    )
+    .bind(job_id)
+    .execute(&mut *tx)
+    .await
+    .map_err(db)?;
     let row = sqlx::query(&format!(
-        "UPDATE jobs SET status = 'running', \
-           started_at = CASE WHEN status = 'queued' THEN now() ELSE started_at END, \
-           attempts = CASE WHEN status = 'queued' THEN attempts + 1 ELSE attempts END \
-         WHERE id = $1 RETURNING {RECORD_COLUMNS}, input"
+        "SELECT {RECORD_COLUMNS}, input FROM jobs WHERE id = $1"
     ))
     .bind(job_id)
     .fetch_one(&mut *tx)
@@ -244,6 +251,8 @@ pub(crate) async fn renew_job(
 }
 
 /// Renews a shard's lease, stores its progress and the job's (the sum over its shards).
+/// A shard run again keeps the progress of its earlier run until it passes it, so a job's
+/// progress never goes back.
 pub(crate) async fn renew_shard(
     pool: &PgPool,
     id: Uuid,
@@ -254,10 +263,12 @@ pub(crate) async fn renew_shard(
 ) -> StoreResult<Lease> {
     let live: Option<bool> = sqlx::query_scalar(
         "WITH shard AS (UPDATE job_shards SET lease_expires_at = now() + make_interval(secs => $4), \
-           done = $5 WHERE job_id = $1 AND index = $2 AND lease_owner = $3 AND status = 'running' \
+           done = greatest(done, $5) \
+           WHERE job_id = $1 AND index = $2 AND lease_owner = $3 AND status = 'running' \
            RETURNING job_id) \
          UPDATE jobs SET progress_done = (SELECT coalesce(sum(done), 0) FROM job_shards \
-           WHERE job_id = $1 AND NOT (index = $2)) + $5 \
+           WHERE job_id = $1 AND NOT (index = $2)) + greatest($5, (SELECT done FROM job_shards \
+           WHERE job_id = $1 AND index = $2)) \
          FROM shard WHERE jobs.id = shard.job_id AND jobs.status = 'running' \
          RETURNING NOT jobs.cancel_requested",
     )

@@ -13,9 +13,10 @@ const BINARY: &str = env!("CARGO_BIN_EXE_trilab");
 /// Lease of the test replicas: a killed replica's shards are claimed again after this.
 pub const LEASE_SECONDS: &str = "2";
 
-/// A sweep of a few seconds in several shards: 4 configurations x 6 levels x 50 trials.
-pub fn sweep() -> Value {
-    serde_json::json!({"preset": "fig3-position", "trials": 50, "seed": 20261215})
+/// A sweep of 3 configurations x 10 levels x `trials` trials, in `trials / 10` shards (of
+/// 100 trials each): about a second per 100 trials here.
+pub fn sweep(trials: usize) -> Value {
+    serde_json::json!({"preset": "fig3-position", "trials": trials, "seed": 20261215})
 }
 
 /// A replica process; killed (SIGKILL) when dropped.

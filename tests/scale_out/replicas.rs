@@ -14,7 +14,7 @@ async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_
     };
     let a = Replica::spawn(&backing, 1);
     let b = Replica::spawn(&backing, 1);
-    let id = submit(&a.app, &sweep()).await;
+    let id = submit(&a.app, &sweep(100)).await;
 
     let listed: Value = b
         .app
@@ -42,7 +42,7 @@ async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_
     let on_b = result_bytes(&b.app, &id).await;
     assert_eq!(on_b, result_bytes(&a.app, &id).await);
     assert!(
-        on_b == single_process_result(&sweep()).await,
+        on_b == single_process_result(&sweep(100)).await,
         "the sharded result differs from the single-process one"
     );
     let figures: Vec<Value> = b.app.get_job_figures(&id).await.json().await.unwrap();
@@ -58,21 +58,34 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
     };
     let doomed = Replica::spawn(&backing, 2);
     let survivor = Replica::spawn(&backing, 1);
-    let id = submit(&survivor.app, &sweep()).await;
-    let job = survivor
-        .app
-        .wait_for_job(&id, Duration::from_secs(120), |job| {
-            job["progress"]["done"].as_u64().unwrap() > 0
-        })
-        .await;
-    assert_eq!(job["status"], "running", "{job}");
+    let mut db = sqlx::PgConnection::connect(backing.database_url.as_deref().unwrap())
+        .await
+        .unwrap();
+    // Long enough (900 shards) for the kill to land mid-sweep.
+    let id = submit(&survivor.app, &sweep(3000)).await;
+    // Kill once a quarter is done and more shards run than the survivor has workers: the
+    // doomed replica holds at least one lease.
+    let start = std::time::Instant::now();
+    loop {
+        let (done, total, running): (i64, i64, i64) = sqlx::query_as(
+            "SELECT progress_done, progress_total, (SELECT count(*) FROM job_shards \
+             WHERE job_id = jobs.id AND status = 'running') FROM jobs WHERE id = $1::uuid",
+        )
+        .bind(&id)
+        .fetch_one(&mut db)
+        .await
+        .unwrap();
+        assert!(done < total, "the sweep ended before the kill");
+        if 4 * done >= total && running >= 2 {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120));
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
     doomed.kill();
 
     let job = survivor.app.wait_until_finished(&id).await;
     assert_eq!(job["status"], "succeeded", "{job}");
-    let mut db = sqlx::PgConnection::connect(backing.database_url.as_deref().unwrap())
-        .await
-        .unwrap();
     let attempts: i32 =
         sqlx::query_scalar("SELECT max(attempts) FROM job_shards WHERE job_id = $1::uuid")
             .bind(&id)
@@ -84,7 +97,7 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
         "no shard of the killed replica was run again"
     );
     assert!(
-        result_bytes(&survivor.app, &id).await == single_process_result(&sweep()).await,
+        result_bytes(&survivor.app, &id).await == single_process_result(&sweep(3000)).await,
         "the result after the kill differs from the single-process one"
     );
 }

@@ -1,8 +1,12 @@
 //! Experiment sweeps as jobs: a resolved [`ExperimentSpec`] in, the
-//! [`crate::experiments::ExperimentResult`] document and its SVG figures out.
+//! [`crate::experiments::ExperimentResult`] document and its SVG figures out. On a queue
+//! shared by replicas the sweep runs as its shards ([`experiments::shards`]), assembled into
+//! the same document.
 
-use crate::experiments::{self, ExperimentError, ExperimentSpec, Progress};
-use crate::jobs::{Figure, JobFailure, JobKind, JobOutput, JobProgress};
+use crate::experiments::{
+    self, ExperimentError, ExperimentResult, ExperimentSpec, Progress, ShardKey, ShardOutput,
+};
+use crate::jobs::{Figure, JobFailure, JobKind, JobOutput, JobProgress, ShardPlan, ShardedKind};
 
 /// The `experiment` job kind.
 #[derive(Debug, Clone, Copy, Default)]
@@ -37,21 +41,79 @@ impl JobKind for ExperimentJob {
         input: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<JobOutput, JobFailure> {
-        let spec: ExperimentSpec = serde_json::from_value(input.clone())
-            .map_err(|e| JobFailure::Failed(format!("stored spec does not parse: {e}")))?;
-        let result = experiments::run(&spec, &Adapter(progress)).map_err(|e| match e {
-            ExperimentError::Cancelled => JobFailure::Cancelled,
-            other => JobFailure::Failed(other.to_string()),
-        })?;
-        let figures = experiments::figures(&result)
+        let spec = parse(input)?;
+        output(experiments::run(&spec, &Adapter(progress)).map_err(failure)?)
+    }
+
+    fn sharded(&self) -> Option<&dyn ShardedKind> {
+        Some(self)
+    }
+}
+
+fn parse(input: &serde_json::Value) -> Result<ExperimentSpec, JobFailure> {
+    serde_json::from_value(input.clone())
+        .map_err(|e| JobFailure::Failed(format!("stored spec does not parse: {e}")))
+}
+
+fn failure(error: ExperimentError) -> JobFailure {
+    match error {
+        ExperimentError::Cancelled => JobFailure::Cancelled,
+        other => JobFailure::Failed(other.to_string()),
+    }
+}
+
+/// The result document and its figures.
+fn output(result: ExperimentResult) -> Result<JobOutput, JobFailure> {
+    let figures = experiments::figures(&result)
+        .into_iter()
+        .map(|f| Figure {
+            name: f.name,
+            svg: f.svg,
+        })
+        .collect();
+    let result = serde_json::to_value(&result).map_err(|e| JobFailure::Failed(e.to_string()))?;
+    Ok(JobOutput { result, figures })
+}
+
+/// Shard keys, shard outputs and assembly of [`crate::experiments::shards`] as JSON.
+impl ShardedKind for ExperimentJob {
+    fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure> {
+        let spec = parse(input)?;
+        let keys = experiments::shards(&spec).map_err(failure)?;
+        let keys = keys
+            .iter()
+            .map(|k| serde_json::to_value(k).map_err(|e| JobFailure::Failed(e.to_string())))
+            .collect::<Result<_, _>>()?;
+        Ok(ShardPlan {
+            keys,
+            total: spec.with_defaults().work(),
+        })
+    }
+
+    fn run_shard(
+        &self,
+        input: &serde_json::Value,
+        key: &serde_json::Value,
+        progress: &dyn JobProgress,
+    ) -> Result<serde_json::Value, JobFailure> {
+        let spec = parse(input)?;
+        let key: ShardKey = serde_json::from_value(key.clone())
+            .map_err(|e| JobFailure::Failed(format!("stored shard key does not parse: {e}")))?;
+        let output = experiments::run_shard(&spec, &key, &Adapter(progress)).map_err(failure)?;
+        serde_json::to_value(&output).map_err(|e| JobFailure::Failed(e.to_string()))
+    }
+
+    fn assemble(
+        &self,
+        input: &serde_json::Value,
+        outputs: Vec<serde_json::Value>,
+    ) -> Result<JobOutput, JobFailure> {
+        let spec = parse(input)?;
+        let outputs = outputs
             .into_iter()
-            .map(|f| Figure {
-                name: f.name,
-                svg: f.svg,
-            })
-            .collect();
-        let result =
-            serde_json::to_value(&result).map_err(|e| JobFailure::Failed(e.to_string()))?;
-        Ok(JobOutput { result, figures })
+            .map(serde_json::from_value::<ShardOutput>)
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| JobFailure::Failed(format!("stored shard output does not parse: {e}")))?;
+        output(experiments::assemble(&spec, outputs).map_err(failure)?)
     }
 }
