@@ -97,12 +97,17 @@ async fn a_database_restart_is_reported_by_ready_and_loses_nothing() {
         "succeeded"
     );
     let before_result = result_bytes(&app, &before).await;
-    let id = submit(&app, &sweep(1000)).await;
+    let id = submit(&app, &sweep(10_000)).await;
     app.wait_for_job(&id, Duration::from_secs(60), |j| {
         j["progress"]["done"].as_u64() > Some(0)
     })
     .await;
 
+    let job: Value = app.get_job(&id).await.json().await.unwrap();
+    assert_eq!(
+        job["status"], "running",
+        "the sweep must be in flight: {job}"
+    );
     cluster.run("stop");
     let body = problem(wait_for_ready(&app, 503).await, 503).await;
     assert_eq!(body["detail"], "job store is not writable");
@@ -117,7 +122,7 @@ async fn a_database_restart_is_reported_by_ready_and_loses_nothing() {
     let job = app.wait_until_finished(&id).await;
     assert_eq!(job["status"], "succeeded", "{job}");
     assert!(
-        result_bytes(&app, &id).await == single_process_result(&sweep(1000)).await,
+        result_bytes(&app, &id).await == single_process_result(&sweep(10_000)).await,
         "the result after the restart differs from the single-process one"
     );
     let listed: Value = app.get_jobs("").await.json().await.unwrap();

@@ -13,8 +13,8 @@ const BINARY: &str = env!("CARGO_BIN_EXE_trilab");
 /// Lease of the test replicas: a killed replica's shards are claimed again after this.
 pub const LEASE_SECONDS: &str = "2";
 
-/// A sweep of 3 configurations x 10 levels x `trials` trials, in `trials / 10` shards (of
-/// 100 trials each): about a second per 100 trials here.
+/// A sweep of 3 configurations x 10 levels x `trials` trials, in shards of
+/// `UNITS_PER_SHARD.0` trials (5000: `sweep(1000)` has 6 shards).
 pub fn sweep(trials: usize) -> Value {
     serde_json::json!({"preset": "fig3-position", "trials": trials, "seed": 20261215})
 }

@@ -14,7 +14,7 @@ async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_
     };
     let a = Replica::spawn(&backing, 1);
     let b = Replica::spawn(&backing, 1);
-    let id = submit(&a.app, &sweep(100)).await;
+    let id = submit(&a.app, &sweep(1000)).await;
 
     let listed: Value = b
         .app
@@ -42,7 +42,7 @@ async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_
     let on_b = result_bytes(&b.app, &id).await;
     assert_eq!(on_b, result_bytes(&a.app, &id).await);
     assert!(
-        on_b == single_process_result(&sweep(100)).await,
+        on_b == single_process_result(&sweep(1000)).await,
         "the sharded result differs from the single-process one"
     );
     let figures: Vec<Value> = b.app.get_job_figures(&id).await.json().await.unwrap();
@@ -61,8 +61,8 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
     let mut db = sqlx::PgConnection::connect(backing.database_url.as_deref().unwrap())
         .await
         .unwrap();
-    // Long enough (900 shards) for the kill to land mid-sweep.
-    let id = submit(&survivor.app, &sweep(3000)).await;
+    // Long enough (60 shards) for the kill to land mid-sweep.
+    let id = submit(&survivor.app, &sweep(10_000)).await;
     // Kill once a quarter is done and more shards run than the survivor has workers: the
     // doomed replica holds at least one lease.
     let start = std::time::Instant::now();
@@ -97,7 +97,7 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
         "no shard of the killed replica was run again"
     );
     assert!(
-        result_bytes(&survivor.app, &id).await == single_process_result(&sweep(3000)).await,
+        result_bytes(&survivor.app, &id).await == single_process_result(&sweep(10_000)).await,
         "the result after the kill differs from the single-process one"
     );
 }
