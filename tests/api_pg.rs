@@ -27,6 +27,8 @@ mod sfm_support;
 mod system;
 #[path = "api/triangulate.rs"]
 mod triangulate;
+#[path = "api/uncertainty.rs"]
+mod uncertainty;
 
 /// The module lines of a test crate root.
 fn modules(source: &str) -> Vec<&str> {
