@@ -29,10 +29,12 @@ RUN awk '/^\[\[(bin|bench|test|example)\]\]/ { skip = 1; next } /^\[/ { skip = 0
     && cargo build --release --locked \
     && rm -rf src
 
-# The crate itself, with the data files that src/ includes at compile time (include_str!).
+# The crate itself, with the files that src/ includes at compile time: the bundled datasets
+# (include_str!) and the PostgreSQL migrations (sqlx::migrate!).
 # COPY keeps the sources' own (older) modification times, so touch the crate roots to make
 # cargo rebuild them instead of keeping the stub binary.
 COPY data ./data
+COPY migrations ./migrations
 COPY src ./src
 RUN touch src/main.rs src/lib.rs \
     && cargo build --release --locked --bin trilab \

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Every test of trilab, as CI runs it (README: "Run every test"):
+#   1. the Python tools the tests drive (schemathesis, openapi-python-client; pinned in
+#      scripts/requirements-ci.txt) in .venv;
+#   2. a throwaway PostgreSQL cluster (scripts/ci-postgres.sh: installs the server from
+#      Debian's packages when missing, which needs root) for the PostgreSQL store and
+#      replica tests, destroyed on exit;
+#   3. `cargo test --all-features --locked`: unit, integration, peer fixtures, the API suite
+#      on both stores, the replica tests, the figure replay through the HTTP API, the
+#      reproduction-report check;
+#   4. the running server against its own spec: schemathesis (seeded, bounded) and a client
+#      generated from openapi/openapi.json driving it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+python3 -m venv .venv
+.venv/bin/pip install --quiet --disable-pip-version-check -r scripts/requirements-ci.txt
+
+pg_env=$(scripts/ci-postgres.sh)
+eval "$pg_env"
+trap 'scripts/ci-postgres.sh destroy "$TRILAB_TEST_PG_DIR"' EXIT
+
+cargo test --all-features --locked
+
+cargo build --all-features --locked --bin trilab
+TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
+TRILAB_BIN=target/debug/trilab scripts/openapi-client-test.sh
