@@ -107,6 +107,7 @@ def main():
     args = parser.parse_args()
 
     work = tempfile.mkdtemp(prefix="trilab-bench.")
+    os.chmod(work, 0o755)  # the cluster inside runs as the postgres user
     log = open(os.path.join(work, "replicas.log"), "w")
     cluster = os.path.join(work, "pg")
     env = subprocess.run([SCRIPT, "start", cluster], check=True, capture_output=True,

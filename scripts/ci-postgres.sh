@@ -83,6 +83,10 @@ start() {
     fi
     if [[ $(id -u) -eq 0 ]]; then
         chown postgres: "$dir"
+        if ! runuser -u postgres -- test -w "$dir"; then
+            log "the postgres user cannot write $dir (is a parent directory private?)"
+            exit 1
+        fi
     fi
     local bin
     bin=$(server_bin)
