@@ -31,7 +31,13 @@ async fn every_paper_figure_replays_through_the_api_and_the_claims_hold_as_measu
     let presets = presets.as_array().expect("a list of presets");
     let figure_presets: Vec<&Value> = presets
         .iter()
-        .filter(|p| p["paper"] == json!(true) || p["id"] == "fig3-position-pixel-only")
+        .filter(|p| {
+            p["paper"] == json!(true)
+                || p["id"] == "fig3-position-pixel-only"
+                || p["id"]
+                    .as_str()
+                    .is_some_and(|id| id.ends_with("-uncertainty-calibrated"))
+        })
         .collect();
     let figures: Vec<u64> = figure_presets
         .iter()
@@ -335,6 +341,26 @@ mod claims {
             "midpoint",
             "dlt",
             Tie,
+        );
+
+        // Beyond the paper (issue 9): the uncertainty method told the pipeline's pose noise
+        // (calibrated on a pilot). Measured: a tie with mid-point for two cameras; for three,
+        // rare huge errors make its mean decisively worse than mid-point's.
+        expect(
+            replayed,
+            "fig8-two-camera-summary-uncertainty-calibrated",
+            "two_camera",
+            "uncertainty",
+            "midpoint",
+            Tie,
+        );
+        expect(
+            replayed,
+            "fig11-three-camera-summary-uncertainty-calibrated",
+            "three_camera",
+            "midpoint",
+            "uncertainty",
+            FirstBetter,
         );
 
         // Claim 3 (figs 12-14, Fountain-P11): mid-point lowest mean error everywhere.

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use trilab::experiments::ranking::rankings;
-use trilab::experiments::{self, NoProgress, figures, presets};
+use trilab::experiments::{self, NoProgress, ToldNoise, UncertaintyPose, figures, presets};
 
 use super::CliError;
 
@@ -85,6 +85,9 @@ fn generate() -> Result<Vec<(String, String)>, CliError> {
             result.unit,
             result.level_label
         );
+        if let Some(told) = result.series.iter().find_map(|s| s.told.as_ref()) {
+            let _ = writeln!(tables, "{}\n", told_sentence(told));
+        }
         let ranked = rankings(&result, &[]);
         if ranked.is_empty() {
             tables.push_str("(no statistics: this preset draws a scene)\n");
@@ -119,4 +122,33 @@ fn generate() -> Result<Vec<(String, String)>, CliError> {
     }
     files.push(("results.md".to_owned(), tables));
     Ok(files)
+}
+
+/// What the `uncertainty` series of a reconstruction was told, as a sentence.
+fn told_sentence(told: &ToldNoise) -> String {
+    let poses = match told.pose {
+        UncertaintyPose::Exact => "exact camera poses".to_owned(),
+        UncertaintyPose::Calibrated => {
+            let cameras: Vec<String> = told
+                .cameras
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    format!(
+                        "camera {i} {:.3e} units and {:.3e} deg",
+                        s.position_sigma, s.rotation_sigma_deg
+                    )
+                })
+                .collect();
+            format!(
+                "per-axis pose sigmas calibrated on {} pilot runs: {}",
+                told.pilot_runs,
+                cameras.join(", ")
+            )
+        }
+    };
+    format!(
+        "The `uncertainty` method was told {} px pixel noise and {poses}.",
+        told.pixel_sigma_px
+    )
 }

@@ -23,6 +23,7 @@ mod spec;
 mod statistics;
 mod stream;
 mod sweep;
+mod told_noise;
 
 pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
@@ -46,3 +47,4 @@ pub use spec::{
 };
 pub use statistics::Statistics;
 pub use stream::trial_rng;
+pub use told_noise::{PoseSigmas, ToldNoise, UncertaintyPose, pose_errors};

@@ -5,7 +5,7 @@ use utoipa::ToSchema;
 
 use super::{
     ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
-    SensitivitySpec,
+    SensitivitySpec, UncertaintyPose,
 };
 
 /// A named, captioned spec reproducing one figure.
@@ -107,6 +107,7 @@ pub fn presets() -> Vec<Preset> {
     }
     all.extend(uncertainty_presets());
     all.extend(reconstruction_presets());
+    all.extend(calibrated_reconstruction_presets());
     all.extend(real_presets());
     all
 }
@@ -219,6 +220,40 @@ fn reconstruction_presets() -> Vec<Preset> {
     all
 }
 
+/// Extra figs 8 and 11 variants for the `uncertainty` method (issue 9): the same runs,
+/// the method told the pixel noise and the pipeline's pose noise calibrated on a pilot
+/// ([`UncertaintyPose::Calibrated`]), against mid-point and L2. (The paper's presets run it
+/// too, told exact poses, since the pipeline gives no pose covariance.)
+fn calibrated_reconstruction_presets() -> Vec<Preset> {
+    [
+        (8, "two-camera", Rig::TwoCamera),
+        (11, "three-camera", Rig::ThreeCamera),
+    ]
+    .into_iter()
+    .map(|(figure, name, rig)| Preset {
+        id: format!("fig{figure}-{name}-summary-uncertainty-calibrated"),
+        figure,
+        paper: false,
+        caption: format!(
+            "Variant of fig. {figure} for the uncertainty method: the mean, standard \
+                 deviation, median, minimum and maximum of 100 mean 3D triangulation errors of \
+                 mid-point, L2 and the uncertainty method, the latter told the 1 px pixel noise \
+                 and, per camera, isotropic pose sigmas equal to the pipeline's root mean square \
+                 pose error per axis (in the estimate's gauge, camera 0 exact) measured on a \
+                 pilot of 100 reconstructions drawn on a separate random stream."
+        ),
+        figure_name: "summary".into(),
+        spec: ExperimentSpec::SyntheticReconstruction(ReconstructionSpec {
+            rig,
+            methods: vec!["midpoint".into(), "l2".into(), "uncertainty".into()],
+            uncertainty_pose: UncertaintyPose::Calibrated,
+            ..ReconstructionSpec::default()
+        })
+        .with_defaults(),
+    })
+    .collect()
+}
+
 /// Extra fig. 3 variants for the `uncertainty` method (issue 9): the ratio of position to
 /// rotation noise varied, and the method told a wrong model (one sigma off by 2 or 5; a
 /// common factor on both would only rescale its cost and leave the estimate unchanged).
@@ -318,6 +353,7 @@ mod tests {
             "fig5-angle",
             "fig3-position-pixel-only",
             "fig3-position-uncertainty-told-rotation-x5",
+            "fig11-three-camera-summary-uncertainty-calibrated",
             "fig12-fountain-pairs",
             "fig13-fountain-two-view-summary",
             "fig14-fountain-three-view-summary",

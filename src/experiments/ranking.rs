@@ -141,6 +141,7 @@ mod tests {
             statistics: Statistics::of(&values),
             values,
             runs: Vec::new(),
+            told: None,
         }
     }
 

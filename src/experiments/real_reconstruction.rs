@@ -237,6 +237,7 @@ impl<'a> RealReconstructionSweep<'a> {
                     statistics: Statistics::of(&values),
                     values,
                     runs: Vec::new(),
+                    told: None,
                 });
             }
         }
@@ -249,6 +250,7 @@ impl<'a> RealReconstructionSweep<'a> {
                 statistics: Statistics::of(&values),
                 values,
                 runs: Vec::new(),
+                told: None,
             });
         }
         series

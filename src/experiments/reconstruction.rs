@@ -1,15 +1,19 @@
 //! The full synthetic reconstruction of figs 6 to 11: poses estimated from noisy pixels.
 
-use nalgebra::Vector3;
 use rand::RngExt;
 
-use super::noise::perturb_pixel;
-use super::scene::{MAX_DRAWS, RigCamera, sample_visible};
+use super::scene::RigCamera;
 use super::spec::parse_methods;
 use super::stream::trial_rng;
+use super::told_noise::{ToldNoise, draw_run};
 use super::{ExperimentError, ReconstructionSpec, RunSummary, Series, Statistics};
-use crate::sfm::{GroundTruth, ReconstructionInput, reconstruct};
-use crate::triangulation::{Method, Observation, Track};
+use crate::geometry::Camera;
+use crate::sfm::{
+    EstimatedCamera, GroundTruth, Reconstruction, ReconstructionInput, evaluate_points, reconstruct,
+};
+use crate::triangulation::{
+    BatchUncertainty, Method, PointResult, Track, triangulate_tracks_with_uncertainty,
+};
 
 /// A validated reconstruction spec (methods filled in) ready to run: one work unit per
 /// run; one series per method whose values are the runs' mean point errors, with every
@@ -22,7 +26,9 @@ use crate::triangulation::{Method, Observation, Track};
 /// (essential matrix of every pair, relative poses, viewing graph, gauge camera 0 =
 /// `[I | 0]` with unit scale) with the intrinsics only; triangulate with every method;
 /// align each method's points onto the truth by the least-squares similarity (Umeyama)
-/// and take every point's error.
+/// and take every point's error. The `uncertainty` method is told the pixel noise and the
+/// pose noise of [`ToldNoise::of`] (exact poses unless `uncertainty_pose` is `calibrated`);
+/// its series carries that model (`told`).
 ///
 /// # Reference
 /// Nasiri, Hosseini, Moradi, section "Full Reconstruction Procedure on Synthetic
@@ -37,20 +43,23 @@ pub(super) struct ReconstructionSweep<'a> {
     spec: &'a ReconstructionSpec,
     methods: Vec<Method>,
     cameras: Vec<RigCamera>,
+    told: ToldNoise,
 }
 
 impl<'a> ReconstructionSweep<'a> {
     pub(super) fn new(spec: &'a ReconstructionSpec) -> Result<Self, ExperimentError> {
+        let cameras = spec.rig.cameras()?;
         Ok(Self {
             spec,
             methods: parse_methods(&spec.methods),
-            cameras: spec.rig.cameras()?,
+            told: ToldNoise::of(spec, &cameras)?,
+            cameras,
         })
     }
 
     /// Work unit `run`: the summary of every method's point errors in that run.
     pub(super) fn unit(&self, run: usize) -> Result<Vec<RunSummary>, ExperimentError> {
-        run_once(self.spec, &self.cameras, &self.methods, run)
+        run_once(self.spec, &self.cameras, &self.methods, &self.told, run)
     }
 
     /// The series of every run's outcome, given in run order.
@@ -78,6 +87,7 @@ impl<'a> ReconstructionSweep<'a> {
                     statistics: Statistics::of(&values),
                     values,
                     runs,
+                    told: (*method == Method::Uncertainty).then(|| self.told.clone()),
                 }
             })
             .collect()
@@ -89,35 +99,22 @@ fn run_once(
     spec: &ReconstructionSpec,
     cameras: &[RigCamera],
     methods: &[Method],
+    told: &ToldNoise,
     run: usize,
 ) -> Result<Vec<RunSummary>, ExperimentError> {
     let mut rng = trial_rng(spec.seed, 0, 0, run);
-    let mut points: Vec<Vector3<f64>> = Vec::with_capacity(spec.num_points);
-    let mut tracks = Vec::with_capacity(spec.num_points);
-    for _ in 0..spec.num_points {
-        let (point, pixels) = sample_visible(&spec.points, cameras, &mut rng).ok_or(
-            ExperimentError::NoVisiblePoint {
-                pointer: "/rig".into(),
-                attempts: MAX_DRAWS,
-            },
-        )?;
-        let observations = pixels
-            .iter()
-            .enumerate()
-            .map(|(camera, pixel)| Observation {
-                camera,
-                pixel: perturb_pixel(pixel, spec.pixel_sigma_px, &mut rng),
-            })
-            .collect();
-        points.push(point);
-        tracks.push(Track { observations });
-    }
+    let (points, tracks) = draw_run(spec, cameras, &mut rng)?;
     let mut options = spec.options;
     options.seed = rng.random();
+    // The pipeline triangulates every method but `uncertainty`, which needs the told noise.
     let input = ReconstructionInput {
         intrinsics: cameras.iter().map(|c| *c.camera.intrinsics()).collect(),
         tracks,
-        methods: methods.to_vec(),
+        methods: methods
+            .iter()
+            .copied()
+            .filter(|&m| m != Method::Uncertainty)
+            .collect(),
         ground_truth: Some(GroundTruth {
             points: Some(points),
             cameras: None,
@@ -127,23 +124,68 @@ fn run_once(
         statistics: Statistics::of(&vec![None; spec.num_points]),
         error: Some(error),
     };
-    Ok(match reconstruct(&input, &options) {
-        Err(error) => vec![failed(error.to_string()); methods.len()],
-        Ok(reconstruction) => reconstruction
-            .methods
-            .iter()
-            .map(|result| match &result.evaluation {
-                Some(evaluation) => RunSummary {
-                    statistics: Statistics::of(&evaluation.errors),
-                    error: None,
-                },
-                None => failed(
+    let reconstruction = match reconstruct(&input, &options) {
+        Err(error) => return Ok(vec![failed(error.to_string()); methods.len()]),
+        Ok(reconstruction) => reconstruction,
+    };
+    let truth = input
+        .ground_truth
+        .as_ref()
+        .and_then(|g| g.points.as_deref())
+        .unwrap_or_default();
+    let mut others = reconstruction.methods.iter();
+    Ok(methods
+        .iter()
+        .map(|&method| {
+            let evaluated = if method == Method::Uncertainty {
+                told_points(&reconstruction, &input.tracks, told, &options)
+                    .and_then(|points| evaluate_points(&points, truth).map_err(|e| e.to_string()))
+            } else {
+                let result = others.next().expect("one pipeline result per method");
+                result.evaluation.clone().ok_or_else(|| {
                     result
                         .evaluation_error
                         .clone()
-                        .unwrap_or_else(|| "no evaluation".to_owned()),
-                ),
-            })
-            .collect(),
-    })
+                        .unwrap_or_else(|| "no evaluation".to_owned())
+                })
+            };
+            match evaluated {
+                Ok(evaluation) => RunSummary {
+                    statistics: Statistics::of(&evaluation.errors),
+                    error: None,
+                },
+                Err(error) => failed(error),
+            }
+        })
+        .collect())
+}
+
+/// The `uncertainty` method's points on the estimated cameras, told `told`.
+fn told_points(
+    reconstruction: &Reconstruction,
+    tracks: &[Track],
+    told: &ToldNoise,
+    options: &crate::sfm::ReconstructionOptions,
+) -> Result<Vec<PointResult>, String> {
+    let cameras: Vec<Camera> = reconstruction
+        .cameras
+        .iter()
+        .map(EstimatedCamera::camera)
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    let (poses, pixels) = (told.pose_covariances(), told.pixel_covariances(tracks));
+    let uncertainty = BatchUncertainty {
+        pose_covariances: &poses,
+        pixel_covariances: &pixels,
+    };
+    triangulate_tracks_with_uncertainty(
+        &cameras,
+        tracks,
+        &uncertainty,
+        Method::Uncertainty,
+        &options.triangulation,
+    )
+    .into_iter()
+    .collect::<Result<_, _>>()
+    .map_err(|e| e.to_string())
 }

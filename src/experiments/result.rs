@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{ExperimentSpec, Statistics};
+use super::{ExperimentSpec, Statistics, ToldNoise};
 
 /// Version of the result schema; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -53,6 +53,9 @@ pub struct Series {
     /// the mean and std of the first runs).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub runs: Vec<RunSummary>,
+    /// Reconstructions, `uncertainty` series only: the noise model the method was told.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub told: Option<ToldNoise>,
 }
 
 /// The point errors of one reconstruction run for one method.

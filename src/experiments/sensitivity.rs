@@ -85,6 +85,7 @@ impl<'a> SensitivitySweep<'a> {
                         statistics: Statistics::of(&values),
                         values,
                         runs: Vec::new(),
+                        told: None,
                     });
                 }
             }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError};
+use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError, UncertaintyPose};
 use crate::sfm::ReconstructionOptions;
 use crate::triangulation::Method;
 
@@ -140,6 +140,9 @@ pub struct ReconstructionSpec {
     /// `seed` is replaced per run by a draw from the run's stream.
     #[schema(value_type = Object)]
     pub options: ReconstructionOptions,
+    /// The pose noise the `uncertainty` method is told (it is told `pixel_sigma_px` too).
+    /// Default `exact`; `calibrated`: the pipeline's pose noise measured on a pilot.
+    pub uncertainty_pose: UncertaintyPose,
 }
 
 impl Default for ReconstructionSpec {
@@ -154,6 +157,7 @@ impl Default for ReconstructionSpec {
             methods: Vec::new(),
             seed: 1,
             options: ReconstructionOptions::default(),
+            uncertainty_pose: UncertaintyPose::Exact,
         }
     }
 }
