@@ -132,7 +132,8 @@ def main():
                 if reference is None:
                     reference = results
                 same = "same results" if results == reference else "RESULTS DIFFER"
-                units = args.sweeps * 4 * 6 * args.trials
+                # fig3-position: 3 configurations x 10 levels x --trials trials.
+                units = args.sweeps * 3 * 10 * args.trials
                 print(f"{name}: {args.sweeps} sweeps in {elapsed:.2f} s, "
                       f"{units / elapsed:.0f} trials/s ({same})")
                 if replicas == 1:

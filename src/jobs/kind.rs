@@ -63,19 +63,19 @@ pub trait JobKind: Send + Sync + 'static {
 pub trait ShardedKind: Send + Sync {
     /// The shard keys of `input` (opaque JSON) and the job's total work units.
     fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure>;
-    /// Runs one shard; `advance` counts its units, `set_total` is not called. The output
-    /// must survive a JSON round trip exactly.
+    /// Runs one shard; `advance` counts its units, `set_total` is not called. The output is
+    /// serialised JSON, stored as is and given back to [`ShardedKind::assemble`].
     fn run_shard(
         &self,
         input: &serde_json::Value,
         key: &serde_json::Value,
         progress: &dyn JobProgress,
-    ) -> Result<serde_json::Value, JobFailure>;
+    ) -> Result<String, JobFailure>;
     /// The job's output from every shard's output, in plan order.
     fn assemble(
         &self,
         input: &serde_json::Value,
-        outputs: Vec<serde_json::Value>,
+        outputs: Vec<String>,
     ) -> Result<JobOutput, JobFailure>;
 }
 

@@ -389,8 +389,7 @@ impl SharedQueue {
                 let sharded = kind
                     .sharded()
                     .ok_or_else(|| JobFailure::Failed("not sharded".into()))?;
-                let output = sharded.run_shard(&input, &key, progress)?;
-                serde_json::to_string(&output).map_err(|e| JobFailure::Failed(e.to_string()))
+                sharded.run_shard(&input, &key, progress)
             })
             .await;
         match outcome {
@@ -439,13 +438,6 @@ impl SharedQueue {
                 let sharded = kind
                     .sharded()
                     .ok_or_else(|| JobFailure::Failed("not sharded".into()))?;
-                let outputs = outputs
-                    .iter()
-                    .map(|o| serde_json::from_str(o))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|e| {
-                        JobFailure::Failed(format!("a stored shard output does not parse: {e}"))
-                    })?;
                 sharded.assemble(&input, outputs)
             })
             .await;

@@ -95,23 +95,23 @@ impl ShardedKind for ExperimentJob {
         input: &serde_json::Value,
         key: &serde_json::Value,
         progress: &dyn JobProgress,
-    ) -> Result<serde_json::Value, JobFailure> {
+    ) -> Result<String, JobFailure> {
         let spec = parse(input)?;
         let key: ShardKey = serde_json::from_value(key.clone())
             .map_err(|e| JobFailure::Failed(format!("stored shard key does not parse: {e}")))?;
         let output = experiments::run_shard(&spec, &key, &Adapter(progress)).map_err(failure)?;
-        serde_json::to_value(&output).map_err(|e| JobFailure::Failed(e.to_string()))
+        serde_json::to_string(&output).map_err(|e| JobFailure::Failed(e.to_string()))
     }
 
     fn assemble(
         &self,
         input: &serde_json::Value,
-        outputs: Vec<serde_json::Value>,
+        outputs: Vec<String>,
     ) -> Result<JobOutput, JobFailure> {
         let spec = parse(input)?;
         let outputs = outputs
-            .into_iter()
-            .map(serde_json::from_value::<ShardOutput>)
+            .iter()
+            .map(|o| serde_json::from_str::<ShardOutput>(o))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| JobFailure::Failed(format!("stored shard output does not parse: {e}")))?;
         output(experiments::assemble(&spec, outputs).map_err(failure)?)
