@@ -180,3 +180,19 @@ async fn a_full_queue_answers_429_with_retry_after() {
     bad["methods"] = serde_json::json!(["l7"]);
     problem(app.post_triangulations(&bad).await, 422).await;
 }
+
+#[tokio::test]
+async fn a_sweep_over_the_trial_limit_is_422() {
+    let app = TestApp::spawn_with(|c| {
+        c.workers = 0;
+        c.limits.max_trials_per_sweep = 50;
+    })
+    .await;
+    let over = serde_json::json!({"preset": "fig3-position", "trials": 51});
+    let body = problem(app.post_experiments(&over).await, 422).await;
+    assert_eq!(body["type"], "/problems/limit-exceeded");
+    assert_eq!(body["pointer"], "/trials");
+    assert_eq!(body["detail"], "51 trials exceed the limit of 50");
+    let within = serde_json::json!({"preset": "fig3-position", "trials": 50});
+    assert_eq!(app.post_experiments(&within).await.status(), 202);
+}

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::jobs::submit;
+use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind, internal};
 use crate::api::extract::ApiJson;
 use crate::api::kinds::experiment::ExperimentJob;
@@ -69,6 +70,34 @@ impl ExperimentRequest {
     }
 }
 
+/// Rejects a spec with more trials per level (runs per subset) than `--max-trials-per-sweep`.
+fn check_trials(
+    request: &ExperimentRequest,
+    spec: &ExperimentSpec,
+    limits: &Limits,
+) -> Result<(), ApiError> {
+    let (trials, field) = match spec {
+        ExperimentSpec::Sensitivity(s) => (s.trials, "trials"),
+        ExperimentSpec::SyntheticReconstruction(s) => (s.trials, "trials"),
+        ExperimentSpec::RealReconstruction(s) => (s.runs, "runs"),
+    };
+    if trials <= limits.max_trials_per_sweep {
+        return Ok(());
+    }
+    let pointer = match (&request.spec, request.trials) {
+        (Some(_), None) => format!("/spec/{field}"),
+        _ => "/trials".to_owned(),
+    };
+    Err(ApiError::invalid(
+        InvalidKind::Limit,
+        pointer,
+        format!(
+            "{trials} {field} exceed the limit of {}",
+            limits.max_trials_per_sweep
+        ),
+    ))
+}
+
 /// Starts a sweep: `202 Accepted`, `Location: /v1/jobs/{id}`; the job's result is the
 /// experiment result document (`ExperimentResult`) and its figures are SVG.
 #[utoipa::path(post, path = "/v1/experiments", tag = "experiments",
@@ -79,8 +108,10 @@ pub async fn submit_experiment(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<ExperimentRequest>,
 ) -> Result<axum::response::Response, ApiError> {
+    let limits = state.limits;
     let input = tokio::task::spawn_blocking(move || {
         let spec = request.resolve()?;
+        check_trials(&request, &spec, &limits)?;
         serde_json::to_value(&spec).map_err(|e| internal("storing a spec", e))
     })
     .await
