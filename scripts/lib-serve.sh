@@ -1,6 +1,14 @@
 # Sourced by the scripts that test a running server: `start_server` runs `trilab serve` on a
 # free loopback port with a temporary data directory and sets BASE_URL; `stop_server` stops
-# it (SIGTERM, graceful) and removes the directory. Needs TRILAB_BIN (a built binary).
+# it (SIGTERM, graceful) and removes the directory. `ensure_trilab_bin` builds
+# target/debug/trilab when TRILAB_BIN (a built binary) is unset.
+
+ensure_trilab_bin() {
+    if [ -z "${TRILAB_BIN:-}" ]; then
+        cargo build --all-features --locked --bin trilab
+        TRILAB_BIN=target/debug/trilab
+    fi
+}
 
 start_server() {
     DATA_DIR=$(mktemp -d)

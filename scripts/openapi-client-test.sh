@@ -11,10 +11,7 @@ cd "$(dirname "$0")/.."
 # shellcheck source=scripts/lib-serve.sh
 source scripts/lib-serve.sh
 
-if [ -z "${TRILAB_BIN:-}" ]; then
-    cargo build --all-features --locked --bin trilab
-    TRILAB_BIN=target/debug/trilab
-fi
+ensure_trilab_bin
 VENV=${VENV:-.venv}
 GENERATOR="$VENV/bin/openapi-python-client"
 PYTHON="$VENV/bin/python"

@@ -12,10 +12,7 @@ cd "$(dirname "$0")/.."
 # shellcheck source=scripts/lib-serve.sh
 source scripts/lib-serve.sh
 
-if [ -z "${TRILAB_BIN:-}" ]; then
-    cargo build --all-features --locked --bin trilab
-    TRILAB_BIN=target/debug/trilab
-fi
+ensure_trilab_bin
 SCHEMATHESIS=${SCHEMATHESIS:-$PWD/.venv/bin/schemathesis}
 [ -x "$SCHEMATHESIS" ] || SCHEMATHESIS=schemathesis
 
