@@ -1,16 +1,22 @@
 #!/usr/bin/env python3
 """Scale-out benchmark: sweep throughput on the file store and on PostgreSQL with 1 and 2
-replicas, and the latency of a job listing on each store.
+replicas, and the overhead of the PostgreSQL store over the file store for a sweep and for a
+job listing.
 
-    cargo build --release --all-features
-    scripts/bench_scale_out.py [--binary target/release/trilab] [--sweeps 4] [--trials 100]
+    scripts/bench_scale_out.py                 # builds and runs target/release/trilab
+    scripts/bench_scale_out.py --binary PATH   # another binary (say whether it is a release)
 
-Starts a throwaway cluster with scripts/ci-postgres.sh, then for each setup starts the
+Without --binary it runs `cargo build --release --all-features --locked --bin trilab` first
+(nothing to do when up to date) and benchmarks that release binary. Starts a throwaway
+cluster with scripts/ci-postgres.sh; then, --runs times, for each setup (file store with one
+replica; PostgreSQL with one replica; PostgreSQL with two), on a fresh store, starts the
 replicas (each with the default workers, one per core), submits --sweeps copies of the
 fig3-position preset (--trials trials per configuration and level, distinct seeds) to the
-first replica and times them from the first submission to the last success; checks that every
-setup gives the same result bytes; then stores --jobs one-point triangulation jobs and times
---requests sequential `GET /v1/jobs?limit=100`. Standard library only.
+first replica and times them from the first submission to the last success. Every run of
+every setup must give the same result bytes. Then, once per store, --jobs one-point
+triangulation jobs are stored and --requests sequential `GET /v1/jobs?limit=100` timed.
+Prints each run, then a summary (medians, with the range over the runs) and the ratios;
+--json writes every number. Standard library only.
 """
 
 import argparse
@@ -97,14 +103,45 @@ def listing(base, jobs, requests):
     return statistics.mean(times), times[len(times) // 2], times[int(len(times) * 0.99)]
 
 
+def median(values):
+    return statistics.median(values)
+
+
+def build_release():
+    command = ["cargo", "build", "--release", "--all-features", "--locked", "--bin", "trilab"]
+    print("$ " + " ".join(command), file=sys.stderr, flush=True)
+    subprocess.run(command, cwd=ROOT, check=True)
+    return os.path.join(ROOT, "target", "release", "trilab")
+
+
+def fresh_store(work, server, name):
+    if server is None:
+        return ["--data-dir", os.path.join(work, name)]
+    subprocess.run(["psql", "-q", server, "-c", f"CREATE DATABASE {name}"], check=True)
+    return ["--database-url", server.rsplit("/", 1)[0] + "/" + name]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "trilab"))
-    parser.add_argument("--sweeps", type=int, default=4)
-    parser.add_argument("--trials", type=int, default=100)
-    parser.add_argument("--jobs", type=int, default=1000)
+    parser.add_argument("--binary", help="trilab binary (default: build the release one)")
+    parser.add_argument("--sweeps", type=int, default=2)
+    parser.add_argument("--trials", type=int, default=5000)
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--jobs", type=int, default=500)
     parser.add_argument("--requests", type=int, default=200)
+    parser.add_argument("--json", help="write every measurement to this file")
     args = parser.parse_args()
+    binary = args.binary or build_release()
+    version = subprocess.run([binary, "--version"], check=True, capture_output=True,
+                             text=True).stdout.strip()
+    profile = "release" if os.sep + "release" + os.sep in os.path.abspath(binary) else "NOT release"
+    load = os.getloadavg()
+    print(f"binary: {binary} ({version}, {profile}); {os.cpu_count()} cores; load average "
+          f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    # fig3-position: 3 configurations x 10 levels x --trials trials.
+    units = args.sweeps * 3 * 10 * args.trials
+    print(f"{args.sweeps} sweeps of fig3-position x {args.trials} trials ({units} trials), "
+          f"{args.runs} runs per setup")
 
     work = tempfile.mkdtemp(prefix="trilab-bench.")
     os.chmod(work, 0o755)  # the cluster inside runs as the postgres user
@@ -113,42 +150,66 @@ def main():
     env = subprocess.run([SCRIPT, "start", cluster], check=True, capture_output=True,
                          text=True).stdout
     server = re.search(r"TRILAB_TEST_DATABASE_URL='([^']+)'", env).group(1)
+    setups = [("file store, 1 replica", "file", 1), ("PostgreSQL, 1 replica", "pg", 1),
+              ("PostgreSQL, 2 replicas", "pg", 2)]
+    sweep_times = {name: [] for name, _, _ in setups}
+    listings = {}
     reference = None
     try:
-        setups = [("file store, 1 replica", "file", 1), ("PostgreSQL, 1 replica", "pg", 1),
-                  ("PostgreSQL, 2 replicas", "pg", 2)]
-        for n, (name, store, replicas) in enumerate(setups):
-            if store == "file":
-                store_args = ["--data-dir", os.path.join(work, f"data{n}")]
-            else:
-                database = f"bench{n}"
-                subprocess.run(["psql", "-q", server, "-c", f"CREATE DATABASE {database}"],
-                               check=True)
-                store_args = ["--database-url", server.rsplit("/", 1)[0] + "/" + database]
-            children = [start_replica(args.binary, store_args, log) for _ in range(replicas)]
-            base = children[0][1]
-            try:
-                elapsed, results = sweeps(base, args.sweeps, args.trials)
-                if reference is None:
-                    reference = results
-                same = "same results" if results == reference else "RESULTS DIFFER"
-                # fig3-position: 3 configurations x 10 levels x --trials trials.
-                units = args.sweeps * 3 * 10 * args.trials
-                print(f"{name}: {args.sweeps} sweeps in {elapsed:.2f} s, "
-                      f"{units / elapsed:.0f} trials/s ({same})")
-                if replicas == 1:
-                    mean, p50, p99 = listing(base, args.jobs, args.requests)
-                    print(f"{name}: GET /v1/jobs?limit=100 of {args.jobs} jobs: mean "
-                          f"{mean * 1e3:.2f} ms, p50 {p50 * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms")
-            finally:
-                for child, _ in children:
-                    child.terminate()
-                    child.wait()
+        for run in range(args.runs):
+            for n, (name, store, replicas) in enumerate(setups):
+                store_args = fresh_store(work, server if store == "pg" else None,
+                                         f"bench_{run}_{n}")
+                children = [start_replica(binary, store_args, log) for _ in range(replicas)]
+                base = children[0][1]
+                try:
+                    elapsed, results = sweeps(base, args.sweeps, args.trials)
+                    if reference is None:
+                        reference = results
+                    if results != reference:
+                        raise RuntimeError(f"{name}, run {run + 1}: the results differ")
+                    sweep_times[name].append(elapsed)
+                    print(f"run {run + 1}, {name}: {elapsed:.2f} s, {units / elapsed:.0f} "
+                          "trials/s (same results)", flush=True)
+                    if replicas == 1 and run == 0:
+                        listings[store] = listing(base, args.jobs, args.requests)
+                finally:
+                    for child, _ in children:
+                        child.terminate()
+                        child.wait()
+                if store == "file":
+                    shutil.rmtree(store_args[1], ignore_errors=True)
     finally:
         subprocess.run([SCRIPT, "destroy", cluster], capture_output=True)
         log.close()
         print(f"replica logs: {os.path.join(work, 'replicas.log')}", file=sys.stderr)
-        shutil.rmtree(os.path.join(work, "data0"), ignore_errors=True)
+
+    print()
+    print("| setup | sweeps: median (range) | trials/s (median) |")
+    print("| --- | --- | --- |")
+    for name, times in sweep_times.items():
+        print(f"| {name} | {median(times):.2f} s ({min(times):.2f} to {max(times):.2f}) | "
+              f"{units / median(times):.0f} |")
+    file_s, pg1_s, pg2_s = (median(sweep_times[name]) for name, _, _ in setups)
+    print()
+    print(f"sweep, PostgreSQL over the file store (1 replica): {pg1_s / file_s:.2f}x the time")
+    print(f"sweep, 2 replicas over 1 (PostgreSQL): {pg1_s / pg2_s:.2f}x the throughput")
+    print()
+    print(f"| store | GET /v1/jobs?limit=100 of {args.jobs} jobs: mean / p50 / p99 |")
+    print("| --- | --- |")
+    for store, label in (("file", "file store"), ("pg", "PostgreSQL")):
+        mean, p50, p99 = listings[store]
+        print(f"| {label} | {mean * 1e3:.2f} / {p50 * 1e3:.2f} / {p99 * 1e3:.2f} ms |")
+    print()
+    print(f"listing, PostgreSQL over the file store: {listings['pg'][0] / listings['file'][0]:.2f}x "
+          f"the mean, {listings['pg'][1] / listings['file'][1]:.2f}x the p50")
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump({"binary": binary, "version": version, "profile": profile,
+                       "load_average": load, "cores": os.cpu_count(), "args": vars(args),
+                       "trials_per_run": units, "sweep_seconds": sweep_times,
+                       "listing_seconds": {k: dict(zip(("mean", "p50", "p99"), v))
+                                           for k, v in listings.items()}}, out, indent=2)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 //! axum's `Json` reports data errors as text; this one parses with `serde_path_to_error` so
 //! that a wrong field is named by its RFC 6901 pointer (`/cameras/1/rotation`). Bodies
 //! above [`BLOCKING_PARSE_BYTES`] are parsed on the blocking pool so large requests do not
-//! stall the async runtime.
+//! stall the async runtime, their large arrays in parallel ([`JsonBody::parse_large`]).
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
@@ -20,10 +20,20 @@ pub const BLOCKING_PARSE_BYTES: usize = 256 * 1024;
 #[derive(Debug, Clone)]
 pub struct ApiJson<T>(pub T);
 
+/// A request body type; one with a large array field parses it in parallel.
+pub trait JsonBody: DeserializeOwned + Send + 'static {
+    /// Parses a large valid body faster than [`parse`] (see
+    /// [`super::split_json::parse_split`]); `None` leaves the body to [`parse`], which
+    /// reports its errors.
+    fn parse_large(_bytes: &[u8]) -> Option<Self> {
+        None
+    }
+}
+
 impl<S, T> FromRequest<S> for ApiJson<T>
 where
     S: Send + Sync,
-    T: DeserializeOwned + Send + 'static,
+    T: JsonBody,
 {
     type Rejection = ApiError;
 
@@ -39,10 +49,12 @@ where
             .await
             .map_err(|rejection| body_rejection(rejection, limit))?;
         if bytes.len() > BLOCKING_PARSE_BYTES {
-            tokio::task::spawn_blocking(move || parse(&bytes))
-                .await
-                .map_err(|e| internal("parsing a request body", e))?
-                .map(ApiJson)
+            tokio::task::spawn_blocking(move || {
+                T::parse_large(&bytes).map_or_else(|| parse(&bytes), Ok)
+            })
+            .await
+            .map_err(|e| internal("parsing a request body", e))?
+            .map(ApiJson)
         } else {
             parse(&bytes).map(ApiJson)
         }
@@ -80,7 +92,15 @@ fn body_rejection(rejection: BytesRejection, limit: usize) -> ApiError {
 }
 
 /// Parses `bytes` as `T`: syntax errors are 400, data errors 422 with the field's pointer.
+///
+/// Valid bodies take the plain parser; only a failing one is parsed again with path
+/// tracking, which would otherwise copy every map key of the body.
 pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    serde_json::from_slice(bytes).or_else(|_| parse_tracked(bytes))
+}
+
+/// [`parse`] with the path of a data error tracked, for its pointer.
+fn parse_tracked<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut deserializer = serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
         let pointer = pointer(error.path());

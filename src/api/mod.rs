@@ -12,6 +12,7 @@ pub mod kinds;
 mod metrics;
 mod openapi;
 pub mod routes;
+mod split_json;
 pub mod state;
 
 pub use app::{App, BuildError, openapi};

@@ -73,16 +73,17 @@ struct BuildArgs {
 pub fn run(args: Args) -> Result<(), CliError> {
     match args.command {
         Command::List => {
+            let mut table = String::new();
             for id in bundled_ids() {
                 let dataset = bundled(id)?;
-                println!(
-                    "{id:<14} {} views, {} tracks: {}",
+                table += &format!(
+                    "{id:<14} {} views, {} tracks: {}\n",
                     dataset.cameras.len(),
                     dataset.tracks.len(),
                     dataset.info.name
                 );
             }
-            Ok(())
+            super::print_stdout(&table)
         }
         Command::Build(build) => run_build(build),
         Command::Fixture(fixture) => run_fixture(fixture),

@@ -12,14 +12,16 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), CliError> {
     let infos: Vec<_> = Method::ALL.iter().map(|m| m.info()).collect();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&infos)?);
-        return Ok(());
+        return super::print_stdout(&(serde_json::to_string_pretty(&infos)? + "\n"));
     }
-    for info in infos {
-        println!(
-            "{:<14} {:<22} {}: {}",
-            info.id, info.views, info.name, info.cost
-        );
-    }
-    Ok(())
+    let table: String = infos
+        .iter()
+        .map(|info| {
+            format!(
+                "{:<14} {:<22} {}: {}\n",
+                info.id, info.views, info.name, info.cost
+            )
+        })
+        .collect();
+    super::print_stdout(&table)
 }

@@ -13,7 +13,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = trilab::api::openapi().to_pretty_json()? + "\n";
     match args.output {
         Some(path) => std::fs::write(path, json)?,
-        None => print!("{json}"),
+        None => super::print_stdout(&json)?,
     }
     Ok(())
 }

@@ -12,15 +12,17 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), CliError> {
     let all = presets();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&all)?);
-        return Ok(());
+        return super::print_stdout(&(serde_json::to_string_pretty(&all)? + "\n"));
     }
-    for preset in all {
-        let kind = preset.spec.kind();
-        println!(
-            "{:<32} fig {:<3} {kind:<26} {}",
-            preset.id, preset.figure, preset.caption
-        );
-    }
-    Ok(())
+    let table: String = all
+        .iter()
+        .map(|preset| {
+            let kind = preset.spec.kind();
+            format!(
+                "{:<32} fig {:<3} {kind:<26} {}\n",
+                preset.id, preset.figure, preset.caption
+            )
+        })
+        .collect();
+    super::print_stdout(&table)
 }

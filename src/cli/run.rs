@@ -100,7 +100,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         );
     }
     if args.out.is_none() && args.figure.is_none() && args.figures_dir.is_none() {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        super::print_stdout(&(serde_json::to_string_pretty(&result)? + "\n"))?;
     }
     Ok(())
 }

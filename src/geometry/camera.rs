@@ -4,7 +4,8 @@ use super::{GeometryError, Intrinsics, Pose, Ray, rotation};
 
 /// A calibrated pinhole camera: intrinsics and the `cam_from_world` pose, validated.
 ///
-/// Caches `K^-1`, `R^T` and the centre so that bearings and rays cost a few flops.
+/// Caches `K^-1`, `R^T`, the centre and its squared norm so that bearings, rays and the
+/// baseline checks of triangulation cost a few flops.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
     intrinsics: Intrinsics,
@@ -12,6 +13,7 @@ pub struct Camera {
     k_inv: Matrix3<f64>,
     world_from_cam_rotation: Matrix3<f64>,
     center_in_world: Vector3<f64>,
+    center_norm_squared: f64,
 }
 
 impl Camera {
@@ -23,12 +25,14 @@ impl Camera {
     pub fn new(intrinsics: Intrinsics, cam_from_world: Pose) -> Result<Self, GeometryError> {
         intrinsics.validate()?;
         cam_from_world.validate()?;
+        let center_in_world = cam_from_world.center();
         Ok(Self {
             intrinsics,
             cam_from_world,
             k_inv: intrinsics.inverse_matrix(),
             world_from_cam_rotation: cam_from_world.rotation.transpose(),
-            center_in_world: cam_from_world.center(),
+            center_in_world,
+            center_norm_squared: center_in_world.norm_squared(),
         })
     }
 
@@ -120,6 +124,11 @@ impl Camera {
         &self.center_in_world
     }
 
+    /// `|c|^2`, the squared distance of the centre from the world origin.
+    pub fn center_norm_squared(&self) -> f64 {
+        self.center_norm_squared
+    }
+
     /// `K^-1`.
     pub fn k_inv(&self) -> &Matrix3<f64> {
         &self.k_inv
@@ -153,6 +162,21 @@ impl Camera {
     /// Unit bearing of a pixel in camera coordinates, `normalize(K^-1 [u, v, 1])`.
     pub fn bearing_in_cam(&self, pixel: &Vector2<f64>) -> Vector3<f64> {
         (self.k_inv * Vector3::new(pixel.x, pixel.y, 1.0)).normalize()
+    }
+
+    /// Direction in world coordinates of the ray through a pixel, not normalised:
+    /// `R^T K^-1 [u, v, 1]` (camera-frame depth 1). `K^-1` is upper triangular, so only
+    /// its five free entries are used.
+    #[inline(always)]
+    pub fn unnormalised_direction_in_world(&self, pixel: &Vector2<f64>) -> Vector3<f64> {
+        let k_inv = &self.k_inv;
+        let (u, v) = (pixel.x, pixel.y);
+        let in_cam = Vector3::new(
+            k_inv[(0, 0)] * u + k_inv[(0, 1)] * v + k_inv[(0, 2)],
+            k_inv[(1, 1)] * v + k_inv[(1, 2)],
+            1.0,
+        );
+        self.world_from_cam_rotation * in_cam
     }
 
     /// Unit direction in world coordinates of the ray through a pixel, `R^T bearing`.

@@ -57,8 +57,8 @@ impl Deref for Roots {
 /// (coefficients in ascending powers: `coefficients[0]` is the constant term).
 ///
 /// `lower` and `upper` may be infinite; the search is then limited to the Fujiwara bound
-/// `B = 2 max_k |a_{n-k} / a_n|^(1/k)` (with `a_0 / 2` for `k = n`), which encloses every
-/// complex root, and to the magnitude `(f64::MAX / ((n+1) n! max|a_i|))^(1/n)` beyond which
+/// `B = 2 max_k |a_{n-k} / a_n|^(1/k)` (with `a_0 / 2` for `k = n`; each term rounded up to
+/// a power of two), which encloses every complex root, and to the magnitude `(f64::MAX / ((n+1) n! max|a_i|))^(1/n)` beyond which
 /// evaluation could overflow (about 1e50 for degree 6 and 1e29 for degree 10 with unit
 /// coefficients): roots beyond it are not reported. Roots are returned sorted ascending, each once, polished to a few ulps.
 ///
@@ -106,6 +106,22 @@ impl Deref for Roots {
 /// assert!((roots[0] + 2.0).abs() < 1e-14 && (roots[2] - 3.0).abs() < 1e-14);
 /// ```
 pub fn real_roots(coefficients: &[f64], lower: f64, upper: f64) -> Result<Roots, PolynomialError> {
+    real_roots_trusting(coefficients, lower, upper, STURM_TRUSTED_ERROR)
+}
+
+/// Largest estimated relative error of the Sturm sequence's coefficients that
+/// [`real_roots`] still trusts (see `polynomial/sturm.rs`).
+pub const STURM_TRUSTED_ERROR: f64 = 1e-7;
+
+/// [`real_roots`] with the Sturm sequence trusted up to an estimated relative coefficient
+/// error of `trusted_error` (the estimate is a worst-case first-order bound, so a caller
+/// that checks its roots can afford a larger value; see `polynomial/sturm.rs`).
+pub fn real_roots_trusting(
+    coefficients: &[f64],
+    lower: f64,
+    upper: f64,
+    trusted_error: f64,
+) -> Result<Roots, PolynomialError> {
     if let Some(index) = coefficients.iter().position(|a| !a.is_finite()) {
         return Err(PolynomialError::NonFiniteCoefficient { index });
     }
@@ -128,7 +144,7 @@ pub fn real_roots(coefficients: &[f64], lower: f64, upper: f64) -> Result<Roots,
         return Ok(Roots::empty());
     }
     if degree >= 3
-        && let Some(found) = sturm::sturm_roots(p, lo, hi)
+        && let Some(found) = sturm::sturm_roots(p, lo, hi, trusted_error)
     {
         return Ok(found);
     }
@@ -342,22 +358,48 @@ fn overflow_bound(p: &[f64]) -> f64 {
     (f64::MAX / ((n + 1) as f64 * factorial * largest)).powf(1.0 / n as f64)
 }
 
-/// Fujiwara's bound on the moduli of the complex roots of `p` (`a_n != 0`, `n >= 1`).
+/// Fujiwara's bound on the moduli of the complex roots of `p` (`a_n != 0`, `n >= 1`),
+/// each term `|a_{n-k} / a_n|^(1/k)` rounded up to a power of two (exponent arithmetic
+/// instead of `powf`: at most four times the exact bound, still an upper bound).
 fn fujiwara_bound(p: &[f64]) -> f64 {
     let n = p.len() - 1;
     let lead = p[n].abs();
-    let mut bound: f64 = 0.0;
+    let mut exponent: Option<i32> = None;
     for k in 1..=n {
         let mut ratio = p[n - k].abs() / lead;
         if k == n {
             ratio *= 0.5;
         }
         if ratio > 0.0 {
-            bound = bound.max(ratio.powf(1.0 / k as f64));
+            if !ratio.is_finite() {
+                return f64::MAX;
+            }
+            // ratio <= 2^e, so ratio^(1/k) <= 2^ceil(e / k).
+            let e = ceil_log2(ratio);
+            let k = k as i32;
+            let term = (e + k - 1).div_euclid(k);
+            exponent = Some(exponent.map_or(term, |m| m.max(term)));
         }
     }
-    let bound = 2.0 * bound;
-    if bound.is_finite() { bound } else { f64::MAX }
+    match exponent {
+        // 2 * 2^e; beyond the double range the bound is the largest double.
+        Some(e) if e < 1023 => f64::from_bits(((e.max(-1022) + 1 + 1023) as u64) << 52),
+        Some(_) => f64::MAX,
+        None => 0.0,
+    }
+}
+
+/// The least integer `e` with `x <= 2^e`, for a positive finite `x`.
+fn ceil_log2(x: f64) -> i32 {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let mantissa = bits & ((1u64 << 52) - 1);
+    if biased == 0 {
+        // Subnormal: below 2^-1022.
+        return -1022;
+    }
+    let e = biased - 1023;
+    if mantissa == 0 { e } else { e + 1 }
 }
 
 #[cfg(test)]
@@ -464,7 +506,7 @@ mod tests {
                 .collect();
             let bound = fujiwara_bound(&p).min(overflow_bound(&p));
             let reference = critical_point_roots(&p, -bound, bound);
-            match sturm::sturm_roots(&p, -bound, bound) {
+            match sturm::sturm_roots(&p, -bound, bound, STURM_TRUSTED_ERROR) {
                 Some(found) => {
                     fast += 1;
                     assert_eq!(found.len(), reference.len(), "trial {trial}: {p:?}");
@@ -486,7 +528,7 @@ mod tests {
         );
         // A double root: the exact sequence ends early, so the fallback decides.
         let double = from_factors(1.0, &[0.7, 0.7, -2.0], &[]);
-        assert!(sturm::sturm_roots(&double, -10.0, 10.0).is_none());
+        assert!(sturm::sturm_roots(&double, -10.0, 10.0, STURM_TRUSTED_ERROR).is_none());
     }
 
     #[test]

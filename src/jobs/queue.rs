@@ -29,6 +29,9 @@ use super::{JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStatus, Pr
 pub const TICK: Duration = Duration::from_millis(100);
 /// Progress is written to the store every this many ticks (once a second).
 pub const PERSIST_EVERY: u32 = 10;
+/// How long a cancellation waits for a worker that has just taken the job to store it as
+/// running (or cancelled); after that it answers from the store.
+const START_WAIT: Duration = Duration::from_secs(5);
 /// `Retry-After` of a full queue, seconds.
 pub const RETRY_AFTER_S: u64 = 5;
 
@@ -165,36 +168,54 @@ impl JobQueue {
     }
 
     /// Cancels a queued job at once, or asks a running one to stop.
+    ///
+    /// A job a worker has just taken but not yet stored as running is answered once the
+    /// worker has decided (it checks the cancellation first): `cancelled` if it had not
+    /// started, else `running`; so no read after the answer shows it `queued`.
     pub async fn cancel(&self, id: Uuid) -> Result<JobRecord, QueueError> {
-        let was_waiting = {
+        let (was_waiting, taken) = {
             let mut state = self.lock();
             let position = state.waiting.iter().position(|w| *w == id);
             if let Some(position) = position {
                 state.waiting.remove(position);
-                true
+                (true, None)
             } else {
-                if let Some(live) = state.live.get(&id) {
+                let taken = state.live.get(&id).map(|live| {
                     live.cancel.store(true, Ordering::SeqCst);
-                }
-                false
+                    live.updates.subscribe()
+                });
+                (false, taken)
             }
         };
-        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
         if was_waiting {
-            let mut record = record;
+            let mut record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
             record.status = JobStatus::Cancelled;
             record.finished_at = Some(OffsetDateTime::now_utc());
             self.store.update(record.clone()).await?;
             self.finish_live(&record);
             return Ok(record);
         }
-        if record.status.is_finished() {
-            return Err(QueueError::Finished {
-                id,
-                status: record.status,
-            });
+        let decided = match taken {
+            Some(mut updates) => {
+                let started = updates.wait_for(|r| r.status != JobStatus::Queued);
+                match tokio::time::timeout(START_WAIT, started).await {
+                    Ok(Ok(record)) => Some(record.clone()),
+                    _ => None,
+                }
+            }
+            None => None,
+        };
+        let from_worker = decided.is_some();
+        let record = match decided {
+            Some(record) => record,
+            None => self.store.get(id).await?.ok_or(QueueError::NotFound(id))?,
+        };
+        match record.status {
+            // Stopped before it started, by this cancellation or an earlier one.
+            JobStatus::Cancelled if from_worker => Ok(record),
+            status if status.is_finished() => Err(QueueError::Finished { id, status }),
+            _ => Ok(record),
         }
-        Ok(record)
     }
 
     /// Deletes a finished job and its files.
@@ -270,6 +291,15 @@ impl JobQueue {
             let live = state.live.get(&id).ok_or(QueueError::NotFound(id))?;
             (Arc::clone(&live.cancel), live.updates.clone())
         };
+        if cancel.load(Ordering::SeqCst) {
+            // Cancelled while this worker was taking it: it never starts.
+            record.status = JobStatus::Cancelled;
+            record.finished_at = Some(OffsetDateTime::now_utc());
+            self.store.update(record.clone()).await?;
+            tracing::info!(%id, "job cancelled before it started");
+            self.finish_live(&record);
+            return Ok(());
+        }
         record.status = JobStatus::Running;
         record.started_at = Some(OffsetDateTime::now_utc());
         record.attempts += 1;
@@ -422,3 +452,7 @@ impl JobService for JobQueue {
         JobQueue::shutdown(self).boxed()
     }
 }
+
+#[cfg(test)]
+#[path = "queue_tests.rs"]
+mod tests;

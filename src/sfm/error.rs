@@ -97,4 +97,6 @@ pub enum SfmError {
     },
     #[error("alignment: {0}")]
     Alignment(#[from] AlignmentError),
+    #[error("the reconstruction was stopped by its observer")]
+    Stopped,
 }

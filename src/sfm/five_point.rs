@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 
 use super::SfmError;
-use crate::geometry::polynomial::{multiply, real_roots};
+use crate::geometry::polynomial::{multiply, real_roots_trusting};
 
 /// Fewest correspondences the five-point method takes.
 pub const FIVE_POINT_MIN: usize = 5;
@@ -339,7 +339,7 @@ fn solve_from_basis(basis: &[[f64; 9]; 4]) -> Vec<Matrix3<f64>> {
     );
     // det B = b00 m00 + b02 m02 - b01 m01, degree 10 (the padding gives exact zeros above).
     let det: [f64; 11] = std::array::from_fn(|t| (c0[t] + c2[t]) - c1[t]);
-    let Ok(roots) = real_roots(&det, f64::NEG_INFINITY, f64::INFINITY) else {
+    let Ok(roots) = real_roots_trusting(&det, f64::NEG_INFINITY, f64::INFINITY, STURM_TRUST) else {
         return Vec::new();
     };
     let mut solutions = Vec::with_capacity(roots.len());
@@ -388,6 +388,15 @@ fn solve_from_basis(basis: &[[f64; 9]; 4]) -> Vec<Matrix3<f64>> {
     }
     solutions
 }
+
+/// Estimated relative coefficient error up to which the Sturm sequence of `det B(z)` is
+/// trusted (the general default is 1e-7). The estimate multiplies worst-case cancellation
+/// factors over the ten remainder steps, so degree-10 sequences exceed 1e-7 in about two of
+/// three minimal problems and fell back to the slower critical-point isolation; every
+/// solution is checked against the essential constraints below. Measured when chosen: on
+/// 10000 random minimal and 10000 noisy 20-point problems the solutions were identical
+/// (to 1e-9) to those of the default trust.
+const STURM_TRUST: f64 = 1e-4;
 
 /// Largest `|det E| + |2 E E^T E - tr(E E^T) E|` (unit-norm E) returned without projection.
 const ESSENTIAL_TOLERANCE: f64 = 1e-12;

@@ -23,7 +23,8 @@ pub use error::SfmError;
 pub use five_point::{FIVE_POINT_MIN, five_point};
 pub use pipeline::{
     CameraError, EstimatedCamera, GroundTruth, MethodResult, PointEvaluation, Reconstruction,
-    ReconstructionInput, ReconstructionOptions, camera_errors, evaluate_points, reconstruct,
+    ReconstructionInput, ReconstructionOptions, Step, camera_errors, evaluate_points, reconstruct,
+    reconstruct_observed,
 };
 pub use ransac::{EstimationOptions, RansacOptions, TwoViewEstimate, estimate_two_view};
 pub use relative_pose::{

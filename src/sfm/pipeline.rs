@@ -1,6 +1,8 @@
 //! The calibrated reconstruction pipeline: tracks -> relative poses -> global cameras ->
 //! points per triangulation method -> evaluation against ground truth.
 
+use std::ops::ControlFlow;
+
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -130,15 +132,63 @@ pub fn reconstruct(
     input: &ReconstructionInput,
     options: &ReconstructionOptions,
 ) -> Result<Reconstruction, SfmError> {
+    reconstruct_observed(input, options, &mut |_| ControlFlow::Continue(()))
+}
+
+/// A finished step of [`reconstruct_observed`], for progress reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    /// The relative pose of cameras `first < second` estimated, or the pair skipped.
+    Pair { first: usize, second: usize },
+    /// The global camera poses from the viewing graph.
+    ViewingGraph,
+    /// Every track triangulated with the method.
+    Triangulation(Method),
+    /// The method's points aligned onto the ground-truth points and their errors measured.
+    Evaluation(Method),
+}
+
+impl Step {
+    /// How many steps a successful reconstruction of `input` reports: one per camera pair,
+    /// the viewing graph, and per method its triangulation and, with ground-truth points,
+    /// its evaluation.
+    pub fn count(input: &ReconstructionInput) -> usize {
+        let n = input.intrinsics.len();
+        let evaluated = input
+            .ground_truth
+            .as_ref()
+            .is_some_and(|g| g.points.is_some());
+        n * n.saturating_sub(1) / 2 + 1 + input.methods.len() * (1 + usize::from(evaluated))
+    }
+}
+
+/// [`reconstruct`], telling `observe` each [`Step`] as it finishes ([`Step::count`] of them
+/// on success), so that a caller can report progress and stop early.
+///
+/// # Errors
+/// Those of [`reconstruct`]; [`SfmError::Stopped`] when `observe` breaks.
+pub fn reconstruct_observed(
+    input: &ReconstructionInput,
+    options: &ReconstructionOptions,
+    observe: &mut dyn FnMut(Step) -> ControlFlow<()>,
+) -> Result<Reconstruction, SfmError> {
     validate(input)?;
     options.estimation.validate()?;
     let n = input.intrinsics.len();
+    let mut step = |step: Step| match observe(step) {
+        ControlFlow::Continue(()) => Ok(()),
+        ControlFlow::Break(()) => Err(SfmError::Stopped),
+    };
     let (pairs, skipped_pairs) = estimate_pairs(
         &input.intrinsics,
         &input.tracks,
         &options.estimation,
         options.seed,
-    );
+        &mut |first, second| match step(Step::Pair { first, second }) {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(_) => ControlFlow::Break(()),
+        },
+    )?;
     if n == 2
         && let Some(skipped) = skipped_pairs.first()
     {
@@ -149,6 +199,7 @@ pub fn reconstruct(
         });
     }
     let poses = global_poses(n, &pairs, options.rotation_averaging)?;
+    step(Step::ViewingGraph)?;
     let cameras: Vec<EstimatedCamera> = input
         .intrinsics
         .iter()
@@ -182,12 +233,17 @@ pub fn reconstruct(
                 })
             })
             .collect::<Result<Vec<PointResult>, SfmError>>()?;
+        step(Step::Triangulation(method))?;
         let (evaluation, evaluation_error) = match truth_points {
             None => (None, None),
-            Some(truth) => match evaluate_points(&points, truth) {
-                Ok(evaluation) => (Some(evaluation), None),
-                Err(error) => (None, Some(error.to_string())),
-            },
+            Some(truth) => {
+                let evaluated = match evaluate_points(&points, truth) {
+                    Ok(evaluation) => (Some(evaluation), None),
+                    Err(error) => (None, Some(error.to_string())),
+                };
+                step(Step::Evaluation(method))?;
+                evaluated
+            }
         };
         methods.push(MethodResult {
             method,
@@ -215,11 +271,16 @@ pub fn evaluate_points(
     points: &[PointResult],
     truth: &[Vector3<f64>],
 ) -> Result<PointEvaluation, SfmError> {
-    let (estimated, matched): (Vec<Vector3<f64>>, Vec<Vector3<f64>>) = points
-        .iter()
-        .zip(truth)
-        .filter_map(|(p, t)| p.position.map(|x| (x, *t)))
-        .unzip();
+    let (mut estimated, mut matched) = (
+        Vec::with_capacity(points.len()),
+        Vec::with_capacity(points.len()),
+    );
+    for (p, t) in points.iter().zip(truth) {
+        if let Some(x) = p.position {
+            estimated.push(x);
+            matched.push(*t);
+        }
+    }
     let (alignment, values) = point_errors_after_alignment(&estimated, &matched)?;
     let mut values_iter = values.iter();
     let errors = points

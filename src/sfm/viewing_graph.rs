@@ -2,6 +2,7 @@
 //! the global camera poses they determine.
 
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::SeedableRng;
@@ -37,12 +38,18 @@ pub struct SkippedPair {
 /// Estimates the relative pose of every pair of cameras sharing at least the solver's
 /// sample size of tracks. Pair `(i, j)` draws from its own random stream
 /// `(seed, i * cameras + j)`, so results do not depend on the order of evaluation.
+///
+/// `on_pair(first, second)` is told each pair once it is estimated or skipped.
+///
+/// # Errors
+/// [`SfmError::Stopped`] when `on_pair` breaks (the remaining pairs are not estimated).
 pub fn estimate_pairs(
     intrinsics: &[Intrinsics],
     tracks: &[Track],
     options: &EstimationOptions,
     seed: u64,
-) -> (Vec<PairEdge>, Vec<SkippedPair>) {
+    on_pair: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
+) -> Result<(Vec<PairEdge>, Vec<SkippedPair>), SfmError> {
     let cameras = intrinsics.len();
     let mut pixel_of: Vec<Vec<Option<Vector2<f64>>>> = vec![vec![None; tracks.len()]; cameras];
     for (t, track) in tracks.iter().enumerate() {
@@ -94,9 +101,12 @@ pub fn estimate_pairs(
                     reason: error.to_string(),
                 }),
             }
+            if on_pair(first, second).is_break() {
+                return Err(SfmError::Stopped);
+            }
         }
     }
-    (edges, skipped)
+    Ok((edges, skipped))
 }
 
 /// Global `cam_from_world` poses from the edges: camera 0 is `[I | 0]`.

@@ -3,7 +3,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Estimate, Method, PointResult, TriangulationError, TriangulationOptions, View,
+    Estimate, Method, Midpoint, PointResult, TriangulationError, TriangulationOptions, View,
     triangulate_point,
 };
 use crate::geometry::Camera;
@@ -70,33 +70,52 @@ pub fn triangulate_tracks_with_uncertainty(
 ///
 /// The lean path for large batches: parallel rays and degenerate geometry stay errors
 /// ([`TriangulationError::ParallelRays`], [`TriangulationError::Degenerate`]) instead of
-/// becoming a [`super::Status`], and nothing is allocated per point.
+/// becoming a [`super::Status`], and nothing is allocated per point. Two-view tracks with
+/// [`Method::Midpoint`] go straight from the cameras to the closed form, without views
+/// (same result, bit for bit).
 pub fn triangulate_positions(
     cameras: &[Camera],
     tracks: &[Track],
     method: Method,
     options: &TriangulationOptions,
 ) -> Vec<Result<Estimate, TriangulationError>> {
-    map_tracks(cameras, tracks, None, |views| {
-        method.triangulate(views, options)
+    let pair = method == Method::Midpoint;
+    map_each(tracks, |views, (_, track)| {
+        match track.observations.as_slice() {
+            [o0, o1] if pair => Midpoint::triangulate_pair(
+                (camera(cameras, 0, o0)?, &o0.pixel),
+                (camera(cameras, 1, o1)?, &o1.pixel),
+            ),
+            _ => {
+                collect_views(cameras, track, views)?;
+                method.triangulate(views, options)
+            }
+        }
     })
 }
 
-/// Applies `solve` to the views of every track, in input order: on the calling thread below
-/// [`PARALLEL_THRESHOLD`] tracks, on rayon's pool above, reusing one views buffer per worker.
+/// Applies `solve` to the views of every track, in input order (see [`map_each`]).
 fn map_tracks<'c, T: Send>(
     cameras: &'c [Camera],
     tracks: &[Track],
     uncertainty: Option<&BatchUncertainty<'_>>,
     solve: impl Fn(&[View<'c>]) -> Result<T, TriangulationError> + Sync,
 ) -> Vec<Result<T, TriangulationError>> {
-    let one = |views: &mut Vec<View<'c>>, (index, track): (usize, &Track)| {
+    map_each(tracks, |views, (index, track)| {
         collect_views(cameras, track, views)?;
         if let Some(uncertainty) = uncertainty {
             attach_uncertainty(uncertainty, index, track, views);
         }
         solve(views)
-    };
+    })
+}
+
+/// Applies `one` to every `(index, track)`, in input order, with a views buffer reused per
+/// worker: on the calling thread below [`PARALLEL_THRESHOLD`] tracks, on rayon's pool above.
+fn map_each<'c, T: Send>(
+    tracks: &[Track],
+    one: impl Fn(&mut Vec<View<'c>>, (usize, &Track)) -> T + Sync + Send,
+) -> Vec<T> {
     if tracks.len() < PARALLEL_THRESHOLD {
         let mut views = Vec::new();
         tracks
@@ -108,7 +127,7 @@ fn map_tracks<'c, T: Send>(
         tracks
             .par_iter()
             .enumerate()
-            .map_init(Vec::new, |views, entry| one(views, entry))
+            .map_init(Vec::new, one)
             .collect()
     }
 }
@@ -139,22 +158,34 @@ fn collect_views<'c>(
 ) -> Result<(), TriangulationError> {
     views.clear();
     for (view, observation) in track.observations.iter().enumerate() {
-        let camera = cameras
-            .get(observation.camera)
-            .ok_or(TriangulationError::UnknownCamera {
-                view,
-                camera: observation.camera,
-                cameras: cameras.len(),
-            })?;
-        views.push(View::new(camera, observation.pixel));
+        views.push(View::new(
+            camera(cameras, view, observation)?,
+            observation.pixel,
+        ));
     }
     Ok(())
+}
+
+/// The camera of observation number `view`, or [`TriangulationError::UnknownCamera`].
+fn camera<'c>(
+    cameras: &'c [Camera],
+    view: usize,
+    observation: &Observation,
+) -> Result<&'c Camera, TriangulationError> {
+    cameras
+        .get(observation.camera)
+        .ok_or(TriangulationError::UnknownCamera {
+            view,
+            camera: observation.camera,
+            cameras: cameras.len(),
+        })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::{Intrinsics, Pose};
+    use crate::triangulation::triangulator::checked_estimate;
     use nalgebra::{Matrix3, Vector3};
 
     #[test]
@@ -211,5 +242,59 @@ mod tests {
                 cameras: 3
             })
         );
+    }
+
+    #[test]
+    fn lean_two_view_midpoint_matches_the_generic_checked_path_including_failures() {
+        let k = Intrinsics::new(100.0, 100.0, 50.0, 50.0);
+        let at = |x: f64| {
+            Camera::new(
+                k,
+                Pose::from_center(Matrix3::identity(), Vector3::new(x, 0.0, 0.0)),
+            )
+            .unwrap()
+        };
+        let cameras = [at(0.0), at(0.0), at(1.0)];
+        let track = |a: usize, pa: Vector2<f64>, b: usize, pb: Vector2<f64>| Track {
+            observations: vec![
+                Observation {
+                    camera: a,
+                    pixel: pa,
+                },
+                Observation {
+                    camera: b,
+                    pixel: pb,
+                },
+            ],
+        };
+        let (centre, left) = (Vector2::new(50.0, 50.0), Vector2::new(40.0, 50.0));
+        let tracks = [
+            track(0, centre, 2, left),
+            track(0, centre, 1, left),
+            track(0, centre, 2, centre),
+            track(0, Vector2::new(f64::NAN, 0.0), 2, left),
+            track(0, centre, 2, Vector2::new(0.0, f64::INFINITY)),
+            track(0, centre, 9, left),
+        ];
+        let options = TriangulationOptions::default();
+        let lean = triangulate_positions(&cameras, &tracks, Method::Midpoint, &options);
+        let mut views = Vec::new();
+        for (track, lean) in tracks.iter().zip(&lean) {
+            let full = collect_views(&cameras, track, &mut views)
+                .and_then(|()| checked_estimate(&Midpoint, &views));
+            assert_eq!(lean, &full);
+        }
+        assert!((lean[0].as_ref().unwrap().point - Vector3::new(0.0, 0.0, 10.0)).norm() < 1e-12);
+        assert!(matches!(
+            lean[1],
+            Err(TriangulationError::Degenerate { .. })
+        ));
+        assert_eq!(lean[2], Err(TriangulationError::ParallelRays));
+        assert_eq!(lean[3], Err(TriangulationError::NonFiniteInput { view: 0 }));
+        assert_eq!(lean[4], Err(TriangulationError::NonFiniteInput { view: 1 }));
+        assert!(matches!(
+            lean[5],
+            Err(TriangulationError::UnknownCamera { view: 1, .. })
+        ));
     }
 }

@@ -1,7 +1,9 @@
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::centres::check_distinct_centres;
+use super::centres::{COINCIDENT, COINCIDENT_CENTRES, check_distinct_centres};
+use super::triangulator::{checked_estimate, finite, finite_pixel};
 use super::{Estimate, Method, TriangulationError, Triangulator, View};
+use crate::geometry::Camera;
 
 /// Mid-point triangulation: the point nearest, in the least-squares sense, to every ray.
 ///
@@ -27,20 +29,52 @@ impl Triangulator for Midpoint {
         Method::Midpoint
     }
 
+    /// Two views go straight to [`Midpoint::triangulate_pair`] (the same checks, in the same
+    /// order, without the generic loops); more views to [`checked_estimate`].
+    fn triangulate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+        match views {
+            [v0, v1] => Self::triangulate_pair((v0.camera, &v0.pixel), (v1.camera, &v1.pixel)),
+            _ => checked_estimate(self, views),
+        }
+    }
+
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
-        check_distinct_centres(views)?;
-        if views.len() == 2 {
-            return two_rays(views).map(Estimate::converged);
+        if let [v0, v1] = views {
+            return two_rays((v0.camera, &v0.pixel), (v1.camera, &v1.pixel))
+                .map(Estimate::converged);
         }
-        let mut a = Matrix3::zeros();
-        let mut b = Vector3::zeros();
-        for view in views {
-            let d = view.camera.direction_in_world(&view.pixel);
-            let a_i = Matrix3::identity() - d * d.transpose();
-            b += a_i * view.camera.center();
-            a += a_i;
+        n_rays(views).map(Estimate::converged)
+    }
+}
+
+/// The N-view mid-point: the 3x3 normal equations of the module's cost.
+fn n_rays(views: &[View<'_>]) -> Result<Vector3<f64>, TriangulationError> {
+    check_distinct_centres(views)?;
+    let mut a = Matrix3::zeros();
+    let mut b = Vector3::zeros();
+    for view in views {
+        let d = view.camera.direction_in_world(&view.pixel);
+        let a_i = Matrix3::identity() - d * d.transpose();
+        b += a_i * view.camera.center();
+        a += a_i;
+    }
+    solve_normal_equations(&a, &b)
+}
+
+impl Midpoint {
+    /// The two-view mid-point straight from two cameras and their pixels: the checks of
+    /// [`Triangulator::triangulate`] (finite pixels, distinct centres, finite result) and
+    /// the closed form of [`two_rays`], without building [`View`]s (the batch's lean path).
+    /// Bit for bit the result of `Midpoint.triangulate` on the two views.
+    #[inline(always)]
+    pub(crate) fn triangulate_pair(
+        first: (&Camera, &Vector2<f64>),
+        second: (&Camera, &Vector2<f64>),
+    ) -> Result<Estimate, TriangulationError> {
+        if let Some(view) = [first.1, second.1].iter().position(|p| !finite_pixel(p)) {
+            return Err(TriangulationError::NonFiniteInput { view });
         }
-        solve_normal_equations(&a, &b).map(Estimate::converged)
+        finite(two_rays(first, second).map(Estimate::converged)?)
     }
 }
 
@@ -51,22 +85,23 @@ impl Triangulator for Midpoint {
 /// `a = d0.d0, b = d0.d1, c = d1.d1, p = d0.w, q = d1.w, D = a c - b^2 = |d0 x d1|^2`,
 /// `s = (b q - c p) / D`, `u = (a q - b p) / D`, `X = (c0 + s d0 + c1 + u d1) / 2`.
 /// Parallel when `D <= 3.2e-14 a c`, the N-view test `det <= 1e-15 tr^3` for two rays.
-fn two_rays(views: &[View<'_>]) -> Result<Vector3<f64>, TriangulationError> {
-    let ray = |view: &View<'_>| {
-        let k_inv = view.camera.k_inv();
-        let (u, v) = (view.pixel.x, view.pixel.y);
-        let in_cam = Vector3::new(
-            k_inv[(0, 0)] * u + k_inv[(0, 1)] * v + k_inv[(0, 2)],
-            k_inv[(1, 1)] * v + k_inv[(1, 2)],
-            1.0,
-        );
-        (
-            *view.camera.center(),
-            view.camera.world_from_cam_rotation() * in_cam,
-        )
-    };
-    let ((c0, d0), (c1, d1)) = (ray(&views[0]), ray(&views[1]));
+/// Coincident centres when `|w|^2 <= 1e-24 max(|c0|^2, |c1|^2)`, the test of
+/// [`check_distinct_centres`] for two views, on the `w` the closed form needs anyway.
+#[inline(always)]
+fn two_rays(
+    (camera0, pixel0): (&Camera, &Vector2<f64>),
+    (camera1, pixel1): (&Camera, &Vector2<f64>),
+) -> Result<Vector3<f64>, TriangulationError> {
+    let (c0, c1) = (camera0.center(), camera1.center());
     let w = c0 - c1;
+    let scale = camera0
+        .center_norm_squared()
+        .max(camera1.center_norm_squared());
+    if !(w.norm_squared() > COINCIDENT_CENTRES * COINCIDENT_CENTRES * scale) {
+        return Err(COINCIDENT);
+    }
+    let d0 = camera0.unnormalised_direction_in_world(pixel0);
+    let d1 = camera1.unnormalised_direction_in_world(pixel1);
     let (a, b, c) = (d0.dot(&d0), d0.dot(&d1), d1.dot(&d1));
     let (p, q) = (d0.dot(&w), d1.dot(&w));
     let det = d0.cross(&d1).norm_squared();
@@ -96,8 +131,7 @@ pub(crate) fn solve_normal_equations(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{Camera, Intrinsics, Pose};
-    use nalgebra::Vector2;
+    use crate::geometry::{Intrinsics, Pose};
 
     fn camera_at(center: Vector3<f64>) -> Camera {
         Camera::look_at(

@@ -1,4 +1,4 @@
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 use super::{Method, TriangulationError, View};
 
@@ -32,30 +32,46 @@ pub trait Triangulator {
     /// Triangulates from views already checked by [`Triangulator::triangulate`].
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError>;
 
-    /// Checks the view count and the pixels, then estimates.
+    /// Checks the view count and the pixels, then estimates ([`checked_estimate`]).
+    #[inline]
     fn triangulate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
-        let method = self.method();
-        let expected = method.info().views;
-        if !expected.accepts(views.len()) {
-            return Err(TriangulationError::WrongViewCount {
-                method,
-                expected,
-                got: views.len(),
-            });
-        }
-        if let Some(view) = views
-            .iter()
-            .position(|v| !(v.pixel.x.is_finite() && v.pixel.y.is_finite()))
-        {
-            return Err(TriangulationError::NonFiniteInput { view });
-        }
-        let estimate = self.estimate(views)?;
-        if estimate.point.iter().all(|x| x.is_finite()) {
-            Ok(estimate)
-        } else {
-            Err(TriangulationError::Degenerate {
-                reason: "the solution is not finite",
-            })
-        }
+        checked_estimate(self, views)
+    }
+}
+
+/// What [`Triangulator::triangulate`] does unless a method overrides it: checks the view
+/// count and the pixels, estimates, and rejects a non-finite point.
+pub(crate) fn checked_estimate<T: Triangulator + ?Sized>(
+    triangulator: &T,
+    views: &[View<'_>],
+) -> Result<Estimate, TriangulationError> {
+    let method = triangulator.method();
+    let expected = method.info().views;
+    if !expected.accepts(views.len()) {
+        return Err(TriangulationError::WrongViewCount {
+            method,
+            expected,
+            got: views.len(),
+        });
+    }
+    if let Some(view) = views.iter().position(|v| !finite_pixel(&v.pixel)) {
+        return Err(TriangulationError::NonFiniteInput { view });
+    }
+    finite(triangulator.estimate(views)?)
+}
+
+/// Both coordinates of a pixel are finite.
+pub(crate) fn finite_pixel(pixel: &Vector2<f64>) -> bool {
+    pixel.x.is_finite() && pixel.y.is_finite()
+}
+
+/// The estimate if its point is finite, else [`TriangulationError::Degenerate`].
+pub(crate) fn finite(estimate: Estimate) -> Result<Estimate, TriangulationError> {
+    if estimate.point.iter().all(|x| x.is_finite()) {
+        Ok(estimate)
+    } else {
+        Err(TriangulationError::Degenerate {
+            reason: "the solution is not finite",
+        })
     }
 }

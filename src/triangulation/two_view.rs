@@ -1,5 +1,6 @@
 use nalgebra::Vector3;
 
+use super::centres::COINCIDENT;
 use super::{TriangulationError, View};
 
 /// Two views expressed in the frame of camera 1, as the two-view closed forms use them.
@@ -56,9 +57,7 @@ pub(crate) fn check_baseline(
         .norm_squared()
         .max(views[1].camera.cam_from_world().translation.norm_squared());
     if t01.norm_squared() <= 1e-24 * scale {
-        Err(TriangulationError::Degenerate {
-            reason: "coincident camera centres",
-        })
+        Err(COINCIDENT)
     } else {
         Ok(())
     }

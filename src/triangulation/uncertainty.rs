@@ -77,6 +77,10 @@ impl Triangulator for Uncertainty {
             let mut scale = 1.0;
             let accepted = loop {
                 let candidate = point + step * scale;
+                if candidate == point {
+                    // The step rounds away: every smaller one does too.
+                    break None;
+                }
                 let value = cost_of(&noises, &candidate)?;
                 if value < current {
                     break Some((candidate, value));

@@ -163,6 +163,40 @@ async fn a_running_job_stops_when_cancelled() {
 }
 
 #[tokio::test]
+async fn a_job_cancelled_as_a_worker_takes_it_is_never_queued_again() {
+    // Cancels sent right after each submission reach the job while the idle worker is
+    // taking it (or just after): the 202 says `cancelled` (it never started) or `running`
+    // (it was asked to stop), never `queued`, and no later read goes back to `queued`.
+    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+    let body = two_view_request(20_000);
+    let mut answered = std::collections::BTreeMap::new();
+    for _ in 0..20 {
+        let id = submit(&app, &body).await;
+        let response = app.post_job_cancel(&id).await;
+        let status = response.status().as_u16();
+        let job: Value = response.json().await.unwrap();
+        let seen = job["status"].as_str().unwrap_or("?").to_owned();
+        match status {
+            202 => assert!(seen == "cancelled" || seen == "running", "202 with {job}"),
+            // It finished before the cancel arrived.
+            409 => {}
+            other => panic!("cancel answered {other}: {job}"),
+        }
+        *answered.entry(format!("{status} {seen}")).or_insert(0) += 1;
+        let now: Value = app.get_job(&id).await.json().await.unwrap();
+        assert_ne!(
+            now["status"], "queued",
+            "after cancel answered {status}: {now}"
+        );
+        let last = app.wait_until_finished(&id).await;
+        if status == 202 {
+            assert_eq!(last["status"], "cancelled", "{last}");
+        }
+    }
+    eprintln!("cancel answers: {answered:?}");
+}
+
+#[tokio::test]
 async fn a_full_queue_answers_429_with_retry_after() {
     let app = TestApp::spawn_with(|c| {
         c.workers = 0;

@@ -92,7 +92,26 @@ async fn a_noise_free_scene_is_recovered_exactly() {
     let scene = seeded_scene(1, 4, 60, 0.0);
     let (job, result) = run(&app, &body(&scene, &["midpoint", "l2"], json!({}))).await;
     assert_eq!(job["status"], "succeeded", "{job}");
-    assert_eq!(job["progress"], json!({"done": 1, "total": 1}));
+    // 6 camera pairs, the viewing graph, 2 methods triangulated and evaluated.
+    assert_eq!(job["progress"], json!({"done": 11, "total": 11}));
+    let id = job["id"].as_str().unwrap();
+    let figures: Vec<Value> = app.get_job_figures(id).await.json().await.unwrap();
+    let names: Vec<&str> = figures
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["point_errors", "point_error_quantiles"]);
+    for name in names {
+        let figure = app.get_job_figure(id, name).await;
+        assert_eq!(figure.status(), 200);
+        assert_eq!(figure.headers()["content-type"], "image/svg+xml");
+        let svg = figure.text().await.unwrap();
+        // the legend names every method
+        assert!(
+            svg.starts_with("<svg") && svg.contains(">\nmidpoint\n<") && svg.contains(">\nl2\n<"),
+            "{name}: {svg}"
+        );
+    }
 
     let cameras = result["cameras"].as_array().unwrap();
     assert_eq!(cameras.len(), 4);
@@ -166,6 +185,28 @@ async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result() {
 }
 
 #[tokio::test]
+async fn the_event_stream_counts_the_pipeline_steps() {
+    let app = TestApp::spawn().await;
+    let scene = seeded_scene(4, 5, 80, 0.5);
+    let response = app
+        .post_reconstructions(&body(&scene, &["midpoint", "l2", "dlt"], json!({})))
+        .await;
+    assert_eq!(response.status(), 202);
+    let job: Value = response.json().await.unwrap();
+    let events = app.get_job_events(job["id"].as_str().unwrap()).await;
+    let (last_name, last) = events.last().unwrap();
+    assert_eq!(last_name, "end");
+    assert_eq!(last["status"], "succeeded", "{last}");
+    // 10 camera pairs, the viewing graph, 3 methods triangulated and evaluated.
+    assert_eq!(last["progress"], json!({"done": 17, "total": 17}));
+    let done: Vec<u64> = events
+        .iter()
+        .map(|(_, e)| e["progress"]["done"].as_u64().unwrap())
+        .collect();
+    assert!(done.windows(2).all(|w| w[0] <= w[1]), "{done:?}");
+}
+
+#[tokio::test]
 async fn all_points_estimation_and_no_ground_truth() {
     let app = TestApp::spawn().await;
     let scene = seeded_scene(3, 3, 40, 0.0);
@@ -178,6 +219,15 @@ async fn all_points_estimation_and_no_ground_truth() {
     request.as_object_mut().unwrap().remove("ground_truth");
     let (job, result) = run(&app, &request).await;
     assert_eq!(job["status"], "succeeded", "{job}");
+    // 3 camera pairs and the viewing graph; no method, no evaluation, no figure.
+    assert_eq!(job["progress"], json!({"done": 4, "total": 4}));
+    let figures: Vec<Value> = app
+        .get_job_figures(job["id"].as_str().unwrap())
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert!(figures.is_empty());
     assert!(result["camera_errors"].is_null());
     assert_eq!(result["results"], json!([]));
     assert!(

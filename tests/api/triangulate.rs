@@ -147,12 +147,17 @@ async fn triangulate_points_at_the_offending_field() {
     for (edit, pointer, reason) in cases {
         let mut body = two_view_request(2);
         edit(&mut body);
-        let problem = problem(app.post_triangulate(&body).await, 422).await;
-        assert_eq!(problem["pointer"], pointer, "{problem}");
-        assert!(
-            problem["detail"].as_str().unwrap().starts_with(reason),
-            "{problem}"
-        );
+        // the synchronous endpoint and the job submission check the same things
+        for problem in [
+            problem(app.post_triangulate(&body).await, 422).await,
+            problem(app.post_triangulations(&body).await, 422).await,
+        ] {
+            assert_eq!(problem["pointer"], pointer, "{problem}");
+            assert!(
+                problem["detail"].as_str().unwrap().starts_with(reason),
+                "{problem}"
+            );
+        }
     }
 }
 
@@ -170,4 +175,99 @@ async fn triangulate_enforces_the_configured_limits() {
     body["cameras"] = json!([camera(0), camera(1), camera(2), camera(3)]);
     let problem_cameras = problem(app.post_triangulate(&body).await, 422).await;
     assert_eq!(problem_cameras["detail"], "4 cameras exceed the limit of 3");
+}
+
+/// The camera of an observation is an index or an id, nothing else; in a large body (parsed
+/// and triangulated in parallel) errors still point at the first offending field.
+#[tokio::test]
+async fn triangulate_points_at_the_offending_field_of_large_bodies() {
+    let app = TestApp::spawn().await;
+    let not_a_camera = "data did not match any variant of untagged enum CameraRef";
+    for n in [2, 3000] {
+        let last = n - 1;
+        type Edit = Box<dyn Fn(&mut Value)>;
+        let cases: Vec<(Edit, String, &str)> = vec![
+            (
+                Box::new(move |b| b["points"][last]["observations"][0]["camera"] = json!(true)),
+                format!("/points/{last}/observations/0/camera"),
+                not_a_camera,
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][1]["camera"] = json!(-1)),
+                format!("/points/{last}/observations/1/camera"),
+                not_a_camera,
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][1]["camera"] = json!(0.5)),
+                format!("/points/{last}/observations/1/camera"),
+                not_a_camera,
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][0]["camera"] = json!([0])),
+                format!("/points/{last}/observations/0/camera"),
+                not_a_camera,
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][1]["pixel"] = json!("x")),
+                format!("/points/{last}/observations/1/pixel"),
+                "invalid type: string",
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][1]["pix"] = json!(1)),
+                format!("/points/{last}/observations/1/pix"),
+                "unknown field `pix`",
+            ),
+            (
+                Box::new(move |b| {
+                    b["points"][last / 3]["observations"][1]["pixel"] = json!([1.0]);
+                    b["points"][last]["observations"][0]["camera"] = json!(true);
+                }),
+                format!("/points/{}/observations/1/pixel", last / 3),
+                "invalid length 1",
+            ),
+            (
+                Box::new(move |b| b["points"][last]["observations"][1]["camera"] = json!(2)),
+                format!("/points/{last}/observations/1/camera"),
+                "camera index 2 out of range (there are 2 cameras)",
+            ),
+        ];
+        for (edit, pointer, reason) in cases {
+            let mut body = two_view_request(n);
+            edit(&mut body);
+            let problem = problem(app.post_triangulate(&body).await, 422).await;
+            assert_eq!(problem["pointer"], pointer.as_str(), "{n}: {problem}");
+            assert!(
+                problem["detail"].as_str().unwrap().starts_with(reason),
+                "{n}: {problem}"
+            );
+        }
+        let mut truncated = serde_json::to_vec(&two_view_request(n)).unwrap();
+        truncated.truncate(truncated.len() - 3);
+        let response = app
+            .post_raw("/v1/triangulate", Some("application/json"), truncated)
+            .await;
+        assert_eq!(
+            problem(response, 400).await["type"],
+            "/problems/malformed-json"
+        );
+    }
+}
+
+/// A request large enough to be parsed, triangulated and serialised in parallel gives, point
+/// by point, the document of the same points sent one at a time.
+#[tokio::test]
+async fn triangulate_large_bodies_like_their_points_one_by_one() {
+    let app = TestApp::spawn().await;
+    let n = 3000;
+    let whole = two_view_request(n);
+    let body: Value = app.post_triangulate(&whole).await.json().await.unwrap();
+    let points = body["results"][0]["points"].as_array().unwrap();
+    assert_eq!(points.len(), n);
+    assert_eq!(body["results"][0]["summary"]["points"], n);
+    for i in [0, 1, 2047, 2048, n - 1] {
+        let mut one = whole.clone();
+        one["points"] = json!([whole["points"][i].clone()]);
+        let single: Value = app.post_triangulate(&one).await.json().await.unwrap();
+        assert_eq!(points[i], single["results"][0]["points"][0], "point {i}");
+    }
 }

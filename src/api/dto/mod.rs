@@ -7,4 +7,5 @@ pub mod method;
 pub mod reconstruction;
 pub mod reconstruction_result;
 pub mod triangulate;
+pub mod triangulate_json;
 pub mod uncertainty;

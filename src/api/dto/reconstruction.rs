@@ -13,6 +13,8 @@ use super::triangulate::{PointDto, check_view_counts, convert_points, default_me
 use super::uncertainty::reject_pixel_uncertainties;
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
+use crate::api::extract::JsonBody;
+use crate::api::split_json::parse_split;
 use crate::geometry::{GeometryError, Pose};
 use crate::sfm::{
     EssentialSolver, EstimationOptions, GroundTruth, RansacOptions, ReconstructionInput,
@@ -171,6 +173,14 @@ pub struct ReconstructionRequest {
     pub ground_truth: Option<GroundTruthDto>,
     #[serde(default)]
     pub options: ReconstructionOptionsDto,
+}
+
+impl JsonBody for ReconstructionRequest {
+    fn parse_large(bytes: &[u8]) -> Option<Self> {
+        parse_split(bytes, "tracks", |request: &mut Self, tracks| {
+            request.tracks = tracks;
+        })
+    }
 }
 
 impl ReconstructionRequest {

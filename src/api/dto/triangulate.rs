@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 
 use nalgebra::Vector2;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -12,18 +13,90 @@ use super::method::{MethodId, OptionsDto, StatusDto};
 use super::uncertainty::Uncertainties;
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
+use crate::api::extract::JsonBody;
+use crate::api::split_json::parse_split;
 use crate::geometry::Camera;
 use crate::triangulation::{
-    BatchUncertainty, Method, Observation, PointResult, Status, Track, TriangulationError,
-    TriangulationOptions, triangulate_tracks_with_uncertainty,
+    BatchUncertainty, Method, Observation, PARALLEL_THRESHOLD, PointResult, Status, Track,
+    TriangulationError, TriangulationOptions, triangulate_tracks_with_uncertainty,
 };
 
 /// Which camera an observation was made in: its index in `cameras`, or its `id`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum CameraRef {
     Index(usize),
     Id(String),
+}
+
+// Deserialised by hand: serde's untagged enums buffer every value before trying the
+// variants, a large part of parsing big bodies; the error message is untagged's.
+impl<'de> Deserialize<'de> for CameraRef {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(CameraRefVisitor)
+    }
+}
+
+struct CameraRefVisitor;
+
+impl CameraRefVisitor {
+    fn mismatch<E: serde::de::Error>() -> E {
+        E::custom("data did not match any variant of untagged enum CameraRef")
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for CameraRefVisitor {
+    type Value = CameraRef;
+
+    fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
+        formatter.write_str("a camera index or id")
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, index: u64) -> Result<CameraRef, E> {
+        usize::try_from(index)
+            .map(CameraRef::Index)
+            .map_err(|_| Self::mismatch())
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, index: i64) -> Result<CameraRef, E> {
+        usize::try_from(index)
+            .map(CameraRef::Index)
+            .map_err(|_| Self::mismatch())
+    }
+
+    fn visit_str<E: serde::de::Error>(self, id: &str) -> Result<CameraRef, E> {
+        Ok(CameraRef::Id(id.to_owned()))
+    }
+
+    fn visit_string<E: serde::de::Error>(self, id: String) -> Result<CameraRef, E> {
+        Ok(CameraRef::Id(id))
+    }
+
+    fn visit_bool<E: serde::de::Error>(self, _: bool) -> Result<CameraRef, E> {
+        Err(Self::mismatch())
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, _: f64) -> Result<CameraRef, E> {
+        Err(Self::mismatch())
+    }
+
+    fn visit_unit<E: serde::de::Error>(self) -> Result<CameraRef, E> {
+        Err(Self::mismatch())
+    }
+
+    /// Read whole, so that a syntax error inside is reported as one (as untagged did).
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<CameraRef, A::Error> {
+        while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+        Err(Self::mismatch())
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<CameraRef, A::Error> {
+        while map
+            .next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?
+            .is_some()
+        {}
+        Err(Self::mismatch())
+    }
 }
 
 /// A pixel observation `[u, v]` (pixel (0, 0) is the centre of the top-left pixel), with
@@ -82,6 +155,14 @@ pub struct TriangulateRequest {
     pub methods: Vec<MethodId>,
     #[serde(default)]
     pub options: OptionsDto,
+}
+
+impl JsonBody for TriangulateRequest {
+    fn parse_large(bytes: &[u8]) -> Option<Self> {
+        parse_split(bytes, "points", |request: &mut Self, points| {
+            request.points = points;
+        })
+    }
 }
 
 /// One triangulated point with its per-view diagnostics (in observation order).
@@ -198,55 +279,57 @@ pub fn convert_points(
             ),
         ));
     }
-    points
-        .iter()
-        .enumerate()
-        .map(|(i, point)| {
-            if point.observations.len() > limits.max_views_per_point {
-                return Err(ApiError::invalid(
-                    InvalidKind::Limit,
-                    format!("{base}/{i}/observations"),
-                    format!(
-                        "{} observations exceed the limit of {}",
-                        point.observations.len(),
-                        limits.max_views_per_point
-                    ),
-                ));
-            }
-            let observations = point
-                .observations
-                .iter()
-                .enumerate()
-                .map(|(j, o)| {
-                    let at = || format!("{base}/{i}/observations/{j}/camera");
-                    let camera = match &o.camera {
-                        CameraRef::Index(index) if *index < cameras => *index,
-                        CameraRef::Index(index) => {
-                            return Err(ApiError::invalid(
-                                InvalidKind::Observation,
-                                at(),
-                                format!(
-                                    "camera index {index} out of range (there are {cameras} cameras)"
-                                ),
-                            ));
-                        }
-                        CameraRef::Id(id) => *ids.get(id).ok_or_else(|| {
-                            ApiError::invalid(
-                                InvalidKind::Observation,
-                                at(),
-                                format!("no camera with id '{id}'"),
-                            )
-                        })?,
-                    };
-                    Ok(Observation {
-                        camera,
-                        pixel: Vector2::from(o.pixel),
-                    })
+    let track = |(i, point): (usize, &PointDto)| {
+        if point.observations.len() > limits.max_views_per_point {
+            return Err(ApiError::invalid(
+                InvalidKind::Limit,
+                format!("{base}/{i}/observations"),
+                format!(
+                    "{} observations exceed the limit of {}",
+                    point.observations.len(),
+                    limits.max_views_per_point
+                ),
+            ));
+        }
+        let observations = point
+            .observations
+            .iter()
+            .enumerate()
+            .map(|(j, o)| {
+                let at = || format!("{base}/{i}/observations/{j}/camera");
+                let camera = match &o.camera {
+                    CameraRef::Index(index) if *index < cameras => *index,
+                    CameraRef::Index(index) => {
+                        return Err(ApiError::invalid(
+                            InvalidKind::Observation,
+                            at(),
+                            format!(
+                                "camera index {index} out of range (there are {cameras} cameras)"
+                            ),
+                        ));
+                    }
+                    CameraRef::Id(id) => *ids.get(id).ok_or_else(|| {
+                        ApiError::invalid(
+                            InvalidKind::Observation,
+                            at(),
+                            format!("no camera with id '{id}'"),
+                        )
+                    })?,
+                };
+                Ok(Observation {
+                    camera,
+                    pixel: Vector2::from(o.pixel),
                 })
-                .collect::<Result<_, _>>()?;
-            Ok(Track { observations })
-        })
-        .collect()
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Track { observations })
+    };
+    if points.len() < PARALLEL_THRESHOLD {
+        return points.iter().enumerate().map(track).collect();
+    }
+    // In parallel, then the first error in point order, as sequentially.
+    let tracks: Vec<Result<Track, ApiError>> = points.par_iter().enumerate().map(track).collect();
+    tracks.into_iter().collect()
 }
 
 /// Checks every point's view count against every method before any work is done; errors
@@ -277,11 +360,18 @@ pub fn check_view_counts(
     Ok(())
 }
 
-/// Runs the whole request: validation (422 with a pointer), then every method.
-pub fn triangulate(
-    request: &TriangulateRequest,
-    limits: &Limits,
-) -> Result<TriangulateResponse, ApiError> {
+/// A request converted and checked, ready to triangulate.
+#[derive(Debug)]
+pub struct PreparedRequest {
+    pub cameras: Vec<Camera>,
+    pub tracks: Vec<Track>,
+    pub uncertainties: Uncertainties,
+    pub options: TriangulationOptions,
+}
+
+/// Converts and checks a request: every error `POST /v1/triangulate` and
+/// `POST /v1/triangulations` answer with (422 with a pointer), in one place.
+pub fn prepare(request: &TriangulateRequest, limits: &Limits) -> Result<PreparedRequest, ApiError> {
     let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
     let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
     if request.methods.is_empty() {
@@ -294,6 +384,25 @@ pub fn triangulate(
     check_view_counts(&tracks, "/points", &request.methods)?;
     let uncertainties = check_uncertainties(request, &tracks)?;
     let options = request.options.to_options("/options")?;
+    Ok(PreparedRequest {
+        cameras,
+        tracks,
+        uncertainties,
+        options,
+    })
+}
+
+/// Runs the whole request: validation (422 with a pointer), then every method.
+pub fn triangulate(
+    request: &TriangulateRequest,
+    limits: &Limits,
+) -> Result<TriangulateResponse, ApiError> {
+    let PreparedRequest {
+        cameras,
+        tracks,
+        uncertainties,
+        options,
+    } = prepare(request, limits)?;
     let results = request
         .methods
         .iter()
@@ -330,17 +439,20 @@ fn method_result(
     method: MethodId,
     options: &TriangulationOptions,
 ) -> Result<MethodResultDto, ApiError> {
-    let results =
-        triangulate_tracks_with_uncertainty(cameras, tracks, uncertainty, method.0, options);
-    let points = results
-        .into_iter()
-        .zip(points)
-        .enumerate()
-        .map(|(i, (result, point))| {
-            let result = result.map_err(|e| point_error(i, e))?;
-            Ok(requested_point_dto(point.id.clone(), result, options))
-        })
-        .collect::<Result<Vec<_>, ApiError>>()?;
+    let results: Vec<PointResult> =
+        triangulate_tracks_with_uncertainty(cameras, tracks, uncertainty, method.0, options)
+            .into_iter()
+            .enumerate()
+            .map(|(i, result)| result.map_err(|e| point_error(i, e)))
+            .collect::<Result<_, _>>()?;
+    let dto = |(result, point): (PointResult, &PointDto)| {
+        requested_point_dto(point.id.clone(), result, options)
+    };
+    let points: Vec<PointResultDto> = if results.len() < PARALLEL_THRESHOLD {
+        results.into_iter().zip(points).map(dto).collect()
+    } else {
+        results.into_par_iter().zip(points).map(dto).collect()
+    };
     let summary = summarise(&points);
     Ok(MethodResultDto {
         method,

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix6, SMatrix};
 
 use super::camera::CameraDto;
-use super::triangulate::PointDto;
+use super::triangulate::{ObservationDto, PointDto};
 use crate::api::error::{ApiError, InvalidKind};
 use crate::triangulation::noise::{pose_covariance_from_sigmas, validate_covariance};
 use crate::triangulation::{BatchUncertainty, Method, Track, TriangulationError};
@@ -15,7 +15,7 @@ use crate::triangulation::{BatchUncertainty, Method, Track, TriangulationError};
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Uncertainties {
     pub poses: Vec<Option<Matrix6<f64>>>,
-    /// Empty when no observation gives one.
+    /// Empty when no observation gives one (nothing is allocated per point then).
     pub pixels: Vec<Vec<Option<Matrix2<f64>>>>,
 }
 
@@ -27,7 +27,14 @@ impl Uncertainties {
             .enumerate()
             .map(|(i, camera)| pose_covariance(camera, &format!("/cameras/{i}")))
             .collect::<Result<_, _>>()?;
-        let mut pixels: Vec<Vec<Option<Matrix2<f64>>>> = points
+        let given = |o: &ObservationDto| o.pixel_sigma.is_some() || o.pixel_covariance.is_some();
+        if !points.iter().flat_map(|p| &p.observations).any(given) {
+            return Ok(Self {
+                poses,
+                pixels: Vec::new(),
+            });
+        }
+        let pixels = points
             .iter()
             .enumerate()
             .map(|(i, point)| {
@@ -36,6 +43,9 @@ impl Uncertainties {
                     .iter()
                     .enumerate()
                     .map(|(j, o)| {
+                        if !given(o) {
+                            return Ok(None);
+                        }
                         pixel_covariance(
                             o.pixel_sigma,
                             o.pixel_covariance,
@@ -45,9 +55,6 @@ impl Uncertainties {
                     .collect()
             })
             .collect::<Result<_, _>>()?;
-        if pixels.iter().flatten().all(Option::is_none) {
-            pixels.clear();
-        }
         Ok(Self { poses, pixels })
     }
 

@@ -3,9 +3,8 @@
 
 use crate::api::config::Limits;
 use crate::api::dto::triangulate::{
-    MethodResultDto, TriangulateRequest, TriangulateResponse, check_uncertainties,
-    check_view_counts, convert_cameras, convert_points, point_error, requested_point_dto,
-    summarise,
+    MethodResultDto, PreparedRequest, TriangulateRequest, TriangulateResponse, point_error,
+    prepare, requested_point_dto, summarise,
 };
 use crate::api::error::ApiError;
 use crate::jobs::{JobFailure, JobKind, JobOutput, JobProgress};
@@ -25,18 +24,7 @@ impl TriangulationJob {
 
     /// Everything `run` checks, done at submission so errors are 422s with pointers.
     pub fn validate(&self, request: &TriangulateRequest) -> Result<(), ApiError> {
-        let (cameras, ids) = convert_cameras(&request.cameras, &self.limits)?;
-        let tracks = convert_points(
-            &request.points,
-            "/points",
-            cameras.len(),
-            &ids,
-            &self.limits,
-        )?;
-        check_view_counts(&tracks, "/points", &request.methods)?;
-        check_uncertainties(request, &tracks)?;
-        request.options.to_options("/options")?;
-        Ok(())
+        prepare(request, &self.limits).map(drop)
     }
 }
 
@@ -53,18 +41,12 @@ impl JobKind for TriangulationJob {
         let failed = |e: ApiError| JobFailure::Failed(e.to_string());
         let request: TriangulateRequest = serde_json::from_value(input.clone())
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
-        let (cameras, ids) = convert_cameras(&request.cameras, &self.limits).map_err(failed)?;
-        let tracks = convert_points(
-            &request.points,
-            "/points",
-            cameras.len(),
-            &ids,
-            &self.limits,
-        )
-        .map_err(failed)?;
-        check_view_counts(&tracks, "/points", &request.methods).map_err(failed)?;
-        let uncertainties = check_uncertainties(&request, &tracks).map_err(failed)?;
-        let options = request.options.to_options("/options").map_err(failed)?;
+        let PreparedRequest {
+            cameras,
+            tracks,
+            uncertainties,
+            options,
+        } = prepare(&request, &self.limits).map_err(failed)?;
         progress.set_total((tracks.len() * request.methods.len()) as u64);
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {

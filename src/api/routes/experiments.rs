@@ -5,10 +5,10 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::jobs::submit;
+use super::jobs::submit_checked;
 use crate::api::config::Limits;
-use crate::api::error::{ApiError, InvalidKind, internal};
-use crate::api::extract::ApiJson;
+use crate::api::error::{ApiError, InvalidKind};
+use crate::api::extract::{ApiJson, JsonBody};
 use crate::api::kinds::experiment::ExperimentJob;
 use crate::api::state::AppState;
 use crate::experiments::{ExperimentSpec, Preset, SpecOverrides, preset, presets};
@@ -29,6 +29,8 @@ pub struct ExperimentRequest {
     /// Method ids.
     pub methods: Option<Vec<String>>,
 }
+
+impl JsonBody for ExperimentRequest {}
 
 impl ExperimentRequest {
     /// The spec to run, overrides applied and validated; errors point into the request.
@@ -109,14 +111,12 @@ pub async fn submit_experiment(
     ApiJson(request): ApiJson<ExperimentRequest>,
 ) -> Result<axum::response::Response, ApiError> {
     let limits = state.limits;
-    let input = tokio::task::spawn_blocking(move || {
+    submit_checked(&state, ExperimentJob::NAME, move || {
         let spec = request.resolve()?;
         check_trials(&request, &spec, &limits)?;
-        serde_json::to_value(&spec).map_err(|e| internal("storing a spec", e))
+        Ok(spec)
     })
     .await
-    .map_err(|e| internal("validating a spec", e))??;
-    submit(&state, ExperimentJob::NAME, input).await
 }
 
 /// Every preset: one per paper figure and the extra variants, with caption and full spec.

@@ -52,6 +52,23 @@ async fn record(state: &AppState, id: uuid::Uuid) -> Result<JobRecord, ApiError>
         .ok_or_else(|| ApiError::NotFound(format!("no job with id {id}")))
 }
 
+/// Runs `check` off the async runtime (checking and serialising a large request takes a
+/// while), stores what it returns as the job's input and submits the job: `202 Accepted`
+/// as [`submit`], or the check's error.
+pub async fn submit_checked<T: serde::Serialize>(
+    state: &AppState,
+    kind: &str,
+    check: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
+) -> Result<Response, ApiError> {
+    let input = tokio::task::spawn_blocking(move || {
+        let input = check()?;
+        serde_json::to_value(&input).map_err(|e| internal("storing a job's input", e))
+    })
+    .await
+    .map_err(|e| internal("checking a job's input", e))??;
+    submit(state, kind, input).await
+}
+
 /// `202 Accepted` with `Location: /v1/jobs/{id}` and the job.
 pub async fn submit(
     state: &AppState,

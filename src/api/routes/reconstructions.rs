@@ -2,9 +2,9 @@
 
 use axum::extract::State;
 
-use super::jobs::submit;
+use super::jobs::submit_checked;
 use crate::api::dto::reconstruction::ReconstructionRequest;
-use crate::api::error::{ApiError, internal};
+use crate::api::error::ApiError;
 use crate::api::extract::ApiJson;
 use crate::api::kinds::reconstruction::ReconstructionJob;
 use crate::api::state::AppState;
@@ -13,6 +13,12 @@ use crate::api::state::AppState;
 /// tracks, then rotation and translation averaging), triangulates every track with every
 /// method, and evaluates against the ground truth when given: `202 Accepted`,
 /// `Location: /v1/jobs/{id}`; the job's result is a `ReconstructionResultDto`.
+///
+/// The job's progress counts the pipeline's steps: one per camera pair, one for the
+/// viewing graph, and per method one for its triangulation and, with ground-truth points,
+/// one for its evaluation. With ground-truth points the job has the figures
+/// `point_errors` (statistics of each method's aligned point errors) and
+/// `point_error_quantiles`.
 #[utoipa::path(post, path = "/v1/reconstructions", tag = "reconstruction",
     request_body = ReconstructionRequest,
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
@@ -24,11 +30,8 @@ pub async fn submit_reconstruction(
     let kind = ReconstructionJob {
         limits: state.limits,
     };
-    let input = tokio::task::spawn_blocking(move || {
-        kind.validate(&request)?;
-        serde_json::to_value(&request).map_err(|e| internal("storing a request", e))
+    submit_checked(&state, ReconstructionJob::NAME, move || {
+        kind.validate(&request).map(|()| request)
     })
     .await
-    .map_err(|e| internal("validating a request", e))??;
-    submit(&state, ReconstructionJob::NAME, input).await
 }

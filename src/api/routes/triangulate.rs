@@ -2,13 +2,14 @@
 
 use axum::extract::State;
 use axum::http::StatusCode;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse, triangulate as run};
+use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJson, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
-use crate::api::routes::jobs::submit;
+use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
@@ -24,19 +25,25 @@ pub async fn triangulate(
     ApiJson(request): ApiJson<TriangulateRequest>,
 ) -> Result<Response, ApiError> {
     let limits = state.limits;
-    let respond = move |request: TriangulateRequest| -> Result<Response, ApiError> {
-        let response = run(&request, &limits)?;
-        let bytes = serde_json::to_vec(&response).map_err(|e| internal("serialising", e))?;
-        Ok(json_bytes(StatusCode::OK, bytes))
-    };
+    let respond =
+        move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Vec<u8>), ApiError> {
+            let response = run(request, &limits)?;
+            let bytes = to_json(&response).map_err(|e| internal("serialising", e))?;
+            Ok((response, bytes))
+        };
     let work = request.points.len() * request.methods.len().max(1);
     if work < PARALLEL_THRESHOLD {
-        return respond(request);
+        let (_, bytes) = respond(&request)?;
+        return Ok(json_bytes(StatusCode::OK, bytes));
     }
-    tokio::task::spawn_blocking(move || respond(request))
-        .await
-        .map_err(|e| internal("triangulating a request", e))?
-        .map(IntoResponse::into_response)
+    tokio::task::spawn_blocking(move || {
+        let (response, bytes) = respond(&request)?;
+        // Freeing a large request and response takes a while: not on the response's path.
+        rayon::spawn(move || drop((request, response)));
+        Ok(json_bytes(StatusCode::OK, bytes))
+    })
+    .await
+    .map_err(|e| internal("triangulating a request", e))?
 }
 
 /// Submits the same body as `POST /v1/triangulate` as a job, for batches too large to wait
@@ -52,11 +59,8 @@ pub async fn submit_triangulation(
     let kind = TriangulationJob {
         limits: state.limits,
     };
-    let input = tokio::task::spawn_blocking(move || {
-        kind.validate(&request)?;
-        serde_json::to_value(&request).map_err(|e| internal("storing a request", e))
+    submit_checked(&state, TriangulationJob::NAME, move || {
+        kind.validate(&request).map(|()| request)
     })
     .await
-    .map_err(|e| internal("validating a request", e))??;
-    submit(&state, TriangulationJob::NAME, input).await
 }

@@ -3,7 +3,7 @@
 use plotters::prelude::*;
 
 use super::DrawError;
-use super::style::{marker, marker_shape, method_style};
+use super::chart::{self, Area};
 use crate::experiments::ExperimentResult;
 
 const WIDTH: u32 = 760;
@@ -11,12 +11,8 @@ const PANEL_HEIGHT: u32 = 320;
 
 /// Mean error per level and method, a panel per configuration from top to bottom.
 pub fn sensitivity(result: &ExperimentResult) -> Result<String, DrawError> {
-    let mut svg = String::new();
-    {
-        let panels = result.configurations.len().max(1);
-        let root = SVGBackend::with_string(&mut svg, (WIDTH, PANEL_HEIGHT * panels as u32))
-            .into_drawing_area();
-        root.fill(&WHITE)?;
+    let panels = result.configurations.len().max(1);
+    chart::svg((WIDTH, PANEL_HEIGHT * panels as u32), |root| {
         for (area, configuration) in root
             .split_evenly((panels, 1))
             .iter()
@@ -24,19 +20,11 @@ pub fn sensitivity(result: &ExperimentResult) -> Result<String, DrawError> {
         {
             panel(area, result, configuration)?;
         }
-        root.present()?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }
 
-fn panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    result: &ExperimentResult,
-    configuration: &str,
-) -> Result<(), DrawError>
-where
-    DB::ErrorType: 'static,
-{
+fn panel(area: &Area, result: &ExperimentResult, configuration: &str) -> Result<(), DrawError> {
     let in_panel = || {
         result
             .series
@@ -50,20 +38,14 @@ where
     if !(x_min < x_max) {
         (x_min, x_max) = (x_min.min(0.0) - 0.5, x_max.max(0.0) + 0.5);
     }
-    let y_top = in_panel()
-        .filter_map(|s| s.statistics.mean)
-        .fold(0.0f64, f64::max);
-    let y_max = if y_top > 0.0 { y_top * 1.1 } else { 1.0 };
+    let y_max = chart::axis_top(in_panel().filter_map(|s| s.statistics.mean), 1.1);
     let pad = (x_max - x_min) * 0.03;
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            format!("{} error, {configuration}", result.metric),
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(78)
-        .build_cartesian_2d(x_min - pad..x_max + pad, 0.0..y_max)?;
+    let mut chart = chart::axes(
+        area,
+        &format!("{} error, {configuration}", result.metric),
+        x_min - pad..x_max + pad,
+        0.0..y_max,
+    )?;
     chart
         .configure_mesh()
         .x_desc(result.level_label.as_str())
@@ -72,29 +54,11 @@ where
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for method in &result.methods {
-        let style = method_style(method);
         let points: Vec<(f64, f64)> = result
             .curve(configuration, method)
             .filter_map(|s| s.statistics.mean.map(|m| (s.level, m)))
             .collect();
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied(),
-                style.colour.stroke_width(2),
-            ))?
-            .label(method.as_str())
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (24, 0)], style.colour.stroke_width(2))
-                    + marker_shape(style, 4.0, (12, 0))
-            });
-        chart.draw_series(points.iter().map(|&p| marker(p, style, 4.0)))?;
+        chart::method_line(&mut chart, method, &points, 2, 4.0)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }

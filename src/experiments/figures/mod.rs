@@ -2,7 +2,9 @@
 //!
 //! Every method keeps its colour and marker across figures ([`style::method_style`]).
 
+mod chart;
 mod lines;
+mod point_errors;
 mod real;
 mod runs;
 mod scene;
@@ -13,12 +15,14 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{ExperimentResult, ExperimentSpec};
+use crate::sfm::MethodResult;
 
 /// One SVG figure of a result, named for `GET /v1/jobs/{id}/figures/{name}.svg`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Figure {
     /// Stable name: `sensitivity` for sensitivity sweeps; `scene`, `runs` and `summary`
-    /// for reconstructions.
+    /// for reconstruction experiments; `point_errors` and `point_error_quantiles` for a
+    /// reconstruction job with ground-truth points.
     pub name: String,
     pub svg: String,
 }
@@ -43,6 +47,24 @@ pub fn figures(result: &ExperimentResult) -> Vec<Figure> {
             ("real_summary", real::summary(result)),
         ],
     };
+    named(drawn)
+}
+
+/// The figures of a calibrated reconstruction whose methods were evaluated against
+/// ground-truth points: `point_errors` (statistics per method) and `point_error_quantiles`;
+/// none when no method was evaluated.
+pub fn reconstruction_figures(methods: &[MethodResult]) -> Vec<Figure> {
+    if methods.iter().all(|m| m.evaluation.is_none()) {
+        return Vec::new();
+    }
+    named(vec![
+        ("point_errors", point_errors::statistics(methods)),
+        ("point_error_quantiles", point_errors::quantiles(methods)),
+    ])
+}
+
+/// The drawn figures, a failed one replaced by an SVG stating the error.
+fn named(drawn: Vec<(&str, Result<String, DrawError>)>) -> Vec<Figure> {
     drawn
         .into_iter()
         .map(|(name, svg)| Figure {

@@ -3,6 +3,7 @@
 use plotters::prelude::*;
 
 use super::DrawError;
+use super::chart;
 use super::style::{marker, marker_shape, method_style};
 use crate::experiments::ExperimentResult;
 
@@ -15,27 +16,22 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
         let stats = series.runs.get(run)?.statistics;
         Some((stats.mean?, stats.std.unwrap_or(0.0)))
     };
-    let y_top = (0..methods.len())
-        .flat_map(|m| (0..shown).filter_map(move |r| bar(m, r)))
-        .map(|(mean, std)| mean + std)
-        .fold(0.0f64, f64::max);
-    let y_max = if y_top > 0.0 { y_top * 1.1 } else { 1.0 };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 460)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "mean and std of the point errors, runs 1 to {shown}, {}",
-                    result.configurations.join(", ")
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(78)
-            .build_cartesian_2d(0.4..shown as f64 + 0.6, 0.0..y_max)?;
+    let y_max = chart::axis_top(
+        (0..methods.len())
+            .flat_map(|m| (0..shown).filter_map(move |r| bar(m, r)))
+            .map(|(mean, std)| mean + std),
+        1.1,
+    );
+    chart::svg((900, 460), |root| {
+        let mut chart = chart::axes(
+            root,
+            &format!(
+                "mean and std of the point errors, runs 1 to {shown}, {}",
+                result.configurations.join(", ")
+            ),
+            0.4..shown as f64 + 0.6,
+            0.0..y_max,
+        )?;
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -81,13 +77,6 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
                     .map(|&(x, mean, _)| marker((x, mean), style, 4.0)),
             )?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    Ok(svg)
+        chart::legend(&mut chart, SeriesLabelPosition::UpperRight)
+    })
 }

@@ -5,6 +5,7 @@ use nalgebra::{Vector2, Vector3};
 use plotters::prelude::*;
 
 use super::DrawError;
+use super::chart::{self, Area};
 use crate::experiments::{Region, Rig, RigCamera};
 
 const CAMERA_COLOUR: RGBColor = RGBColor(31, 119, 180);
@@ -24,10 +25,7 @@ fn edges() -> impl Iterator<Item = (usize, usize)> {
 pub fn scene(rig: &Rig, region: &Region) -> Result<String, DrawError> {
     let cameras = rig.cameras()?;
     let corners = region.corners();
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1120, 640)).into_drawing_area();
-        root.fill(&WHITE)?;
+    chart::svg((1120, 640), |root| {
         let (left, right) = root.split_horizontally(640);
         world_view(&left, &cameras, &corners, &rig.name())?;
         for (i, (area, camera)) in right
@@ -38,9 +36,8 @@ pub fn scene(rig: &Rig, region: &Region) -> Result<String, DrawError> {
         {
             image_view(area, i, camera, &corners)?;
         }
-        root.present()?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }
 
 /// World point -> plotters 3D coordinate (plotters draws its y axis upwards: world z).
@@ -48,15 +45,12 @@ fn plot(p: &Vector3<f64>) -> (f64, f64, f64) {
     (p.x, p.z, p.y)
 }
 
-fn world_view<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
+fn world_view(
+    area: &Area,
     cameras: &[RigCamera],
     corners: &[Vector3<f64>; 8],
     name: &str,
-) -> Result<(), DrawError>
-where
-    DB::ErrorType: 'static,
-{
+) -> Result<(), DrawError> {
     let frustum_depth = 1.5;
     let frusta: Vec<(Vector3<f64>, [Vector3<f64>; 4])> = cameras
         .iter()
@@ -163,24 +157,15 @@ where
             text.clone(),
         )))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }
 
-fn image_view<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
+fn image_view(
+    area: &Area,
     index: usize,
     camera: &RigCamera,
     corners: &[Vector3<f64>; 8],
-) -> Result<(), DrawError>
-where
-    DB::ErrorType: 'static,
-{
+) -> Result<(), DrawError> {
     let (w, h) = (camera.width, camera.height);
     let mut chart = ChartBuilder::on(area)
         .caption(

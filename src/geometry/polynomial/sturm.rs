@@ -2,9 +2,6 @@
 
 use super::{MAX_DEGREE, Roots, bracketed_newton, evaluate, midpoint};
 
-/// Largest estimated relative error of the sequence's coefficients that is still trusted.
-const TRUSTED_ERROR: f64 = 1e-7;
-
 /// Bisection splits allowed before a cluster is declared unresolvable here.
 const MAX_SPLITS: usize = 400;
 
@@ -28,12 +25,13 @@ const MAX_SPLITS: usize = 400;
 /// Every remainder step amplifies the relative error of the coefficients by its
 /// cancellation `(|f_{k-1}| + |q_k| |f_k|) / |f_{k+1}|` (max norms). Multiple roots (the
 /// exact sequence ends early in their gcd), clusters of roots and ill-conditioned
-/// polynomials show up as a large amplification: above [`TRUSTED_ERROR`] the result would
+/// polynomials show up as a large amplification: above `trusted_error` (the caller's, by
+/// default [`super::STURM_TRUSTED_ERROR`]) the result would
 /// rest on rounding noise. Also: a remainder that drops more than one degree, a piece that
 /// cannot be split further while holding two or more roots, a one-root piece without a
 /// sign change (a root within rounding of a split point), a root exactly at `lo` or `hi`.
 /// These are the inputs the critical-point isolation handles by design.
-pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64) -> Option<Roots> {
+pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64, trusted_error: f64) -> Option<Roots> {
     let n = p.len() - 1;
     debug_assert!((3..=MAX_DEGREE).contains(&n) && p[n] != 0.0 && lo <= hi);
     // p(s x) with s a power of two (exact): roots of unit magnitude on average.
@@ -49,7 +47,7 @@ pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64) -> Option<Roots> {
     }
     let p = &q[..=n];
     let (lo, hi) = (lo / s, hi / s);
-    let sequence = Sequence::new(p)?;
+    let sequence = Sequence::new(p, trusted_error)?;
     let mut roots = Roots::empty();
     let (f_lo, f_hi) = (evaluate(p, lo), evaluate(p, hi));
     if f_lo == 0.0 || f_hi == 0.0 {
@@ -139,7 +137,7 @@ struct Sequence {
 }
 
 impl Sequence {
-    fn new(p: &[f64]) -> Option<Self> {
+    fn new(p: &[f64], trusted_error: f64) -> Option<Self> {
         let n = p.len() - 1;
         let mut members = [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1];
         let mut derivative = [0.0; MAX_DEGREE];
@@ -167,7 +165,7 @@ impl Sequence {
             // a and b have unit max norm.
             let amplification = (1.0 + alpha.abs() + beta.abs()) / largest;
             error = amplification * (error + f64::EPSILON);
-            if !(error <= TRUSTED_ERROR) || !(next[m - 1].abs() > TRUSTED_ERROR * largest) {
+            if !(error <= trusted_error) || !(next[m - 1].abs() > trusted_error * largest) {
                 return None;
             }
             normalise(&mut next[..m]);
