@@ -114,6 +114,26 @@ impl EpipolarPencil {
         }
     }
 
+    /// The largest `|t|` whose first squared distance `t^2 / (1 + f0^2 t^2)` is at most
+    /// `squared_distance` (infinity when every `t` qualifies): `t^2 <= e / (1 - f0^2 e)`.
+    ///
+    /// A cost that is at least the first squared distance and that some candidate already
+    /// reaches with `e` has its global minimum inside `[-bound, bound]` or at infinity; the
+    /// bound is widened by a relative 1e-9 (far above the rounding of `e`) so that it
+    /// cannot cut off a minimum through rounding.
+    pub fn parameter_bound(&self, squared_distance: f64) -> f64 {
+        let excess = 1.0 - self.f0 * self.f0 * squared_distance;
+        if !(squared_distance >= 0.0 && excess > 0.0) {
+            return f64::INFINITY;
+        }
+        let bound = (squared_distance / excess).sqrt() * (1.0 + 1e-9);
+        if bound.is_finite() {
+            bound
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// The corrected observations (feet of the perpendiculars from the observations to the
     /// epipolar lines of `t`), in homogeneous pixel coordinates with a non-negative last
     /// entry.
@@ -158,4 +178,63 @@ impl EpipolarPencil {
         let l0 = z.dot(&self.rays.t01.cross(&m1)) / z2;
         Ok(RelativeRays::to_world(views, &(self.rays.t01 + m0 * l0)))
     }
+}
+
+/// Random noisy two-view pencils for the tests of the methods built on them: rotated and
+/// sideways pairs, baselines of 0.05 to 5, points 2 to 50 away, noise 0.01 to 20 px.
+#[cfg(test)]
+pub(crate) fn random_pencils(seed: u64, count: usize) -> Vec<EpipolarPencil> {
+    use crate::geometry::{Camera, Intrinsics, Pose, rotation};
+    use nalgebra::Vector2;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut pencils = Vec::with_capacity(count);
+    while pencils.len() < count {
+        let mut unit = || {
+            Vector3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            )
+        };
+        let (w0, w1, dir, pt) = (unit(), unit(), unit(), unit());
+        let sideways = rng.random::<f64>() < 0.1;
+        let baseline = 0.05 * 100f64.powf(rng.random::<f64>());
+        let depth = 2.0 + 48.0 * rng.random::<f64>();
+        let sigma = 0.01 * 2000f64.powf(rng.random::<f64>());
+        let focal = 300.0 + 1200.0 * rng.random::<f64>();
+        let intrinsics = Intrinsics::new(focal, focal * 1.01, 320.0, 240.0);
+        let (r0, r1) = if sideways {
+            (nalgebra::Matrix3::identity(), nalgebra::Matrix3::identity())
+        } else {
+            (rotation::exp(&(w0 * 0.6)), rotation::exp(&(w1 * 0.6)))
+        };
+        let c1 = if sideways {
+            Vector3::new(baseline, 0.0, 0.0)
+        } else {
+            dir.normalize() * baseline
+        };
+        let cameras = [
+            Camera::new(intrinsics, Pose::from_center(r0, Vector3::zeros())),
+            Camera::new(intrinsics, Pose::from_center(r1, c1)),
+        ];
+        let [Ok(cam0), Ok(cam1)] = cameras else {
+            continue;
+        };
+        let point = r0.transpose() * (Vector3::new(pt.x, pt.y, 1.0) * depth);
+        let mut noise = || Vector2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        let (Some(x0), Some(x1)) = (cam0.project(&point), cam1.project(&point)) else {
+            continue;
+        };
+        let views = [
+            View::new(&cam0, x0 + noise() * (2.0 * sigma)),
+            View::new(&cam1, x1 + noise() * (2.0 * sigma)),
+        ];
+        if let Ok(pencil) = EpipolarPencil::new(&views) {
+            pencils.push(pencil);
+        }
+    }
+    pencils
 }

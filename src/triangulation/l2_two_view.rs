@@ -13,8 +13,11 @@ use crate::geometry::polynomial::{multiply, real_roots};
 /// vanishes where the degree-6 polynomial
 /// `g(t) = t ((at+b)^2 + f1^2 (ct+d)^2)^2 - (ad - bc) (1 + f0^2 t^2)^2 (at+b)(ct+d)`
 /// does. `s` is evaluated at every real root of `g` (found by
-/// [`crate::geometry::polynomial::real_roots`]) and at `t = infinity`
-/// (`s = 1/f0^2 + c^2 / (a^2 + f1^2 c^2)`); the least wins. The corrected observations are
+/// [`crate::geometry::polynomial::real_roots`]), at `t = infinity`
+/// (`s = 1/f0^2 + c^2 / (a^2 + f1^2 c^2)`) and at `t = 0`; the least wins. The roots are
+/// only isolated where they can win: the first squared distance is at most `s`, so the
+/// minimum has `t^2 / (1 + f0^2 t^2) <= min(s(0), s(infinity))`, a bounded interval (a few
+/// pixels wide at pixel noise) instead of the whole line. The corrected observations are
 /// the feet of the perpendiculars to the winning epipolar lines, and the point is the
 /// intersection of their (coplanar) rays.
 ///
@@ -39,32 +42,33 @@ pub(crate) fn triangulate_two_view_l2(
 pub(crate) fn optimal_parameter(
     pencil: &EpipolarPencil,
 ) -> Result<Option<f64>, TriangulationError> {
-    let polynomial = derivative_numerator(pencil);
-    let roots = real_roots(&polynomial, f64::NEG_INFINITY, f64::INFINITY).map_err(|_| {
-        TriangulationError::Degenerate {
-            reason: "the hartley-sturm polynomial is not finite",
-        }
-    })?;
     let cost = |t: Option<f64>| {
         let [e0, e1] = pencil.squared_distances(t);
         e0 + e1
     };
-    let mut best = (f64::INFINITY, None);
-    let mut found = false;
-    for t in roots.iter().copied().map(Some).chain([None]) {
+    let mut best: Option<(f64, Option<f64>)> = None;
+    let keep_least = |best: &mut Option<(f64, Option<f64>)>, t: Option<f64>| {
         let value = cost(t);
-        if value.is_finite() && (!found || value < best.0) {
-            best = (value, t);
-            found = true;
+        if value.is_finite() && best.is_none_or(|(b, _)| value < b) {
+            *best = Some((value, t));
         }
+    };
+    // t = 0 and infinity first: the least of their costs bounds the first squared distance
+    // at the minimum, so only the roots of g where it can lie are isolated.
+    keep_least(&mut best, Some(0.0));
+    keep_least(&mut best, None);
+    let bound = best.map_or(f64::INFINITY, |(value, _)| pencil.parameter_bound(value));
+    let polynomial = derivative_numerator(pencil);
+    let roots =
+        real_roots(&polynomial, -bound, bound).map_err(|_| TriangulationError::Degenerate {
+            reason: "the hartley-sturm polynomial is not finite",
+        })?;
+    for &t in roots.iter() {
+        keep_least(&mut best, Some(t));
     }
-    if found {
-        Ok(best.1)
-    } else {
-        Err(TriangulationError::Degenerate {
-            reason: "no finite hartley-sturm candidate",
-        })
-    }
+    best.map(|(_, t)| t).ok_or(TriangulationError::Degenerate {
+        reason: "no finite hartley-sturm candidate",
+    })
 }
 
 /// Ascending coefficients of `g(t) = t Q(t)^2 - (ad - bc) W(t)^2 (at+b)(ct+d)` with
@@ -105,6 +109,43 @@ mod tests {
             Pose::from_center(rotation::exp(&rotation_vector), center),
         )
         .unwrap()
+    }
+
+    #[test]
+    fn the_bounded_root_search_finds_the_minimum_of_the_search_over_the_whole_line() {
+        let cost = |pencil: &EpipolarPencil, t: Option<f64>| {
+            pencil.squared_distances(t).iter().sum::<f64>()
+        };
+        let mut bounded_fewer = 0;
+        for (case, pencil) in super::super::epipolar_pencil::random_pencils(12, 20_000)
+            .iter()
+            .enumerate()
+        {
+            let all = real_roots(
+                &derivative_numerator(pencil),
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+            )
+            .unwrap();
+            let full = all
+                .iter()
+                .map(|&t| cost(pencil, Some(t)))
+                .chain([cost(pencil, None)])
+                .filter(|c| c.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            let bounded = cost(pencil, optimal_parameter(pencil).unwrap());
+            assert!(
+                bounded <= full * (1.0 + 1e-12) + 1e-300,
+                "case {case}: bounded search {bounded:e}, whole line {full:e}"
+            );
+            if all
+                .iter()
+                .any(|r| r.abs() > pencil.parameter_bound(bounded))
+            {
+                bounded_fewer += 1;
+            }
+        }
+        assert!(bounded_fewer > 10_000, "pruned in {bounded_fewer} of 20000");
     }
 
     #[test]

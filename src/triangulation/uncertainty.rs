@@ -23,7 +23,8 @@ const FLAT_STEP: f64 = 1e-8;
 /// `g = sum_i 2 B_i S_i^-1 r_i - (r_i^T S_i^-1 S_i' S_i^-1 r_i) (X - c_i) / rho_i`
 /// (`S_i' = dS_i/drho = M_i + 2 rho_i C_i`) and `H = sum_i 2 B_i S_i^-1 B_i^T`, halving a
 /// step until `F` decreases; converged when the step is below `tolerance` (relative), or
-/// when no decrease is possible and the step is below 1e-8 (relative; rounding). Special cases: pure isotropic centre noise gives
+/// when a step below 1e-8 (relative) does not decrease `F` (the cost is flat to rounding
+/// there: no shorter step is tried). Special cases: pure isotropic centre noise gives
 /// `S_i = sc^2 I`, the mid-point; pure isotropic orientation noise gives
 /// `F = sum_i sin^2(theta_i) / sr^2`, angular L2 (Lee & Civera's cost, for N views); the
 /// default (1 px isotropic pixel noise, exact poses) weights each view by about
@@ -67,13 +68,14 @@ impl Triangulator for Uncertainty {
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
         let noises = ray_noises(views)?;
         let mut point = Midpoint.estimate(views)?.point;
-        let mut current = cost_of(&noises, &point)?;
+        let mut current = local_model(&noises, &point)?;
         for _ in 0..self.max_iterations {
-            let (gradient, hessian) = gradient_and_hessian(&noises, &point)?;
-            let step = -solve_normal_equations(&hessian, &gradient)?;
-            if step.norm() <= self.tolerance * (1.0 + point.norm()) {
+            let step = -solve_normal_equations(&current.hessian, &current.gradient)?;
+            let step_norm = step.norm();
+            if step_norm <= self.tolerance * (1.0 + point.norm()) {
                 return Ok(Estimate::converged(point));
             }
+            let flat = step_norm <= FLAT_STEP * (1.0 + point.norm());
             let mut scale = 1.0;
             let accepted = loop {
                 let candidate = point + step * scale;
@@ -81,23 +83,25 @@ impl Triangulator for Uncertainty {
                     // The step rounds away: every smaller one does too.
                     break None;
                 }
-                let value = cost_of(&noises, &candidate)?;
-                if value < current {
-                    break Some((candidate, value));
+                let model = local_model(&noises, &candidate)?;
+                if model.cost < current.cost {
+                    break Some((candidate, model));
                 }
+                // A step already within rounding of the minimum that does not decrease the
+                // cost: shorter ones cannot decrease it by more than rounding either.
                 scale *= 0.5;
-                if scale < 1e-10 {
+                if flat || scale < 1e-10 {
                     break None;
                 }
             };
             match accepted {
-                Some((candidate, value)) => (point, current) = (candidate, value),
+                Some((candidate, model)) => (point, current) = (candidate, model),
                 // No decrease along a descent direction: the cost is flat to rounding, which
                 // is convergence when the step is small (rounding of the gradient).
                 None => {
                     return Ok(Estimate {
                         point,
-                        converged: step.norm() <= FLAT_STEP * (1.0 + point.norm()),
+                        converged: flat,
                     });
                 }
             }
@@ -123,21 +127,23 @@ pub(crate) fn ray_noises(views: &[View<'_>]) -> Result<Vec<RayNoise>, Triangulat
 /// # Errors
 /// Invalid or singular covariances ([`TriangulationError::InvalidUncertainty`]).
 pub fn cost(views: &[View<'_>], point: &Vector3<f64>) -> Result<f64, TriangulationError> {
-    cost_of(&ray_noises(views)?, point)
+    Ok(local_model(&ray_noises(views)?, point)?.cost)
 }
 
-fn cost_of(noises: &[RayNoise], point: &Vector3<f64>) -> Result<f64, TriangulationError> {
-    noises.iter().try_fold(0.0, |sum, noise| {
-        let r = noise.residual(point);
-        let information = noise.information((point - noise.origin).norm())?;
-        Ok(sum + (r.transpose() * information * r)[0])
-    })
+/// The cost of the `uncertainty` method at a point with its exact gradient and its
+/// Gauss-Newton Hessian (see [`Uncertainty`]), from one pass over the views.
+#[derive(Debug, Clone, Copy)]
+struct LocalModel {
+    cost: f64,
+    gradient: Vector3<f64>,
+    hessian: Matrix3<f64>,
 }
 
-fn gradient_and_hessian(
+fn local_model(
     noises: &[RayNoise],
     point: &Vector3<f64>,
-) -> Result<(Vector3<f64>, Matrix3<f64>), TriangulationError> {
+) -> Result<LocalModel, TriangulationError> {
+    let mut cost = 0.0;
     let mut gradient = Vector3::zeros();
     let mut hessian = Matrix3::zeros();
     for noise in noises {
@@ -145,6 +151,7 @@ fn gradient_and_hessian(
         let distance = offset.norm();
         let information = noise.information(distance)?;
         let r = noise.residual(point);
+        cost += (r.transpose() * information * r)[0];
         let weighted = information * r;
         let curvature =
             (weighted.transpose() * noise.covariance_derivative(distance) * weighted)[0];
@@ -154,7 +161,11 @@ fn gradient_and_hessian(
         }
         hessian += noise.basis * information * noise.basis.transpose() * 2.0;
     }
-    Ok((gradient, hessian))
+    Ok(LocalModel {
+        cost,
+        gradient,
+        hessian,
+    })
 }
 
 /// First-order covariance of the `uncertainty` estimate: the inverse Fisher information
