@@ -110,20 +110,47 @@ pub fn relative_pose_from_essential(
     x0: &[Vector3<f64>],
     x1: &[Vector3<f64>],
 ) -> Result<RelativePose, SfmError> {
+    let candidates = decompose_essential(essential)?;
     let mut best: Option<RelativePose> = None;
-    for (rotation, translation) in decompose_essential(essential)? {
-        let in_front = count_in_front(&rotation, &translation, x0, x1);
-        if best.is_none_or(|b| in_front > b.in_front) {
-            best = Some(RelativePose {
-                rotation,
-                translation,
-                in_front,
-                tested: x0.len().min(x1.len()),
-            });
+    // The candidates come as (R, t), (R, -t) pairs: negating t negates both depths exactly
+    // (`ray_depths` is linear in t), so one pass over the points counts both.
+    for pair in candidates.chunks_exact(2) {
+        let (rotation, translation) = pair[0];
+        let [in_front, behind] = count_in_front_and_behind(&rotation, &translation, x0, x1);
+        for ((rotation, translation), in_front) in [(pair[0], in_front), (pair[1], behind)] {
+            if best.is_none_or(|b| in_front > b.in_front) {
+                best = Some(RelativePose {
+                    rotation,
+                    translation,
+                    in_front,
+                    tested: x0.len().min(x1.len()),
+                });
+            }
         }
     }
     best.filter(|b| b.in_front > 0)
         .ok_or(SfmError::NoPointInFront)
+}
+
+/// The correspondences in front of both cameras for `(R, t)` and for `(R, -t)` (those
+/// behind both for `(R, t)`), in one pass.
+fn count_in_front_and_behind(
+    rotation: &Matrix3<f64>,
+    translation: &Vector3<f64>,
+    x0: &[Vector3<f64>],
+    x1: &[Vector3<f64>],
+) -> [usize; 2] {
+    let mut counts = [0, 0];
+    for (p, q) in x0.iter().zip(x1) {
+        if let Some((l0, l1)) = ray_depths(rotation, translation, p, q) {
+            if l0 > 0.0 && l1 > 0.0 {
+                counts[0] += 1;
+            } else if l0 < 0.0 && l1 < 0.0 {
+                counts[1] += 1;
+            }
+        }
+    }
+    counts
 }
 
 #[cfg(test)]
@@ -149,6 +176,11 @@ mod tests {
             assert!(rotation::angle_between(&pose.rotation, &r) < 1e-12);
             assert!((pose.translation - t).norm() < 1e-12);
             assert_eq!((pose.in_front, pose.tested), (10, 10));
+        }
+        for (rotation, translation) in decompose_essential(&(rotation::skew(&t) * r)).unwrap() {
+            let [in_front, behind] = count_in_front_and_behind(&rotation, &translation, &x0, &x1);
+            assert_eq!(in_front, count_in_front(&rotation, &translation, &x0, &x1));
+            assert_eq!(behind, count_in_front(&rotation, &(-translation), &x0, &x1));
         }
         let (l0, l1) = ray_depths(&r, &t, &x0[0], &x1[0]).unwrap();
         let p = Vector3::new(0.0, 1.0, 7.0);
