@@ -23,8 +23,7 @@ const FLAT_STEP: f64 = 1e-8;
 /// `g = sum_i 2 B_i S_i^-1 r_i - (r_i^T S_i^-1 S_i' S_i^-1 r_i) (X - c_i) / rho_i`
 /// (`S_i' = dS_i/drho = M_i + 2 rho_i C_i`) and `H = sum_i 2 B_i S_i^-1 B_i^T`, halving a
 /// step until `F` decreases; converged when the step is below `tolerance` (relative), or
-/// when a step below 1e-8 (relative) does not decrease `F` (the cost is flat to rounding
-/// there: no shorter step is tried). Special cases: pure isotropic centre noise gives
+/// when no decrease is possible and the step is below 1e-8 (relative; rounding). Special cases: pure isotropic centre noise gives
 /// `S_i = sc^2 I`, the mid-point; pure isotropic orientation noise gives
 /// `F = sum_i sin^2(theta_i) / sr^2`, angular L2 (Lee & Civera's cost, for N views); the
 /// default (1 px isotropic pixel noise, exact poses) weights each view by about
@@ -75,7 +74,6 @@ impl Triangulator for Uncertainty {
             if step_norm <= self.tolerance * (1.0 + point.norm()) {
                 return Ok(Estimate::converged(point));
             }
-            let flat = step_norm <= FLAT_STEP * (1.0 + point.norm());
             let mut scale = 1.0;
             let accepted = loop {
                 let candidate = point + step * scale;
@@ -83,14 +81,18 @@ impl Triangulator for Uncertainty {
                     // The step rounds away: every smaller one does too.
                     break None;
                 }
-                let model = local_model(&noises, &candidate)?;
-                if model.cost < current.cost {
-                    break Some((candidate, model));
+                // The full step is usually taken: its local model at once; shorter steps
+                // are tried on the cost alone (the same sum, so the same value).
+                if scale == 1.0 {
+                    let model = local_model(&noises, &candidate)?;
+                    if model.cost < current.cost {
+                        break Some((candidate, model));
+                    }
+                } else if cost_of(&noises, &candidate)? < current.cost {
+                    break Some((candidate, local_model(&noises, &candidate)?));
                 }
-                // A step already within rounding of the minimum that does not decrease the
-                // cost: shorter ones cannot decrease it by more than rounding either.
                 scale *= 0.5;
-                if flat || scale < 1e-10 {
+                if scale < 1e-10 {
                     break None;
                 }
             };
@@ -101,7 +103,7 @@ impl Triangulator for Uncertainty {
                 None => {
                     return Ok(Estimate {
                         point,
-                        converged: flat,
+                        converged: step_norm <= FLAT_STEP * (1.0 + point.norm()),
                     });
                 }
             }
@@ -127,7 +129,16 @@ pub(crate) fn ray_noises(views: &[View<'_>]) -> Result<Vec<RayNoise>, Triangulat
 /// # Errors
 /// Invalid or singular covariances ([`TriangulationError::InvalidUncertainty`]).
 pub fn cost(views: &[View<'_>], point: &Vector3<f64>) -> Result<f64, TriangulationError> {
-    Ok(local_model(&ray_noises(views)?, point)?.cost)
+    cost_of(&ray_noises(views)?, point)
+}
+
+/// `F` alone: the same sum, term by term, as [`local_model`]'s cost.
+fn cost_of(noises: &[RayNoise], point: &Vector3<f64>) -> Result<f64, TriangulationError> {
+    noises.iter().try_fold(0.0, |sum, noise| {
+        let r = noise.residual(point);
+        let information = noise.information((point - noise.origin).norm())?;
+        Ok(sum + (r.transpose() * information * r)[0])
+    })
 }
 
 /// The cost of the `uncertainty` method at a point with its exact gradient and its
