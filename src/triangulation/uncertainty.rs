@@ -22,8 +22,10 @@ const FLAT_STEP: f64 = 1e-8;
 /// `X <- X - H^-1 g` with the exact gradient
 /// `g = sum_i 2 B_i S_i^-1 r_i - (r_i^T S_i^-1 S_i' S_i^-1 r_i) (X - c_i) / rho_i`
 /// (`S_i' = dS_i/drho = M_i + 2 rho_i C_i`) and `H = sum_i 2 B_i S_i^-1 B_i^T`, halving a
-/// step until `F` decreases; converged when the step is below `tolerance` (relative), or
-/// when no decrease is possible and the step is below 1e-8 (relative; rounding). Special cases: pure isotropic centre noise gives
+/// step until `F` decreases (but not below the `tolerance` length: a shorter step could move
+/// the point by no more than a converged one); converged when the step is below `tolerance`
+/// (relative), or when no decrease is possible and the step is below 1e-8 (relative;
+/// rounding). Special cases: pure isotropic centre noise gives
 /// `S_i = sc^2 I`, the mid-point; pure isotropic orientation noise gives
 /// `F = sum_i sin^2(theta_i) / sr^2`, angular L2 (Lee & Civera's cost, for N views); the
 /// default (1 px isotropic pixel noise, exact poses) weights each view by about
@@ -74,11 +76,13 @@ impl Triangulator for Uncertainty {
             if step_norm <= self.tolerance * (1.0 + point.norm()) {
                 return Ok(Estimate::converged(point));
             }
+            let converged_length = self.tolerance * (1.0 + point.norm());
             let mut scale = 1.0;
             let accepted = loop {
                 let candidate = point + step * scale;
-                if candidate == point {
-                    // The step rounds away: every smaller one does too.
+                if candidate == point || step_norm * scale <= converged_length {
+                    // The step rounds away, or is as short as a converged one: shorter
+                    // steps cannot move the point by more than the tolerance.
                     break None;
                 }
                 // The full step is usually taken: its local model at once; shorter steps
