@@ -11,6 +11,7 @@ mod error;
 mod five_point;
 mod pipeline;
 mod ransac;
+mod refine;
 mod relative_pose;
 mod rotation_averaging;
 mod solver;
@@ -27,6 +28,7 @@ pub use pipeline::{
     reconstruct_observed,
 };
 pub use ransac::{EstimationOptions, RansacOptions, TwoViewEstimate, estimate_two_view};
+pub use refine::refine_essential;
 pub use relative_pose::{
     RelativePose, count_in_front, decompose_essential, ray_depths, relative_pose_from_essential,
 };

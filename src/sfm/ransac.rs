@@ -6,8 +6,8 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Correspondences, EssentialSolver, RelativePose, SfmError, relative_pose::ray_depths,
-    relative_pose_from_essential,
+    Correspondences, EssentialSolver, RelativePose, SfmError, refine_essential,
+    relative_pose::ray_depths, relative_pose_from_essential,
 };
 
 /// Sampling settings of RANSAC; every field has a documented default.
@@ -107,7 +107,9 @@ pub struct TwoViewEstimate {
 /// `k >= log(1 - p) / log(1 - w^s)` samples were drawn (`w` the best inlier ratio, `s` the
 /// sample size). Local optimisation (Chum, Matas, Kittler 2003, the simple inner refit):
 /// every new best model is refitted by the non-minimal solver on its inliers while the cost
-/// decreases; the final model is refitted once more. Among the solutions of a fit, the one
+/// decreases; the final model is refitted once more, algebraically and by a non-linear
+/// least-squares refinement of the Sampson errors of its inliers ([`refine_essential`]),
+/// each kept only if its cost is lower. Among the solutions of a fit, the one
 /// with the lowest cheirality-aware cost wins: a point behind either camera of the best
 /// decomposition costs `T^2`, like an outlier. Without RANSAC the solver is run once on all
 /// correspondences and the same rule picks the solution.
@@ -139,6 +141,7 @@ pub fn estimate_two_view(
             if ransac.local_optimisation {
                 let inliers = inlier_indices(correspondences, &best, threshold);
                 candidates.extend(fit_subset(correspondences, solver, &inliers));
+                candidates.extend(refine_essential(correspondences, &best, &inliers));
             }
             (candidates, iterations)
         }
