@@ -156,11 +156,15 @@ async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result() {
     let request = body(&scene, &["midpoint", "l2"], json!({"seed": 11}));
     let (job, result) = run(&app, &request).await;
     assert_eq!(job["status"], "succeeded", "{job}");
-    // A narrow field of view couples rotation and translation errors: about 0.8 degrees
-    // each for this scene (measured), zero without noise (the test above).
+    // A narrow field of view couples rotation and translation errors; zero without noise
+    // (the test above). The least-Sampson-cost pose of this scene, which MSAC's non-linear
+    // refinement reaches, is 2.37 degrees in rotation and 1.68 in direction from the truth
+    // (measured: refining from the true pose ends at the same minimum, Sampson cost 36.60
+    // against 38.16 at the truth); the all-points five-point estimate happens to be closer
+    // (0.88 degrees) at a higher cost (37.13).
     let (rotation, direction) = max_camera_errors(&result);
     assert!(
-        (1e-3..2.0).contains(&rotation) && (1e-3..2.0).contains(&direction),
+        (1e-3..3.0).contains(&rotation) && (1e-3..3.0).contains(&direction),
         "{rotation} {direction}"
     );
     assert!(result["pairs"][0]["inliers"].as_u64().unwrap() >= 140);
