@@ -1,7 +1,7 @@
 //! Five-point essential matrix: Nister's degree-10 polynomial, solved without an
 //! eigen-solver by the shared real-root finder.
 
-use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 
 use super::SfmError;
 use crate::geometry::polynomial::{multiply, real_roots_trusting};
@@ -412,36 +412,13 @@ const POLISH_STEPS: usize = 10;
 /// Gauss-Newton steps on the 10 cubic constraints `M m(x, y, z) = 0` (kept only when
 /// they reduce the residual, at most [`POLISH_STEPS`], ending after a step within a few
 /// ulps of the point; the caller keeps the polished point only when its unit-norm
-/// E satisfies the essential constraints better): the root of `det B` and the null vector of `B(z)` carry the
-/// rounding of the elimination, the polished point satisfies the constraints to ~1e-15.
+/// E satisfies the essential constraints better): the root of `det B` and the null vector
+/// of `B(z)` carry the rounding of the elimination, the polished point satisfies the
+/// constraints to ~1e-15. The Jacobian is formed only at accepted points.
 fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
-    let residual_and_jacobian = |p: [f64; 3]| {
-        // Powers 0..=3 of x, y, z; the monomials and their partial derivatives as the
-        // columns (value, d/dx, d/dy, d/dz) of a 20 x 4 matrix, then one product with M.
-        let powers = p.map(|v| [1.0, v, v * v, v * v * v]);
-        let mut monomials = SMatrix::<f64, 20, 4>::zeros();
-        for (k, e) in CUBIC.iter().enumerate() {
-            let [ex, ey, ez] = e.map(usize::from);
-            let (px, py, pz) = (powers[0][ex], powers[1][ey], powers[2][ez]);
-            monomials[(k, 0)] = px * py * pz;
-            if ex > 0 {
-                monomials[(k, 1)] = ex as f64 * powers[0][ex - 1] * py * pz;
-            }
-            if ey > 0 {
-                monomials[(k, 2)] = ey as f64 * px * powers[1][ey - 1] * pz;
-            }
-            if ez > 0 {
-                monomials[(k, 3)] = ez as f64 * px * py * powers[2][ez - 1];
-            }
-        }
-        let rj = m * monomials;
-        (
-            rj.fixed_view::<10, 1>(0, 0).into_owned(),
-            rj.fixed_view::<10, 3>(0, 1).into_owned(),
-        )
-    };
     let mut best = start;
-    let (mut r, mut j) = residual_and_jacobian(best);
+    let mut r = residual(m, best);
+    let mut j = jacobian(m, best);
     for _ in 0..POLISH_STEPS {
         let Some(step) = (j.transpose() * j)
             .try_inverse()
@@ -450,11 +427,11 @@ fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
             break;
         };
         let next = [best[0] - step[0], best[1] - step[1], best[2] - step[2]];
-        let (r_next, j_next) = residual_and_jacobian(next);
+        let r_next = residual(m, next);
         if !(r_next.norm() < r.norm()) {
             break;
         }
-        (best, r, j) = (next, r_next, j_next);
+        (best, r, j) = (next, r_next, jacobian(m, next));
         // A step within a few ulps of the point cannot move it further: converged (near a
         // double root the steps shrink only linearly, so their size, not the gain, decides).
         let size = best.iter().fold(1.0f64, |m, v| m.max(v.abs()));
@@ -463,6 +440,81 @@ fn polish(m: &SMatrix<f64, 10, 20>, start: [f64; 3]) -> [f64; 3] {
         }
     }
     best
+}
+
+/// Powers 0..=3 of x, y and z.
+fn powers(p: [f64; 3]) -> [[f64; 4]; 3] {
+    p.map(|v| [1.0, v, v * v, v * v * v])
+}
+
+/// `M m(p)`: the 10 constraint values at `p`, each summed over the monomials in
+/// [`CUBIC`] order.
+fn residual(m: &SMatrix<f64, 10, 20>, p: [f64; 3]) -> SVector<f64, 10> {
+    let pw = powers(p);
+    let mut out = SVector::<f64, 10>::zeros();
+    for (k, &[ex, ey, ez]) in CUBIC.iter().enumerate() {
+        let value = pw[0][usize::from(ex)] * pw[1][usize::from(ey)] * pw[2][usize::from(ez)];
+        axpy(&mut out, m, k, value, k == 0);
+    }
+    out
+}
+
+/// Per variable, the monomials of [`CUBIC`] that contain it: their index, exponent of the
+/// variable, and the exponents of their derivative.
+const DERIVATIVES: [[(usize, u8, [u8; 3]); 10]; 3] = {
+    let mut table = [[(0, 0, [0; 3]); 10]; 3];
+    let mut d = 0;
+    while d < 3 {
+        let (mut k, mut n) = (0, 0);
+        while k < 20 {
+            let e = CUBIC[k];
+            if e[d] > 0 {
+                let mut lowered = e;
+                lowered[d] -= 1;
+                table[d][n] = (k, e[d], lowered);
+                n += 1;
+            }
+            k += 1;
+        }
+        assert!(n == 10, "each variable appears in ten cubic monomials");
+        d += 1;
+    }
+    table
+};
+
+/// The 10 x 3 Jacobian of [`residual`]: column `d` sums `M[:, k] d m_k / d p_d` over the
+/// ten monomials that contain `p_d` (the others' derivatives are exact zeros).
+fn jacobian(m: &SMatrix<f64, 10, 20>, p: [f64; 3]) -> SMatrix<f64, 10, 3> {
+    let pw = powers(p);
+    let mut out = SMatrix::<f64, 10, 3>::zeros();
+    for (d, monomials) in DERIVATIVES.iter().enumerate() {
+        let mut column = SVector::<f64, 10>::zeros();
+        for (n, &(k, exponent, [ex, ey, ez])) in monomials.iter().enumerate() {
+            let derivative = f64::from(exponent)
+                * pw[0][usize::from(ex)]
+                * pw[1][usize::from(ey)]
+                * pw[2][usize::from(ez)];
+            axpy(&mut column, m, k, derivative, n == 0);
+        }
+        out.set_column(d, &column);
+    }
+    out
+}
+
+/// `out += M[:, k] * value` (`out = M[:, k] * value` for the first term).
+#[inline(always)]
+fn axpy(out: &mut SVector<f64, 10>, m: &SMatrix<f64, 10, 20>, k: usize, value: f64, first: bool) {
+    let column: &[f64; 10] = m.as_slice()[10 * k..10 * k + 10]
+        .try_into()
+        .expect("a column of M has ten rows");
+    let out: &mut [f64; 10] = out.as_mut_slice().try_into().expect("ten rows");
+    if first {
+        *out = column.map(|v| v * value);
+    } else {
+        for (o, c) in out.iter_mut().zip(column) {
+            *o += c * value;
+        }
+    }
 }
 
 #[cfg(test)]
