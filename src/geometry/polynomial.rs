@@ -1,6 +1,7 @@
 //! Real roots of a univariate polynomial of degree at most [`MAX_DEGREE`], without an
 //! eigen-solver and without allocation.
 
+mod descartes;
 mod sturm;
 
 use std::ops::Deref;
@@ -68,7 +69,11 @@ impl Deref for Roots {
 /// as PoseLib does for the five-point solver); about twice as fast as the critical-point
 /// isolation below, which takes over whenever the floating-point Sturm sequence cannot be
 /// trusted (multiple or clustered roots, ill-conditioned remainders; the conditions are
-/// listed in `sturm.rs`) and for degrees 1 and 2.
+/// listed in `sturm.rs`) and for degrees 1 and 2. When both `lower` and `upper` are finite,
+/// Descartes' rule of signs on the interval (`polynomial/descartes.rs`) is tried before the
+/// sequence: where it proves at most one root (Hartley-Sturm's bounded search, nearly
+/// always), that root is refined from the bracket and start the Sturm bisection would use,
+/// so the result is the same, at a fraction of the cost.
 ///
 /// Isolation by critical points (the recursive-derivative scheme, e.g. Yuksel, "High-Performance
 /// Polynomial Root Finding for Graphics", HPG 2022): between two consecutive real roots of
@@ -138,13 +143,15 @@ pub fn real_roots_trusting(
         return Ok(Roots::empty());
     }
     let p = &coefficients[..=degree];
+    // A caller's finite interval is usually narrow enough to hold at most one root.
+    let bounded = lower.is_finite() && upper.is_finite();
     let bound = fujiwara_bound(p).min(overflow_bound(p));
     let (lo, hi) = (lower.max(-bound), upper.min(bound));
     if !(lo <= hi) {
         return Ok(Roots::empty());
     }
     if degree >= 3
-        && let Some(found) = sturm::sturm_roots(p, lo, hi, trusted_error)
+        && let Some(found) = sturm::sturm_roots(p, lo, hi, trusted_error, bounded)
     {
         return Ok(found);
     }
@@ -506,7 +513,7 @@ mod tests {
                 .collect();
             let bound = fujiwara_bound(&p).min(overflow_bound(&p));
             let reference = critical_point_roots(&p, -bound, bound);
-            match sturm::sturm_roots(&p, -bound, bound, STURM_TRUSTED_ERROR) {
+            match sturm::sturm_roots(&p, -bound, bound, STURM_TRUSTED_ERROR, false) {
                 Some(found) => {
                     fast += 1;
                     assert_eq!(found.len(), reference.len(), "trial {trial}: {p:?}");
@@ -528,7 +535,35 @@ mod tests {
         );
         // A double root: the exact sequence ends early, so the fallback decides.
         let double = from_factors(1.0, &[0.7, 0.7, -2.0], &[]);
-        assert!(sturm::sturm_roots(&double, -10.0, 10.0, STURM_TRUSTED_ERROR).is_none());
+        assert!(sturm::sturm_roots(&double, -10.0, 10.0, STURM_TRUSTED_ERROR, false).is_none());
+    }
+
+    #[test]
+    fn the_descartes_shortcut_finds_the_same_roots_as_the_sturm_sequence() {
+        // Random polynomials on random sub-intervals: wherever both paths answer, the roots
+        // are the same doubles (same bracket, same start, same Newton iteration).
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (mut shortcut, mut compared) = (0, 0);
+        for trial in 0..5000 {
+            let degree = rng.random_range(3..=8);
+            let p: Vec<f64> = (0..=degree).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let centre = rng.random_range(-2.0..2.0);
+            let half = 10f64.powf(rng.random_range(-4.0..0.5));
+            let (lo, hi) = (centre - half, centre + half);
+            let sequence = sturm::sturm_roots(&p, lo, hi, STURM_TRUSTED_ERROR, false);
+            let bounded = sturm::sturm_roots(&p, lo, hi, STURM_TRUSTED_ERROR, true);
+            if descartes::roots_at_most_one(&p, lo, hi).is_some() {
+                shortcut += 1;
+            }
+            if let (Some(a), Some(b)) = (sequence, bounded) {
+                compared += 1;
+                assert_eq!(&a[..], &b[..], "trial {trial}: {p:?} on [{lo}, {hi}]");
+            }
+        }
+        assert!(
+            shortcut > 2500 && compared > 4000,
+            "{shortcut} shortcuts, {compared} compared"
+        );
     }
 
     #[test]

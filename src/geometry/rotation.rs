@@ -87,13 +87,48 @@ pub fn angle_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
 }
 
 /// Angle in radians between two non-zero vectors, accurate for tiny and near-pi angles.
+///
+/// # Method
+/// `theta = atan2(|a x b|, a . b)`. Below `z = |a x b| / (a . b) = 0.01` (0.57 degrees:
+/// the angular residuals of triangulated points) the arctangent is its Taylor series
+/// `z - z^3/3 + z^5/5 - z^7/7`, whose truncation error is below `z^9 / 9 <= 1.2e-17 z`:
+/// within rounding of the library `atan2`, at a fraction of its cost.
 pub fn angle_between_vectors(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    a.cross(b).norm().atan2(a.dot(b))
+    let (sine, cosine) = (a.cross(b).norm(), a.dot(b));
+    if sine <= SERIES_LIMIT * cosine {
+        let z = sine / cosine;
+        let z2 = z * z;
+        z * (1.0 - z2 * (1.0 / 3.0 - z2 * (0.2 - z2 * (1.0 / 7.0))))
+    } else {
+        sine.atan2(cosine)
+    }
 }
+
+/// Largest `tan(theta)` for which [`angle_between_vectors`] sums the series.
+const SERIES_LIMIT: f64 = 0.01;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn angle_between_vectors_matches_atan2_across_the_series_limit() {
+        let a = Vector3::new(0.3, -1.2, 2.0);
+        let side = a.cross(&Vector3::new(1.0, 0.0, 0.0)).normalize() * a.norm();
+        for k in 0..=2000 {
+            // tan(theta) from 1e-12 to 1e-1, through the 0.01 switch.
+            let t = 10f64.powf(-12.0 + 11.0 * k as f64 / 2000.0);
+            let b: Vector3<f64> = (a + side * t) * 1.7;
+            let reference = a.cross(&b).norm().atan2(a.dot(&b));
+            let angle = angle_between_vectors(&a, &b);
+            assert!(
+                (angle - reference).abs() <= 4.0 * f64::EPSILON * reference,
+                "tan {t:e}: {angle:e} vs {reference:e}"
+            );
+        }
+        assert_eq!(angle_between_vectors(&a, &a), 0.0);
+        assert!((angle_between_vectors(&a, &-a) - std::f64::consts::PI).abs() < 1e-15);
+    }
 
     #[test]
     fn exp_and_log_are_inverse() {

@@ -13,7 +13,9 @@ use super::{
 use crate::geometry::alignment::{ErrorStats, Similarity, point_errors_after_alignment};
 use crate::geometry::rotation::{angle_between, angle_between_vectors};
 use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
-use crate::triangulation::{Method, PointResult, Track, TriangulationOptions, triangulate_tracks};
+use crate::triangulation::{
+    Method, PointResult, Track, TriangulationOptions, try_triangulate_tracks,
+};
 
 /// What to reconstruct: cameras (by their intrinsics), tracks, methods, optional truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -222,17 +224,12 @@ pub fn reconstruct_observed(
         .and_then(|g| g.points.as_deref());
     let mut methods = Vec::with_capacity(input.methods.len());
     for &method in &input.methods {
-        let points = triangulate_tracks(&built, &input.tracks, method, &options.triangulation)
-            .into_iter()
-            .enumerate()
-            .map(|(track, result)| {
-                result.map_err(|source| SfmError::Triangulation {
-                    method,
-                    track,
-                    source,
-                })
-            })
-            .collect::<Result<Vec<PointResult>, SfmError>>()?;
+        let points = try_triangulate_tracks(&built, &input.tracks, method, &options.triangulation)
+            .map_err(|(track, source)| SfmError::Triangulation {
+                method,
+                track,
+                source,
+            })?;
         step(Step::Triangulation(method))?;
         let (evaluation, evaluation_error) = match truth_points {
             None => (None, None),

@@ -148,6 +148,15 @@ pub fn estimate_two_view(
     };
     let mut best: Option<TwoViewEstimate> = None;
     for essential in candidates {
+        // The truncated Sampson cost bounds the cost below (each of its terms is at most the
+        // scored one, and cheirality only turns inliers into outliers): a candidate that
+        // cannot beat the best is not decomposed.
+        if best
+            .as_ref()
+            .is_some_and(|b| msac_cost(correspondences, &essential, threshold) >= b.cost)
+        {
+            continue;
+        }
         let Ok(estimate) = score_with_cheirality(correspondences, &essential, threshold) else {
             continue;
         };

@@ -40,6 +40,34 @@ pub fn triangulate_tracks(
     })
 }
 
+/// [`triangulate_tracks`] for callers that need every track to succeed: the point results,
+/// or the first track (in input order) with an input error and that error. Below
+/// [`PARALLEL_THRESHOLD`] tracks it stops at that track, and the results are written once
+/// (no `Result` per point to unwrap).
+pub fn try_triangulate_tracks(
+    cameras: &[Camera],
+    tracks: &[Track],
+    method: Method,
+    options: &TriangulationOptions,
+) -> Result<Vec<PointResult>, (usize, TriangulationError)> {
+    if tracks.len() >= PARALLEL_THRESHOLD {
+        return triangulate_tracks(cameras, tracks, method, options)
+            .into_iter()
+            .enumerate()
+            .map(|(track, result)| result.map_err(|error| (track, error)))
+            .collect();
+    }
+    let mut views = Vec::new();
+    let mut points = Vec::with_capacity(tracks.len());
+    for (index, track) in tracks.iter().enumerate() {
+        let point = collect_views(cameras, track, &mut views)
+            .and_then(|()| triangulate_point(method, &views, options))
+            .map_err(|error| (index, error))?;
+        points.push(point);
+    }
+    Ok(points)
+}
+
 /// The uncertainties of a batch (see [`View`] for the conventions and defaults).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BatchUncertainty<'a> {
@@ -233,15 +261,33 @@ mod tests {
                 pixel: Vector2::zeros(),
             }],
         };
-        let result = triangulate_tracks(&cameras, &[bad], Method::Midpoint, &options);
-        assert_eq!(
-            result[0],
-            Err(TriangulationError::UnknownCamera {
-                view: 0,
-                camera: 7,
-                cameras: 3
-            })
+        let result = triangulate_tracks(
+            &cameras,
+            std::slice::from_ref(&bad),
+            Method::Midpoint,
+            &options,
         );
+        let unknown = TriangulationError::UnknownCamera {
+            view: 0,
+            camera: 7,
+            cameras: 3,
+        };
+        assert_eq!(result[0], Err(unknown.clone()));
+
+        // The fallible batch: the same results when every track succeeds, on both paths, and
+        // the first failing track otherwise.
+        for count in [10, tracks.len()] {
+            let points =
+                try_triangulate_tracks(&cameras, &tracks[..count], Method::Midpoint, &options);
+            let expected: Vec<PointResult> =
+                all[..count].iter().map(|r| r.clone().unwrap()).collect();
+            assert_eq!(points, Ok(expected));
+            let mut broken = tracks[..count].to_vec();
+            broken[3] = bad.clone();
+            broken[count - 1] = Track::default();
+            let error = try_triangulate_tracks(&cameras, &broken, Method::Midpoint, &options);
+            assert_eq!(error, Err((3, unknown.clone())), "{count} tracks");
+        }
     }
 
     #[test]

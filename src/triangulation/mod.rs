@@ -36,7 +36,7 @@ pub use angular_l2::AngularL2;
 pub use angular_linf::AngularLinf;
 pub use batch::{
     BatchUncertainty, Observation, PARALLEL_THRESHOLD, Track, triangulate_positions,
-    triangulate_tracks, triangulate_tracks_with_uncertainty,
+    triangulate_tracks, triangulate_tracks_with_uncertainty, try_triangulate_tracks,
 };
 pub use covariance::{point_covariance, propagated_covariance};
 pub use diagnostics::{

@@ -79,19 +79,13 @@ impl RayNoise {
             }
             None => Matrix2::identity() * DEFAULT_PIXEL_SIGMA.powi(2),
         };
-        let pose_covariance = match view.pose_covariance {
-            Some(covariance) => {
-                validate_covariance(&covariance, index, "pose_covariance")?;
-                covariance
-            }
-            None => Matrix6::zeros(),
-        };
-
+        if let Some(covariance) = &view.pose_covariance {
+            validate_covariance(covariance, index, "pose_covariance")?;
+        }
         let camera = view.camera;
         let direction = camera.direction_in_world(&view.pixel);
         let basis = perpendicular_basis(&direction);
         let b_t = basis.transpose();
-        let p = b_t * skew(&direction);
         let m = camera.k_inv() * Vector3::new(view.pixel.x, view.pixel.y, 1.0);
         let bearing = m.normalize();
         let bearing_from_pixel = (Matrix3::identity() - bearing * bearing.transpose())
@@ -99,18 +93,31 @@ impl RayNoise {
             / m.norm();
         let g = b_t * camera.world_from_cam_rotation() * bearing_from_pixel;
 
-        let s_ww = pose_covariance.fixed_view::<3, 3>(0, 0).into_owned();
-        let s_wn = pose_covariance.fixed_view::<3, 3>(0, 3).into_owned();
-        let s_nn = pose_covariance.fixed_view::<3, 3>(3, 3).into_owned();
-        let cross = p * s_wn * basis;
+        let pixel_term = g * pixel_covariance * g.transpose();
+        let (constant, linear, quadratic) = match &view.pose_covariance {
+            // Exact poses: the pose terms are zero and the covariance is the pixel term's.
+            None => (Matrix2::zeros(), Matrix2::zeros(), pixel_term),
+            Some(pose_covariance) => {
+                let s_ww = pose_covariance.fixed_view::<3, 3>(0, 0).into_owned();
+                let s_wn = pose_covariance.fixed_view::<3, 3>(0, 3).into_owned();
+                let s_nn = pose_covariance.fixed_view::<3, 3>(3, 3).into_owned();
+                let p = b_t * skew(&direction);
+                let cross = p * s_wn * basis;
+                (
+                    b_t * s_nn * basis,
+                    cross + cross.transpose(),
+                    p * s_ww * p.transpose() + pixel_term,
+                )
+            }
+        };
         Ok(Self {
             view: index,
             origin: *camera.center(),
             direction,
             basis,
-            constant: b_t * s_nn * basis,
-            linear: cross + cross.transpose(),
-            quadratic: p * s_ww * p.transpose() + g * pixel_covariance * g.transpose(),
+            constant,
+            linear,
+            quadratic,
         })
     }
 

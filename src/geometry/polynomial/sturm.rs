@@ -1,5 +1,6 @@
 //! Root isolation by a Sturm sequence: the fast path of [`super::real_roots`].
 
+use super::descartes::roots_at_most_one;
 use super::{MAX_DEGREE, Roots, bracketed_newton, evaluate, midpoint};
 
 /// Bisection splits allowed before a cluster is declared unresolvable here.
@@ -16,6 +17,8 @@ const MAX_SPLITS: usize = 400;
 /// `[lo, hi]` is bisected (at [`midpoint`], so that huge brackets shrink geometrically)
 /// until every piece holds at most one root; a piece with one root whose ends have opposite
 /// signs is refined by the same bracketed Newton iteration as the critical-point method.
+/// When the caller bounded the interval (`bounded`), Descartes' rule of signs is tried
+/// first (`descartes.rs`): where it proves at most one root, the sequence is not built.
 ///
 /// # Reference
 /// Sturm (1829); the bisection-on-sign-changes design of PoseLib (Larsson et al.,
@@ -31,7 +34,13 @@ const MAX_SPLITS: usize = 400;
 /// cannot be split further while holding two or more roots, a one-root piece without a
 /// sign change (a root within rounding of a split point), a root exactly at `lo` or `hi`.
 /// These are the inputs the critical-point isolation handles by design.
-pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64, trusted_error: f64) -> Option<Roots> {
+pub(super) fn sturm_roots(
+    p: &[f64],
+    lo: f64,
+    hi: f64,
+    trusted_error: f64,
+    bounded: bool,
+) -> Option<Roots> {
     let n = p.len() - 1;
     debug_assert!((3..=MAX_DEGREE).contains(&n) && p[n] != 0.0 && lo <= hi);
     // p(s x) with s a power of two (exact): roots of unit magnitude on average.
@@ -47,6 +56,9 @@ pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64, trusted_error: f64) -> Op
     }
     let p = &q[..=n];
     let (lo, hi) = (lo / s, hi / s);
+    if bounded && let Some(roots) = at_most_one_root(p, lo, hi, s) {
+        return Some(roots);
+    }
     let sequence = Sequence::new(p, trusted_error)?;
     let mut roots = Roots::empty();
     let (f_lo, f_hi) = (evaluate(p, lo), evaluate(p, hi));
@@ -98,6 +110,30 @@ pub(super) fn sturm_roots(p: &[f64], lo: f64, hi: f64, trusted_error: f64) -> Op
                 }
             }
         }
+    }
+    Some(roots)
+}
+
+/// The roots of the scaled `p` in `[lo, hi]` when Descartes' rule proves the interval holds
+/// none or one (most narrow intervals), without building the sequence: the same
+/// bracketed Newton iteration, from the same bracket and start, as a one-root piece of the
+/// Sturm bisection, so the same root. `None` when the rule does not decide or the ends'
+/// signs disagree with its count.
+fn at_most_one_root(p: &[f64], lo: f64, hi: f64, s: f64) -> Option<Roots> {
+    let count = roots_at_most_one(p, lo, hi)?;
+    let (f_lo, f_hi) = (evaluate(p, lo), evaluate(p, hi));
+    if f_lo == 0.0 || f_hi == 0.0 || ((f_lo < 0.0) != (f_hi < 0.0)) != (count == 1) {
+        return None;
+    }
+    let mut roots = Roots::empty();
+    if count == 1 {
+        let n = p.len() - 1;
+        let mut derivative = [0.0; MAX_DEGREE];
+        for i in 0..n {
+            derivative[i] = (i + 1) as f64 * p[i + 1];
+        }
+        let start = split(lo, hi);
+        roots.push(bracketed_newton(p, &derivative[..n], lo, hi, f_lo, start) * s);
     }
     Some(roots)
 }

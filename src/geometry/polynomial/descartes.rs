@@ -1,0 +1,147 @@
+//! Root counting on an interval by Descartes' rule of signs: the shortcut of
+//! [`super::sturm`] for intervals that hold at most one root.
+
+use super::MAX_DEGREE;
+
+/// The number of roots of `p` (degree `n >= 1`, ascending coefficients) in the open
+/// interval `(lo, hi)` when Descartes' rule of signs proves it is 0 or 1; `None` when the
+/// rule allows more, or when a coefficient's sign is not certain in floating point.
+///
+/// # Method
+/// `x = lo + (hi - lo) / (1 + y)` maps `y` in `(0, inf)` onto `(lo, hi)`, and
+/// `q(y) = (1 + y)^n p(x)` has as many positive roots as `p` has in `(lo, hi)`.
+/// By Descartes' rule the number of positive roots of `q` is the number `V` of sign changes
+/// of its coefficients minus an even number, so `V = 0` proves no root and `V = 1` exactly
+/// one (a simple root, hence a sign change of `p`). The coefficients come from two Taylor
+/// shifts: `r(z) = p(lo + (hi - lo) z)` (a shift by `lo`, then a scaling), and
+/// `q(y) = R(1 + y)` with `R(u) = u^n r(1 / u)` the reversed `r`. The leading
+/// coefficient of `q` is `p(lo)` (evaluated by the same operations as Horner's scheme),
+/// the constant one `r(1)`, about `p(hi)`.
+///
+/// # Rounding
+/// The same operations on `|p_i|` and `|lo|` bound the magnitude of the terms summed into
+/// each coefficient; at most `4n + 1` roundings lie on any path, so a coefficient smaller
+/// than `4 (n + 1) eps` times its magnitude has no certain sign and the answer is `None`
+/// (exact zeros included).
+///
+/// # Reference
+/// Descartes (1637); the interval transform of the Vincent-Collins-Akritas method
+/// (Collins and Akritas, "Polynomial real root isolation using Descartes' rule of signs",
+/// SYMSAC 1976).
+pub(super) fn roots_at_most_one(p: &[f64], lo: f64, hi: f64) -> Option<usize> {
+    let n = p.len() - 1;
+    let width = hi - lo;
+    if !(width > 0.0 && width.is_finite() && lo.is_finite()) {
+        return None;
+    }
+    let (mut c, mut m) = ([0.0; MAX_DEGREE + 1], [0.0; MAX_DEGREE + 1]);
+    for i in 0..=n {
+        (c[i], m[i]) = (p[i], p[i].abs());
+    }
+    let magnitude_lo = lo.abs();
+    // c(z) = p(z + lo).
+    for i in 0..n {
+        for j in (i..n).rev() {
+            c[j] += lo * c[j + 1];
+            m[j] += magnitude_lo * m[j + 1];
+        }
+    }
+    // r(z) = c(width z), reversed.
+    let mut power = 1.0;
+    for i in 0..=n {
+        c[i] *= power;
+        m[i] *= power;
+        power *= width;
+    }
+    c[..=n].reverse();
+    m[..=n].reverse();
+    // q(y) = R(y + 1).
+    for i in 0..n {
+        for j in (i..n).rev() {
+            c[j] += c[j + 1];
+            m[j] += m[j + 1];
+        }
+    }
+    let tolerance = 4.0 * (n + 1) as f64 * f64::EPSILON;
+    let mut changes = 0;
+    for i in 0..=n {
+        if !(c[i].abs() > tolerance * m[i]) {
+            return None;
+        }
+        if i > 0 && (c[i] < 0.0) != (c[i - 1] < 0.0) {
+            changes += 1;
+            if changes > 1 {
+                return None;
+            }
+        }
+    }
+    Some(changes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Coefficients of `prod (x - r_i)`.
+    fn from_roots(roots: &[f64]) -> Vec<f64> {
+        let mut p = vec![1.0];
+        for &r in roots {
+            let mut next = vec![0.0; p.len() + 1];
+            for (i, &a) in p.iter().enumerate() {
+                next[i + 1] += a;
+                next[i] -= r * a;
+            }
+            p = next;
+        }
+        p
+    }
+
+    #[test]
+    fn counts_zero_or_one_root_and_declines_otherwise() {
+        let p = from_roots(&[-3.0, 0.5, 2.0, 7.0]);
+        assert_eq!(roots_at_most_one(&p, 0.0, 1.0), Some(1));
+        assert_eq!(roots_at_most_one(&p, 0.6, 1.9), Some(0));
+        assert_eq!(roots_at_most_one(&p, 3.0, 6.0), Some(0));
+        assert_eq!(roots_at_most_one(&p, -4.0, -2.0), Some(1));
+        assert_eq!(roots_at_most_one(&p, 0.0, 3.0), None);
+        // A root at an end: p(lo) = 0 has no certain sign.
+        assert_eq!(roots_at_most_one(&p, 0.5, 1.0), None);
+    }
+
+    #[test]
+    fn never_contradicts_the_true_root_count() {
+        // Degree-6 polynomials with known real roots and a complex pair, random intervals:
+        // whenever a count is returned it is the true one.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut answered, mut cases) = (0, 0);
+        for _ in 0..20_000 {
+            let roots: Vec<f64> = (0..4).map(|_| 3.0 * next()).collect();
+            let mut p = from_roots(&roots);
+            // Times (x - a)^2 + b^2: no further real root.
+            let (a, b) = (3.0 * next(), 0.01 + next().abs());
+            let quadratic = [a * a + b * b, -2.0 * a, 1.0];
+            let mut product = vec![0.0; p.len() + 2];
+            for (i, &x) in p.iter().enumerate() {
+                for (j, &y) in quadratic.iter().enumerate() {
+                    product[i + j] += x * y;
+                }
+            }
+            p = product;
+            let (u, v) = (3.5 * next(), 3.5 * next());
+            let (lo, hi) = (u.min(v), u.max(v));
+            let inside = roots.iter().filter(|&&r| r > lo && r < hi).count();
+            cases += 1;
+            if let Some(count) = roots_at_most_one(&p, lo, hi) {
+                answered += 1;
+                assert_eq!(count, inside, "roots {roots:?} in ({lo}, {hi})");
+            }
+        }
+        assert!(answered > cases / 3, "answered {answered} of {cases}");
+    }
+}
