@@ -20,7 +20,10 @@ use trilab::triangulation::{Method, TriangulationOptions, View, ViewCount};
 /// Relative to the distance from the point to the nearest camera.
 const TOLERANCE: f64 = 1e-8;
 /// N-view l2 is a Levenberg-Marquardt local optimum: two runs agree to its stopping rule
-/// only (measured: 1.2e-8 on one seed of 64), so it gets a looser bound.
+/// only (measured: 1.2e-8 on one seed of 64), so it gets a looser bound. So does a run that
+/// stopped on a cost flat to rounding (`converged: false`): its point is determined only to
+/// that flatness (measured: uncertainty, 1.4e-8 on a low-parallax pair, seed
+/// 11141319745690039292, n = 2, one view order converged and the other not).
 const ITERATIVE_TOLERANCE: f64 = 1e-6;
 
 fn nearest(cameras: &[Camera], point: &Vector3<f64>) -> f64 {
@@ -47,10 +50,11 @@ proptest! {
             if !matches!(method.info().views, ViewCount::AtLeast(_)) {
                 continue;
             }
-            let a = method.triangulate(&views, &options).unwrap().point;
-            let b = method.triangulate(&permuted, &options).unwrap().point;
-            let error = (a - b).norm() / nearest(&cameras, &point);
-            let bound = if method == Method::L2 { ITERATIVE_TOLERANCE } else { TOLERANCE };
+            let a = method.triangulate(&views, &options).unwrap();
+            let b = method.triangulate(&permuted, &options).unwrap();
+            let error = (a.point - b.point).norm() / nearest(&cameras, &point);
+            let stopped_flat = !(a.converged && b.converged);
+            let bound = if method == Method::L2 || stopped_flat { ITERATIVE_TOLERANCE } else { TOLERANCE };
             prop_assert!(error <= bound, "{} moved by {:e} under {:?}", method, error, order);
         }
     }
@@ -75,10 +79,11 @@ proptest! {
             let m = if method.info().views.accepts(n) { n } else { 2 };
             let views: Vec<View<'_>> = cameras[..m].iter().zip(&pixels).map(|(c, p)| View::new(c, *p)).collect();
             let moved_views: Vec<View<'_>> = moved[..m].iter().zip(&pixels).map(|(c, p)| View::new(c, *p)).collect();
-            let a = method.triangulate(&views, &options).unwrap().point;
-            let b = method.triangulate(&moved_views, &options).unwrap().point;
-            let error = (q * a * s + shift - b).norm() / (s * nearest(&cameras[..m], &point));
-            let bound = if method == Method::L2 && m > 2 { ITERATIVE_TOLERANCE } else { TOLERANCE };
+            let a = method.triangulate(&views, &options).unwrap();
+            let b = method.triangulate(&moved_views, &options).unwrap();
+            let error = (q * a.point * s + shift - b.point).norm() / (s * nearest(&cameras[..m], &point));
+            let stopped_flat = !(a.converged && b.converged);
+            let bound = if (method == Method::L2 && m > 2) || stopped_flat { ITERATIVE_TOLERANCE } else { TOLERANCE };
             prop_assert!(error <= bound, "{} ({} views): similarity moved it by {:e}", method, m, error);
         }
     }

@@ -35,47 +35,58 @@ pub(super) fn roots_at_most_one(p: &[f64], lo: f64, hi: f64) -> Option<usize> {
         return None;
     }
     let (mut c, mut m) = ([0.0; MAX_DEGREE + 1], [0.0; MAX_DEGREE + 1]);
-    for i in 0..=n {
-        (c[i], m[i]) = (p[i], p[i].abs());
+    let (c, m) = (&mut c[..=n], &mut m[..=n]);
+    for ((c, m), &a) in c.iter_mut().zip(m.iter_mut()).zip(p) {
+        (*c, *m) = (a, a.abs());
     }
+    // c(z) = p(z + lo): pass i is Horner's scheme on c[i..] (c[j] += lo c[j + 1], downwards).
     let magnitude_lo = lo.abs();
-    // c(z) = p(z + lo).
     for i in 0..n {
-        for j in (i..n).rev() {
-            c[j] += lo * c[j + 1];
-            m[j] += magnitude_lo * m[j + 1];
-        }
+        taylor_pass(&mut c[i..], lo);
+        taylor_pass(&mut m[i..], magnitude_lo);
     }
     // r(z) = c(width z), reversed.
     let mut power = 1.0;
-    for i in 0..=n {
-        c[i] *= power;
-        m[i] *= power;
+    for (c, m) in c.iter_mut().zip(m.iter_mut()) {
+        *c *= power;
+        *m *= power;
         power *= width;
     }
-    c[..=n].reverse();
-    m[..=n].reverse();
+    c.reverse();
+    m.reverse();
     // q(y) = R(y + 1).
     for i in 0..n {
-        for j in (i..n).rev() {
-            c[j] += c[j + 1];
-            m[j] += m[j + 1];
-        }
+        taylor_pass(&mut c[i..], 1.0);
+        taylor_pass(&mut m[i..], 1.0);
     }
     let tolerance = 4.0 * (n + 1) as f64 * f64::EPSILON;
     let mut changes = 0;
-    for i in 0..=n {
-        if !(c[i].abs() > tolerance * m[i]) {
+    let mut previous_negative = None;
+    for (&c, &m) in c.iter().zip(m.iter()) {
+        if !(c.abs() > tolerance * m) {
             return None;
         }
-        if i > 0 && (c[i] < 0.0) != (c[i - 1] < 0.0) {
+        if previous_negative.is_some_and(|negative| negative != (c < 0.0)) {
             changes += 1;
             if changes > 1 {
                 return None;
             }
         }
+        previous_negative = Some(c < 0.0);
     }
     Some(changes)
+}
+
+/// One pass of the Taylor shift by `x`: `a[j] += x a[j + 1]` for `j` from the top down.
+#[inline(always)]
+fn taylor_pass(a: &mut [f64], x: f64) {
+    if let Some((&mut top, rest)) = a.split_last_mut() {
+        let mut above = top;
+        for v in rest.iter_mut().rev() {
+            *v += x * above;
+            above = *v;
+        }
+    }
 }
 
 #[cfg(test)]
