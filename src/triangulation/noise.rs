@@ -64,6 +64,20 @@ pub struct RayNoise {
     pub constant: Matrix2<f64>,
     pub linear: Matrix2<f64>,
     pub quadratic: Matrix2<f64>,
+    /// For an exact pose (`constant` and `linear` zero, `S = rho^2 C`) with a regular `C`:
+    /// the terms that do not depend on the point, so that the cost needs no inverse per
+    /// evaluation.
+    pub pixel_only: Option<PixelOnly>,
+}
+
+/// The point-independent terms of a ray whose covariance is `S(rho) = rho^2 C` (exact
+/// pose): `S^-1 = C^-1 / rho^2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelOnly {
+    /// `C^-1`.
+    pub information: Matrix2<f64>,
+    /// `2 B C^-1 B^T`, the Gauss-Newton Hessian of the ray's term times `rho^2`.
+    pub hessian: Matrix3<f64>,
 }
 
 impl RayNoise {
@@ -110,6 +124,13 @@ impl RayNoise {
                 )
             }
         };
+        let pixel_only = match view.pose_covariance {
+            None if regular(&quadratic) => quadratic.try_inverse().map(|information| PixelOnly {
+                information,
+                hessian: basis * information * b_t * 2.0,
+            }),
+            _ => None,
+        };
         Ok(Self {
             view: index,
             origin: *camera.center(),
@@ -118,7 +139,17 @@ impl RayNoise {
             constant,
             linear,
             quadratic,
+            pixel_only,
         })
+    }
+
+    /// The error of a ray left without uncertainty (singular covariance).
+    pub fn singular(&self) -> TriangulationError {
+        TriangulationError::InvalidUncertainty {
+            view: self.view,
+            field: "pixel_covariance",
+            reason: "and pose covariance leave the ray without uncertainty (singular covariance)",
+        }
     }
 
     /// Perpendicular offset `B^T (X - c)` of a point from the observed ray.
@@ -139,17 +170,17 @@ impl RayNoise {
     /// `S(rho)^-1`; a (numerically) singular `S` is an error naming the observation.
     pub fn information(&self, distance: f64) -> Result<Matrix2<f64>, TriangulationError> {
         let s = self.covariance(distance);
-        let singular = TriangulationError::InvalidUncertainty {
-            view: self.view,
-            field: "pixel_covariance",
-            reason: "and pose covariance leave the ray without uncertainty (singular covariance)",
-        };
-        let det = s.determinant();
-        if !(det > 1e-14 * s.trace() * s.trace()) || !det.is_finite() {
-            return Err(singular);
+        if !regular(&s) {
+            return Err(self.singular());
         }
-        s.try_inverse().ok_or(singular)
+        s.try_inverse().ok_or_else(|| self.singular())
     }
+}
+
+/// A finite 2x2 covariance that is not numerically singular: `det > 1e-14 tr^2`.
+fn regular(s: &Matrix2<f64>) -> bool {
+    let det = s.determinant();
+    det > 1e-14 * s.trace() * s.trace() && det.is_finite()
 }
 
 /// An orthonormal basis (columns) of the plane perpendicular to the unit vector `d`.

@@ -140,9 +140,27 @@ pub fn cost(views: &[View<'_>], point: &Vector3<f64>) -> Result<f64, Triangulati
 fn cost_of(noises: &[RayNoise], point: &Vector3<f64>) -> Result<f64, TriangulationError> {
     noises.iter().try_fold(0.0, |sum, noise| {
         let r = noise.residual(point);
+        if let Some(pixel) = &noise.pixel_only {
+            let inverse_d2 = inverse_squared_distance(noise, point)?;
+            return Ok(sum + r.dot(&(pixel.information * r)) * inverse_d2);
+        }
         let information = noise.information((point - noise.origin).norm())?;
         Ok(sum + (r.transpose() * information * r)[0])
     })
+}
+
+/// `1 / |X - c|^2` of a ray with an exact pose; a point at (or overflowing the distance
+/// from) the centre leaves `S = rho^2 C` singular, as in [`RayNoise::information`].
+fn inverse_squared_distance(
+    noise: &RayNoise,
+    point: &Vector3<f64>,
+) -> Result<f64, TriangulationError> {
+    let inverse = 1.0 / (point - noise.origin).norm_squared();
+    if inverse.is_finite() && inverse > 0.0 {
+        Ok(inverse)
+    } else {
+        Err(noise.singular())
+    }
 }
 
 /// The cost of the `uncertainty` method at a point with its exact gradient and its
@@ -162,6 +180,19 @@ fn local_model(
     let mut gradient = Vector3::zeros();
     let mut hessian = Matrix3::zeros();
     for noise in noises {
+        if let Some(pixel) = &noise.pixel_only {
+            // S = rho^2 C: S^-1 = C^-1 / rho^2, dS/drho = 2 rho C, so the curvature term
+            // w^T S' w / rho (w = S^-1 r) is 2 (r^T C^-1 r) / rho^4.
+            let inverse_d2 = inverse_squared_distance(noise, point)?;
+            let r = noise.residual(point);
+            let weighted = pixel.information * r;
+            let term = r.dot(&weighted) * inverse_d2;
+            cost += term;
+            gradient += noise.basis * weighted * (2.0 * inverse_d2)
+                - (point - noise.origin) * (2.0 * term * inverse_d2);
+            hessian += pixel.hessian * inverse_d2;
+            continue;
+        }
         let offset = point - noise.origin;
         let distance = offset.norm();
         let information = noise.information(distance)?;
