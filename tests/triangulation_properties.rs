@@ -15,9 +15,14 @@ use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trilab::geometry::{Camera, Pose, rotation};
-use trilab::triangulation::{Method, TriangulationOptions, View, ViewCount};
+use trilab::triangulation::{Method, TriangulationOptions, View, ViewCount, parallax_deg};
 
-/// Relative to the distance from the point to the nearest camera.
+/// Relative to the distance from the point to the nearest camera, divided by the square of
+/// the parallax in radians (when below one radian): rounding moves a triangulated point along its rays by its
+/// relative error over the parallax, and the linear methods' smallest singular values
+/// close as its square (random scenes reach 0.3 degrees). Measured with the undivided
+/// bound: dlt 1.1e-7 at 1.5 degrees and uncertainty 1.3e-8 at 1.3 degrees under a
+/// similarity, about one run of the 64 cases in 60; dlt 4.3e-6 at 0.34 degrees.
 const TOLERANCE: f64 = 1e-8;
 /// N-view l2 is a Levenberg-Marquardt local optimum: two runs agree to its stopping rule
 /// only (measured: 1.2e-8 on one seed of 64), so it gets a looser bound. So does a run that
@@ -25,6 +30,15 @@ const TOLERANCE: f64 = 1e-8;
 /// that flatness (measured: uncertainty, 1.4e-8 on a low-parallax pair, seed
 /// 11141319745690039292, n = 2, one view order converged and the other not).
 const ITERATIVE_TOLERANCE: f64 = 1e-6;
+
+/// The parallax of the true point, radians (the bounds above are divided by its square).
+fn parallax(cameras: &[Camera], point: &Vector3<f64>) -> f64 {
+    let views: Vec<View<'_>> = cameras
+        .iter()
+        .map(|c| View::new(c, c.project(point).unwrap_or_default()))
+        .collect();
+    parallax_deg(&views, point).to_radians()
+}
 
 fn nearest(cameras: &[Camera], point: &Vector3<f64>) -> f64 {
     cameras
@@ -55,6 +69,7 @@ proptest! {
             let error = (a.point - b.point).norm() / nearest(&cameras, &point);
             let stopped_flat = !(a.converged && b.converged);
             let bound = if method == Method::L2 || stopped_flat { ITERATIVE_TOLERANCE } else { TOLERANCE };
+            let bound = bound / parallax(&cameras, &point).min(1.0).powi(2);
             prop_assert!(error <= bound, "{} moved by {:e} under {:?}", method, error, order);
         }
     }
@@ -84,6 +99,7 @@ proptest! {
             let error = (q * a.point * s + shift - b.point).norm() / (s * nearest(&cameras[..m], &point));
             let stopped_flat = !(a.converged && b.converged);
             let bound = if (method == Method::L2 && m > 2) || stopped_flat { ITERATIVE_TOLERANCE } else { TOLERANCE };
+            let bound = bound / parallax(&cameras[..m], &point).min(1.0).powi(2);
             prop_assert!(error <= bound, "{} ({} views): similarity moved it by {:e}", method, m, error);
         }
     }
