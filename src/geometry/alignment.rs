@@ -107,6 +107,18 @@ pub fn umeyama(
     }
     sigma /= total;
     var_x /= total;
+    if !(var_x > 0.0) {
+        return Err(AlignmentError::Degenerate);
+    }
+    if let Some(rotation) = polar_rotation(&sigma) {
+        // det Sigma > 0: S = I, R = U V^T is the polar factor and tr(D) = tr(R^T Sigma).
+        let scale = (rotation.transpose() * sigma).trace() / var_x;
+        return Ok(Similarity {
+            scale,
+            rotation,
+            translation: my - rotation * mx * scale,
+        });
+    }
     let svd = sigma.svd(true, true);
     let (u, v_t) = match (svd.u, svd.v_t) {
         (Some(u), Some(v_t)) => (u, v_t),
@@ -132,6 +144,47 @@ pub fn umeyama(
         rotation,
         translation: my - rotation * mx * scale,
     })
+}
+
+/// Smallest `det(Sigma) / |Sigma|_F^3` for which [`polar_rotation`] is used (a condition
+/// number of `Sigma` up to about 1e5; the SVD takes the rest, rank-deficient and reflected
+/// cross-covariances among them).
+const POLAR_MIN_DETERMINANT: f64 = 1e-10;
+
+/// The orthogonal polar factor `Q` of `m = Q H` (`U V^T` of its SVD) when `m` is well
+/// conditioned with a positive determinant, else `None`.
+///
+/// # Method
+/// Higham's scaled Newton iteration `Q <- (g Q + Q^-T / g) / 2`, `g = sqrt(|Q^-1|_F /
+/// |Q|_F)`, unscaled once the steps fall below 1e-3 (quadratic convergence), stopped when a
+/// step is within rounding (at most 30 steps); about six steps, a fraction of a 3x3 SVD.
+///
+/// # Reference
+/// Higham, "Computing the polar decomposition, with applications", SIAM J. Sci. Stat.
+/// Comput. 7(4), 1986, section 3.
+fn polar_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let norm = m.norm();
+    if !(m.determinant() > POLAR_MIN_DETERMINANT * norm.powi(3)) {
+        return None;
+    }
+    let mut q = m / norm;
+    let mut scaled = true;
+    for _ in 0..30 {
+        let inverse_transpose = q.try_inverse()?.transpose();
+        let g = if scaled {
+            (inverse_transpose.norm() / q.norm()).sqrt()
+        } else {
+            1.0
+        };
+        let next = (q * g + inverse_transpose / g) * 0.5;
+        let step = (next - q).norm();
+        q = next;
+        if step <= 8.0 * f64::EPSILON {
+            return Some(q);
+        }
+        scaled &= step > 1e-3;
+    }
+    None
 }
 
 /// Mean, median, standard deviation (population, divided by `n`), minimum and maximum.
@@ -218,6 +271,48 @@ mod tests {
         assert!((found.scale - 1.5).abs() < 1e-12);
         assert!(rotation::angle_between(&found.rotation, &rotation) < 1e-12);
         assert!((found.translation - truth.translation).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_polar_iteration_is_the_svd_rotation() {
+        // Random cross-covariances with positive determinant and condition up to 1e4: the
+        // polar factor equals U V^T of the SVD, and umeyama's result equals the SVD path's.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut polar, mut declined) = (0, 0);
+        for _ in 0..2000 {
+            let m = Matrix3::from_fn(|_, _| next()) * 10f64.powf(3.0 * next());
+            let weak = 10f64.powf(-4.0 * next().abs());
+            let svd = m.svd(true, true);
+            let (u, v_t) = (svd.u.unwrap(), svd.v_t.unwrap());
+            let m = u * Matrix3::from_diagonal(&Vector3::new(1.0, 0.5, weak)) * v_t * m.norm();
+            let reference = {
+                let svd = m.svd(true, true);
+                svd.u.unwrap() * svd.v_t.unwrap()
+            };
+            match polar_rotation(&m) {
+                Some(q) => {
+                    polar += 1;
+                    assert!(reference.determinant() > 0.0);
+                    assert!((q - reference).norm() < 1e-11 / weak, "{q} vs {reference}");
+                }
+                None => declined += 1,
+            }
+        }
+        assert!(
+            polar > 1000 && declined > 0,
+            "{polar} polar, {declined} declined"
+        );
+        // Coplanar points (rank-2 Sigma) and a reflection go to the SVD.
+        let flat = Matrix3::from_diagonal(&Vector3::new(2.0, 1.0, 0.0));
+        assert!(polar_rotation(&flat).is_none());
+        let reflected = Matrix3::from_diagonal(&Vector3::new(2.0, 1.0, -0.5));
+        assert!(polar_rotation(&reflected).is_none());
     }
 
     #[test]
