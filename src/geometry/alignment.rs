@@ -46,7 +46,9 @@ impl Similarity {
 /// With weighted means `mx`, `my`, `var_x = sum w_i |x_i - mx|^2 / W` and
 /// `Sigma = sum w_i (y_i - my)(x_i - mx)^T / W = U D V^T`:
 /// `S = diag(1, 1, sign(det U det V))`, `R = U S V^T`, `s = tr(D S) / var_x`,
-/// `t = my - s R mx`.
+/// `t = my - s R mx`. When `Sigma` is well conditioned with `det Sigma > 0` (then `S = I`),
+/// `R = U V^T` is its orthogonal polar factor, computed by a Newton iteration instead of the
+/// SVD (`polar_rotation`), and `tr(D) = tr(R^T Sigma)`.
 ///
 /// # Reference
 /// Umeyama, "Least-squares estimation of transformation parameters between two point
