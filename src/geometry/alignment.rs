@@ -277,15 +277,12 @@ mod tests {
 
     #[test]
     fn the_polar_iteration_is_the_svd_rotation() {
-        // Random cross-covariances with positive determinant and condition up to 1e4: the
-        // polar factor equals U V^T of the SVD, and umeyama's result equals the SVD path's.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        use rand::{RngExt, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+        // Random cross-covariances with condition up to 1e4: where the polar iteration
+        // answers, its factor equals U V^T of the SVD.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut next = || rng.random_range(-1.0..1.0);
         let (mut polar, mut declined) = (0, 0);
         for _ in 0..2000 {
             let m = Matrix3::from_fn(|_, _| next()) * 10f64.powf(3.0 * next());

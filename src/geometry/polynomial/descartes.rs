@@ -92,6 +92,8 @@ fn taylor_pass(a: &mut [f64], x: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// Coefficients of `prod (x - r_i)`.
     fn from_roots(roots: &[f64]) -> Vec<f64> {
@@ -123,13 +125,8 @@ mod tests {
     fn never_contradicts_the_true_root_count() {
         // Degree-6 polynomials with known real roots and a complex pair, random intervals:
         // whenever a count is returned it is the true one.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut next = || rng.random_range(-1.0..1.0);
         let (mut answered, mut cases) = (0, 0);
         for _ in 0..20_000 {
             let roots: Vec<f64> = (0..4).map(|_| 3.0 * next()).collect();
