@@ -101,8 +101,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
     })
 }
 
-/// Completes on SIGTERM or Ctrl-C (SIGINT). The handlers are installed when this is called,
-/// not when the future is first polled (the server polls it on a task of its own, which a
+/// Completes on SIGTERM or Ctrl-C (SIGINT). On Unix the handlers are installed when this is
+/// called, not when the future is first polled (the server polls it on a task of its own, which a
 /// loaded machine may start after the first requests were served): a signal sent once the
 /// server has announced its address always stops it gracefully.
 fn shutdown_signal() -> impl Future<Output = ()> + Send + 'static {
