@@ -8,19 +8,21 @@
 //! - Rotations act on column vectors; rotation vectors (axis times angle, radians) are
 //!   mapped to rotations by the exponential map.
 //!
-//! Dependencies point one way: `api -> jobs -> experiments, sfm -> triangulation -> geometry`.
+//! Dependencies point one way: `experiments, datasets -> sfm -> triangulation -> geometry`
+//! for the math; `jobs` depends on none of the work it runs (a job is a kind name, a JSON
+//! input and a runner); `api` serves the math and binds job kinds to it (`api::kinds`).
+//!
+//! Cargo feature `service` (default) adds `api` and `jobs` and the axum, tokio, sqlx and
+//! utoipa stack they need; `default-features = false` builds the math alone. The library
+//! sets no global allocator: the `trilab` binary chooses its own.
 
+#[cfg(feature = "service")]
 pub mod api;
 pub mod datasets;
 pub mod experiments;
 pub mod features;
 pub mod geometry;
+#[cfg(feature = "service")]
 pub mod jobs;
 pub mod sfm;
 pub mod triangulation;
-
-/// mimalloc as the global allocator: it keeps and reuses freed memory instead of returning
-/// large blocks to the system, so batch and request buffers do not page-fault afresh on
-/// every call (glibc's malloc maps and unmaps every block above its 32 MB threshold).
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -6,6 +6,12 @@ mod cli;
 
 use clap::Parser;
 
+/// mimalloc as the global allocator: it keeps and reuses freed memory instead of returning
+/// large blocks to the system, so batch and request buffers do not page-fault afresh on
+/// every call (glibc's malloc maps and unmaps every block above its 32 MB threshold).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     let args = cli::Cli::parse();
     match cli::run(args) {

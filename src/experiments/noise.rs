@@ -5,13 +5,13 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::SpecError;
 use crate::geometry::{Camera, Pose, rotation};
 
 /// Noise standard deviations at noise level 1; level `L` multiplies each by `L`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct NoiseSpec {
     /// Camera-centre noise per axis, world units. Default 0.01 (the paper's).

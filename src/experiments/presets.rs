@@ -1,7 +1,6 @@
 //! One preset per paper figure (and extra noise-source variants), with stable ids.
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::{
     ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
@@ -9,7 +8,8 @@ use super::{
 };
 
 /// A named, captioned spec reproducing one figure.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Preset {
     /// Stable id, e.g. `fig3-position`.
     pub id: String,

@@ -5,7 +5,6 @@
 use std::borrow::Cow;
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::spec::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
@@ -25,7 +24,8 @@ pub const MAX_VIEWS_PER_SUBSET: usize = 9;
 /// them as the synthetic pipeline does (essential matrices from all points, no RANSAC;
 /// rotation and translation averaging for 3 or more views), triangulate with every method,
 /// align onto the reference points (Umeyama) and record the mean point error of the run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RealReconstructionSpec {
     /// Bundled dataset id. Default `fountain-p11`.

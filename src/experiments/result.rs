@@ -1,7 +1,6 @@
 //! The versioned JSON result of an experiment.
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::{ExperimentSpec, Statistics, ToldNoise};
 
@@ -12,7 +11,8 @@ pub const SCHEMA_VERSION: u32 = 1;
 ///
 /// Deterministic: the same spec gives byte-identical JSON whatever the thread count (no
 /// timestamps, no timings).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ExperimentResult {
     /// [`SCHEMA_VERSION`].
     pub schema_version: u32,
@@ -38,7 +38,8 @@ pub struct ExperimentResult {
 }
 
 /// The values of one method at one level of one configuration, with their statistics.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Series {
     pub configuration: String,
     pub level: f64,
@@ -62,7 +63,8 @@ pub struct Series {
 ///
 /// A run counts as failed for a method (its value `null`) when the pipeline failed
 /// (`error` says why) or the method left any point untriangulated (`failures > 0`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct RunSummary {
     #[serde(flatten)]
     pub statistics: Statistics,

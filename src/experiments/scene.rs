@@ -4,7 +4,6 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::SpecError;
 use crate::geometry::{Camera, Intrinsics, Pose};
@@ -27,7 +26,8 @@ pub const PAPER_IMAGE_SIZE: [u32; 2] = [640, 480];
 /// JSON: `"conf1"`, `"conf2"`, `"conf3"` (the sensitivity configurations), `"two_camera"`,
 /// `"three_camera"` (the full-reconstruction rigs of figs 6 and 9), or
 /// `{"custom": {"name": ..., "cameras": [...]}}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Rig {
     /// `c1 = [-5, -1, 0]`, `c2 = [-5, 1, 0]`, both pointing at the origin.
@@ -45,7 +45,8 @@ pub enum Rig {
 }
 
 /// Explicit cameras with a name used to label the series.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CustomRig {
     pub name: String,
@@ -54,7 +55,8 @@ pub struct CustomRig {
 }
 
 /// One camera: its centre and either a look-at target or a `cam_from_world` rotation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
     /// Camera centre in world coordinates.
@@ -75,7 +77,8 @@ pub struct CameraSpec {
 }
 
 /// Pinhole intrinsics in pixels: `K = [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct IntrinsicsSpec {
     pub fx: f64,
@@ -263,7 +266,8 @@ impl CameraSpec {
 }
 
 /// Where the random points are drawn (uniformly).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Region {
     /// The ball of `radius` around `center`.

@@ -2,7 +2,6 @@
 //! point at the offending field.
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError, UncertaintyPose};
 use crate::sfm::ReconstructionOptions;
@@ -16,7 +15,8 @@ pub const MAX_LEVELS: usize = 1000;
 pub const MAX_CONFIGURATIONS: usize = 64;
 
 /// An experiment, tagged by `kind`. New kinds are added as new variants.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ExperimentSpec {
     /// Sensitivity of the triangulation error to camera-pose (and pixel) noise, figs 3-5.
@@ -28,7 +28,8 @@ pub enum ExperimentSpec {
 }
 
 /// Which error a sensitivity experiment measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
     /// `|p^ - p|` for one point, world units (paper eq. err_t).
@@ -70,7 +71,8 @@ impl Metric {
 
 /// A sensitivity sweep: per configuration and noise level, `trials` random scenes whose
 /// cameras are perturbed, triangulated by every method from exact (or noisy) pixels.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SensitivitySpec {
     /// Default `position`.
@@ -116,7 +118,8 @@ impl Default for SensitivitySpec {
 /// Full reconstruction runs: per run, random points seen by every camera, noisy pixels,
 /// camera poses estimated from them (essential matrices, viewing graph), points
 /// triangulated by every method and aligned onto the truth (similarity, Umeyama).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ReconstructionSpec {
     /// The cameras. Default `two_camera` (fig 6); `three_camera` for fig 9.
@@ -138,7 +141,7 @@ pub struct ReconstructionSpec {
     /// Pipeline settings (solver, RANSAC, rotation averaging, triangulation options);
     /// default: five-point on all points, no RANSAC, chordal rotation averaging. Its
     /// `seed` is replaced per run by a draw from the run's stream.
-    #[schema(value_type = Object)]
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub options: ReconstructionOptions,
     /// The pose noise the `uncertainty` method is told (it is told `pixel_sigma_px` too).
     /// Default `exact`; `calibrated`: the pipeline's pose noise measured on a pilot.
@@ -212,7 +215,8 @@ impl ReconstructionSpec {
 }
 
 /// Replacements for some fields of a spec (e.g. a preset run with fewer trials).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SpecOverrides {
     pub trials: Option<usize>,

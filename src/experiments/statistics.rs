@@ -1,13 +1,13 @@
 //! Summary statistics of a series of trial values, failures counted.
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 /// Summary of a series: the successful values and the failures among them.
 ///
 /// A failed trial (`None`, or a non-finite value) is counted in `failures` and left out
 /// of the statistics; when every trial failed the statistics are `null`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Statistics {
     /// Number of successful trials.
     pub n: usize,

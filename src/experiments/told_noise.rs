@@ -6,7 +6,6 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::noise::perturb_pixel;
 use super::scene::{MAX_DRAWS, RigCamera, sample_visible};
@@ -22,7 +21,8 @@ const PILOT_STREAM: usize = 1;
 
 /// How the `uncertainty` method of a synthetic reconstruction is told the pose noise of
 /// the estimated cameras (it is always told the spec's pixel noise).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum UncertaintyPose {
     /// The poses are treated as exact: the pipeline reports no pose covariance. The method
@@ -38,7 +38,8 @@ pub enum UncertaintyPose {
 }
 
 /// Isotropic pose sigmas of one camera.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PoseSigmas {
     /// Centre, world units of the estimate, per axis.
     pub position_sigma: f64,
@@ -47,7 +48,8 @@ pub struct PoseSigmas {
 }
 
 /// The noise model the `uncertainty` series of a reconstruction was told.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct ToldNoise {
     /// Per image coordinate, px (the spec's `pixel_sigma_px`; the library default of 1 px
     /// when that is 0, which only scales the cost then).

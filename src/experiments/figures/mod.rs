@@ -12,13 +12,13 @@ pub mod style;
 mod summary;
 
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 use super::{ExperimentResult, ExperimentSpec};
 use crate::sfm::MethodResult;
 
 /// One SVG figure of a result, named for `GET /v1/jobs/{id}/figures/{name}.svg`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Figure {
     /// Stable name: `sensitivity` for sensitivity sweeps; `scene`, `runs` and `summary`
     /// for reconstruction experiments; `point_errors` and `point_error_quantiles` for a
