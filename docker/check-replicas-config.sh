@@ -39,8 +39,11 @@ fi
 nginx=$(command -v nginx || echo /usr/sbin/nginx)
 
 # Not under /tmp: the namespaces below mount a private tmpfs there, for what nginx writes.
+# Everything they read is copied here first, so the checkout may live anywhere (under /tmp
+# too, which the tmpfs hides).
 work=$(mktemp -d /var/tmp/trilab-replicas-config.XXXXXX)
 trap 'rm -rf "$work"' EXIT
+cp "$docker_dir/check_nginx_proxy.py" "$work/check_nginx_proxy.py"
 
 log "== compose schema"
 grep -v '^name:' "$docker_dir/compose.yaml" >"$work/compose.yaml"
@@ -77,6 +80,6 @@ grep -q 'listen 127.0.0.1:18080;' "$work/nginx-run.conf" || fail "no 'listen 808
 unshare --mount --net sh -c '
     mount --bind "$1/hosts" /etc/hosts && mount -t tmpfs tmpfs /tmp && ip link set lo up &&
     exec python3 "$2" "$1" "$3"' \
-    sh "$work" "$docker_dir/check_nginx_proxy.py" "$nginx" ||
+    sh "$work" "$work/check_nginx_proxy.py" "$nginx" ||
     fail "nginx does not proxy as configured"
 log "all checks passed"
