@@ -5,8 +5,8 @@
 //!
 //! Run: `cargo bench --bench sfm`.
 
-#[path = "../tests/sfm_support/mod.rs"]
-mod sfm_support;
+#[path = "../tests/common/sfm_scenes.rs"]
+mod sfm_scenes;
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -24,7 +24,7 @@ const SCENES: usize = 64;
 fn inputs(cameras: usize, methods: &[Method]) -> Vec<ReconstructionInput> {
     let mut rng = ChaCha8Rng::seed_from_u64(0x5f3_0000 + cameras as u64);
     (0..SCENES)
-        .map(|_| sfm_support::scene(&mut rng, cameras, 20, 1.0).input(methods.to_vec()))
+        .map(|_| sfm_scenes::scene(&mut rng, cameras, 20, 1.0).input(methods.to_vec()))
         .collect()
 }
 

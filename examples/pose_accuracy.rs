@@ -1,13 +1,13 @@
 //! Relative-pose accuracy of the two-view estimators on random scenes: the essential-matrix
 //! solver (five-point, eight-point) with and without RANSAC, on the seeded scenes of the
-//! sfm tests (`tests/sfm_support`), 1 px pixel noise. Prints, per configuration, the median,
+//! sfm tests (`tests/common/sfm_scenes.rs`), 1 px pixel noise. Prints, per configuration, the median,
 //! 99th percentile and largest rotation error of camera 1 and how many scenes exceed 10 and
 //! 45 degrees.
 //!
 //! Run: `cargo run --release --example pose_accuracy [scenes]` (default 2000).
 
-#[path = "../tests/sfm_support/mod.rs"]
-mod sfm_support;
+#[path = "../tests/common/sfm_scenes.rs"]
+mod sfm_scenes;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -31,7 +31,7 @@ fn main() {
                 let mut rng = ChaCha8Rng::seed_from_u64(7);
                 let mut errors: Vec<f64> = (0..scenes)
                     .map(|seed| {
-                        let input = sfm_support::scene(&mut rng, 2, points, 1.0).input(vec![]);
+                        let input = sfm_scenes::scene(&mut rng, 2, points, 1.0).input(vec![]);
                         let options = ReconstructionOptions {
                             estimation: EstimationOptions {
                                 solver,

@@ -5,8 +5,6 @@
 #[allow(clippy::collapsible_if)]
 mod common;
 
-#[path = "api/bodies.rs"]
-mod bodies;
 #[path = "api/datasets.rs"]
 mod datasets;
 #[path = "api/errors.rs"]
@@ -21,8 +19,6 @@ mod process;
 mod reconstructions;
 #[path = "api/restart.rs"]
 mod restart;
-#[path = "sfm_support/mod.rs"]
-mod sfm_support;
 #[path = "api/system.rs"]
 mod system;
 #[path = "api/triangulate.rs"]

@@ -7,7 +7,5 @@ mod common;
 
 #[path = "scale_out/database_restart.rs"]
 mod database_restart;
-#[path = "scale_out/replica.rs"]
-mod replica;
 #[path = "scale_out/replicas.rs"]
 mod replicas;

@@ -1,11 +1,12 @@
 //! Oracles of the two-view estimators, the averaging steps and the similarity alignment.
 
-mod sfm_support;
+#[allow(clippy::collapsible_if)]
+mod common;
 
+use common::sfm_scenes::{random_unit, scene};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfm_support::{random_unit, scene};
 use trilab::geometry::alignment::{Similarity, umeyama};
 use trilab::geometry::rotation::{self, angle_between};
 use trilab::sfm::{

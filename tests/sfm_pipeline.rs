@@ -1,10 +1,11 @@
 //! Oracles of the reconstruction pipeline on seeded synthetic scenes.
 
-mod sfm_support;
+#[allow(clippy::collapsible_if)]
+mod common;
 
+use common::sfm_scenes::scene;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sfm_support::scene;
 use trilab::geometry::Intrinsics;
 use trilab::sfm::{
     EssentialSolver, EstimationOptions, GroundTruth, ReconstructionInput, ReconstructionOptions,

@@ -1,7 +1,7 @@
 //! Every extractor rejection and routing failure is a problem+json document.
 
-use crate::bodies::two_view_request;
 use crate::common::app::{TestApp, problem};
+use crate::common::bodies::two_view_request;
 
 #[tokio::test]
 async fn malformed_json_is_400() {

@@ -5,8 +5,8 @@ use std::time::Duration;
 
 use serde_json::Value;
 
-use crate::bodies::two_view_request;
 use crate::common::app::{TestApp, problem};
+use crate::common::bodies::two_view_request;
 
 async fn submit(app: &TestApp, body: &Value) -> String {
     let response = app.post_triangulations(body).await;

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
 use crate::common::app::{TestApp, problem};
-use crate::sfm_support::{Scene, scene};
+use crate::common::sfm_scenes::{Scene, scene};
 
 /// The request body of a scene: camera `i` named `c{i}`, track `t` named `t{t}`, observed
 /// by camera id; the ground truth of the scene's points and poses.

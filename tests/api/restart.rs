@@ -6,8 +6,8 @@ use std::time::Duration;
 use serde_json::Value;
 use trilab::jobs::{JobRecord, JobStatus};
 
-use crate::bodies::two_view_request;
 use crate::common::app::{Backing, Store, TestApp};
+use crate::common::bodies::two_view_request;
 
 async fn submit(app: &TestApp, body: &Value) -> String {
     let response = app.post_triangulations(body).await;

@@ -1,7 +1,7 @@
 use serde_json::{Value, json};
 
-use crate::bodies::{IDENTITY, camera, point, two_view_request};
 use crate::common::app::{TestApp, problem};
+use crate::common::bodies::{IDENTITY, camera, point, two_view_request};
 
 /// Exact pixels and midpoint: the points come back to rounding error.
 const EXACT_TOLERANCE: f64 = 1e-9;

@@ -9,8 +9,8 @@ use trilab::geometry::rotation::exp;
 use trilab::geometry::{Camera, Intrinsics, Pose};
 use trilab::triangulation::{Method, PointResult, TriangulationOptions, View, triangulate_point};
 
-use crate::bodies::two_view_request;
 use crate::common::app::{TestApp, problem};
+use crate::common::bodies::two_view_request;
 
 /// Three cameras around the origin, as (centre, twist about the camera's own axes of a
 /// camera looking at the origin).

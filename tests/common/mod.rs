@@ -1,7 +1,17 @@
-//! Helpers shared by the integration tests: seeded random scenes and brute-force oracles.
+//! Helpers shared by the integration tests, the one place they live:
+//! - `app`: the service on port 0 on a fresh store, one client helper per endpoint;
+//! - `postgres`: a database of its own per test on `TRILAB_TEST_DATABASE_URL`;
+//! - `replica`: `trilab serve` processes on a shared database;
+//! - `bodies`: request bodies built from exactly known scenes;
+//! - `scenes` and `sfm_scenes`: seeded random scenes for triangulation and for
+//!   structure from motion;
+//! - `pencil`: the brute-force two-view oracle.
 #![allow(dead_code)]
 
 pub mod app;
+pub mod bodies;
 pub mod pencil;
 pub mod postgres;
+pub mod replica;
 pub mod scenes;
+pub mod sfm_scenes;

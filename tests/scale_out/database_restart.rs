@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use crate::common::app::{Backing, TestApp, problem};
 use crate::common::postgres;
-use crate::replica::{result_bytes, single_process_result, submit, sweep};
+use crate::common::replica::{result_bytes, single_process_result, submit, sweep};
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/ci-postgres.sh");
 

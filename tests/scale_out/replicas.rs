@@ -5,7 +5,9 @@ use std::time::Duration;
 use serde_json::Value;
 use sqlx::Connection;
 
-use crate::replica::{Replica, database, result_bytes, single_process_result, submit, sweep};
+use crate::common::replica::{
+    Replica, database, result_bytes, single_process_result, submit, sweep,
+};
 
 #[tokio::test(flavor = "multi_thread")]
 async fn a_sweep_submitted_to_one_replica_is_listed_followed_and_fetched_on_the_other() {

@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use serde_json::Value;
 
-use crate::common::app::{Backing, TestApp};
+use super::app::{Backing, Store, TestApp};
+use super::postgres;
 
 const BINARY: &str = env!("CARGO_BIN_EXE_trilab");
 
@@ -101,7 +102,7 @@ pub async fn result_bytes(app: &TestApp, id: &str) -> Vec<u8> {
 
 /// The result of `body` run by one process on the file store.
 pub async fn single_process_result(body: &Value) -> Vec<u8> {
-    let app = TestApp::spawn_in(Backing::new(crate::common::app::Store::File).await, |_| {}).await;
+    let app = TestApp::spawn_in(Backing::new(Store::File).await, |_| {}).await;
     let id = submit(&app, body).await;
     let job = app.wait_until_finished(&id).await;
     assert_eq!(job["status"], "succeeded", "{job}");
@@ -110,7 +111,7 @@ pub async fn single_process_result(body: &Value) -> Vec<u8> {
 
 /// A fresh database on the test server as a [`Backing`]; `None` when opted out.
 pub async fn database() -> Option<Arc<Backing>> {
-    let url = crate::common::postgres::fresh_database().await?;
+    let url = postgres::fresh_database().await?;
     Some(Arc::new(Backing {
         temp: tempfile::tempdir().unwrap(),
         database_url: Some(url),
