@@ -1,6 +1,12 @@
-//! Integration tests of the HTTP service on the file store: the app on port 0 with a temporary
-//! data directory, driven through one helper per endpoint (`tests/common/app.rs`).
-//! `tests/api_pg.rs` runs the same modules on PostgreSQL: keep the two lists equal.
+//! Integration tests of the HTTP service, on every job store: the app on port 0 on a fresh
+//! store (a temporary data directory, or a database of its own on PostgreSQL), driven
+//! through one helper per endpoint (`tests/common/app.rs`).
+//!
+//! Each test that runs the service is an `async fn(Store)` listed in its module's
+//! `on_each_store!`, which makes it `<test>::on_file_store` and `<test>::on_postgres`; the
+//! PostgreSQL tests need `TRILAB_TEST_DATABASE_URL` (`eval "$(scripts/ci-postgres.sh)"`) or
+//! the explicit opt-out `TRILAB_SKIP_POSTGRES_TESTS=1`. One store alone:
+//! `cargo test --test api on_file_store` (or `on_postgres`).
 
 #[allow(clippy::collapsible_if)]
 mod common;

@@ -7,7 +7,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use common::app::TestApp;
+use common::app::{Store, TestApp};
 use serde_json::{Value, json};
 use trilab::experiments::ExperimentResult;
 
@@ -19,7 +19,7 @@ struct Replayed {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_paper_figure_replays_through_the_api_and_the_claims_hold_as_measured() {
-    let app = TestApp::spawn().await;
+    let app = TestApp::spawn(Store::File).await;
     let openapi: Value = app.get_openapi().await.json().await.expect("openapi json");
     let validator = result_validator(&openapi);
     let presets: Value = app

@@ -4,11 +4,16 @@
 use serde_json::Value;
 use trilab::datasets::{FOUNTAIN_P11_ID, bundled};
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 
-#[tokio::test]
-async fn the_listing_names_every_bundled_dataset_with_its_counts() {
-    let app = TestApp::spawn().await;
+crate::on_each_store!(
+    the_listing_names_every_bundled_dataset_with_its_counts,
+    a_dataset_is_described_with_views_tracks_and_provenance,
+    an_unknown_dataset_is_a_404_problem,
+);
+
+async fn the_listing_names_every_bundled_dataset_with_its_counts(store: Store) {
+    let app = TestApp::spawn(store).await;
     let response = app.get_datasets().await;
     assert_eq!(response.status(), 200);
     let list: Vec<Value> = response.json().await.unwrap();
@@ -24,9 +29,8 @@ async fn the_listing_names_every_bundled_dataset_with_its_counts() {
     assert_eq!(fountain["href"], "/v1/datasets/fountain-p11");
 }
 
-#[tokio::test]
-async fn a_dataset_is_described_with_views_tracks_and_provenance() {
-    let app = TestApp::spawn().await;
+async fn a_dataset_is_described_with_views_tracks_and_provenance(store: Store) {
+    let app = TestApp::spawn(store).await;
     let response = app.get_dataset(FOUNTAIN_P11_ID).await;
     assert_eq!(response.status(), 200);
     let dataset: Value = response.json().await.unwrap();
@@ -77,9 +81,8 @@ async fn a_dataset_is_described_with_views_tracks_and_provenance() {
     assert!(dataset["citation"].as_str().unwrap().contains("CVPR 2008"));
 }
 
-#[tokio::test]
-async fn an_unknown_dataset_is_a_404_problem() {
-    let app = TestApp::spawn().await;
+async fn an_unknown_dataset_is_a_404_problem(store: Store) {
+    let app = TestApp::spawn(store).await;
     let body = problem(app.get_dataset("fountain-p12").await, 404).await;
     assert_eq!(
         body["detail"],

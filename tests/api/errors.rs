@@ -1,11 +1,20 @@
 //! Every extractor rejection and routing failure is a problem+json document.
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 use crate::common::bodies::two_view_request;
 
-#[tokio::test]
-async fn malformed_json_is_400() {
-    let app = TestApp::spawn().await;
+crate::on_each_store!(
+    malformed_json_is_400,
+    a_body_that_is_not_json_is_415,
+    a_body_over_the_limit_is_413_naming_the_limit,
+    unknown_paths_and_jobs_are_404,
+    a_wrong_method_is_405,
+    a_bad_query_is_400,
+    a_configured_token_is_required_on_post_and_delete_only,
+);
+
+async fn malformed_json_is_400(store: Store) {
+    let app = TestApp::spawn(store).await;
     let response = app
         .post_raw(
             "/v1/triangulate",
@@ -17,9 +26,8 @@ async fn malformed_json_is_400() {
     assert_eq!(body["type"], "/problems/malformed-json");
 }
 
-#[tokio::test]
-async fn a_body_that_is_not_json_is_415() {
-    let app = TestApp::spawn().await;
+async fn a_body_that_is_not_json_is_415(store: Store) {
+    let app = TestApp::spawn(store).await;
     let json = serde_json::to_vec(&two_view_request(1)).unwrap();
     problem(
         app.post_raw("/v1/triangulate", Some("text/plain"), json.clone())
@@ -30,9 +38,8 @@ async fn a_body_that_is_not_json_is_415() {
     problem(app.post_raw("/v1/triangulate", None, json).await, 415).await;
 }
 
-#[tokio::test]
-async fn a_body_over_the_limit_is_413_naming_the_limit() {
-    let app = TestApp::spawn_with(|c| c.limits.max_body_bytes = 1000).await;
+async fn a_body_over_the_limit_is_413_naming_the_limit(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.limits.max_body_bytes = 1000).await;
     let json = serde_json::to_vec(&two_view_request(50)).unwrap();
     let body = problem(
         app.post_raw("/v1/triangulate", Some("application/json"), json)
@@ -46,9 +53,8 @@ async fn a_body_over_the_limit_is_413_naming_the_limit() {
     );
 }
 
-#[tokio::test]
-async fn unknown_paths_and_jobs_are_404() {
-    let app = TestApp::spawn().await;
+async fn unknown_paths_and_jobs_are_404(store: Store) {
+    let app = TestApp::spawn(store).await;
     problem(
         app.request(reqwest::Method::GET, "/v2/nothing", None).await,
         404,
@@ -69,9 +75,8 @@ async fn unknown_paths_and_jobs_are_404() {
     .await;
 }
 
-#[tokio::test]
-async fn a_wrong_method_is_405() {
-    let app = TestApp::spawn().await;
+async fn a_wrong_method_is_405(store: Store) {
+    let app = TestApp::spawn(store).await;
     let body = problem(
         app.request(reqwest::Method::PUT, "/v1/triangulate", None)
             .await,
@@ -87,9 +92,8 @@ async fn a_wrong_method_is_405() {
     .await;
 }
 
-#[tokio::test]
-async fn a_bad_query_is_400() {
-    let app = TestApp::spawn().await;
+async fn a_bad_query_is_400(store: Store) {
+    let app = TestApp::spawn(store).await;
     let body = problem(app.get_jobs("limit=0").await, 400).await;
     assert_eq!(
         body["detail"],
@@ -98,9 +102,8 @@ async fn a_bad_query_is_400() {
     problem(app.get_jobs("status=sleeping").await, 400).await;
 }
 
-#[tokio::test]
-async fn a_configured_token_is_required_on_post_and_delete_only() {
-    let mut app = TestApp::spawn_with(|c| c.api_token = Some("s3cret".to_owned())).await;
+async fn a_configured_token_is_required_on_post_and_delete_only(store: Store) {
+    let mut app = TestApp::spawn_with(store, |c| c.api_token = Some("s3cret".to_owned())).await;
     let accepted = app.post_triangulate(&two_view_request(1)).await;
     assert_eq!(accepted.status(), 200);
     app.token = None;

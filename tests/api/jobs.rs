@@ -5,8 +5,19 @@ use std::time::Duration;
 
 use serde_json::Value;
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 use crate::common::bodies::two_view_request;
+
+crate::on_each_store!(
+    a_triangulation_job_gives_the_synchronous_result,
+    events_stream_progress_and_end_with_the_final_state,
+    jobs_are_listed_newest_first_filtered_and_paginated,
+    a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409,
+    a_running_job_stops_when_cancelled,
+    a_job_cancelled_as_a_worker_takes_it_is_never_queued_again,
+    a_full_queue_answers_429_with_retry_after,
+    a_sweep_over_the_trial_limit_is_422,
+);
 
 async fn submit(app: &TestApp, body: &Value) -> String {
     let response = app.post_triangulations(body).await;
@@ -21,9 +32,8 @@ async fn submit(app: &TestApp, body: &Value) -> String {
     job["id"].as_str().unwrap().to_owned()
 }
 
-#[tokio::test]
-async fn a_triangulation_job_gives_the_synchronous_result() {
-    let app = TestApp::spawn().await;
+async fn a_triangulation_job_gives_the_synchronous_result(store: Store) {
+    let app = TestApp::spawn(store).await;
     let body = two_view_request(3000);
     let id = submit(&app, &body).await;
     let job = app.wait_until_finished(&id).await;
@@ -39,9 +49,8 @@ async fn a_triangulation_job_gives_the_synchronous_result() {
     problem(app.get_job_figure(&id, "top-view").await, 404).await;
 }
 
-#[tokio::test]
-async fn events_stream_progress_and_end_with_the_final_state() {
-    let app = TestApp::spawn().await;
+async fn events_stream_progress_and_end_with_the_final_state(store: Store) {
+    let app = TestApp::spawn(store).await;
     let id = submit(&app, &two_view_request(20_000)).await;
     let events = app.get_job_events(&id).await;
     let (last_name, last) = events.last().unwrap();
@@ -66,9 +75,8 @@ async fn events_stream_progress_and_end_with_the_final_state() {
     assert_eq!(again[0].0, "end");
 }
 
-#[tokio::test]
-async fn jobs_are_listed_newest_first_filtered_and_paginated() {
-    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+async fn jobs_are_listed_newest_first_filtered_and_paginated(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
     let mut ids = Vec::new();
     for _ in 0..3 {
         ids.push(submit(&app, &two_view_request(2)).await);
@@ -97,9 +105,8 @@ async fn jobs_are_listed_newest_first_filtered_and_paginated() {
     assert_eq!(none["total"], 0);
 }
 
-#[tokio::test]
-async fn a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409() {
-    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+async fn a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
     let id = submit(&app, &two_view_request(2)).await;
     let result = problem(app.get_job_result(&id).await, 409).await;
     assert!(
@@ -123,11 +130,10 @@ async fn a_queued_job_is_cancelled_at_once_and_unfinished_jobs_are_409() {
     assert!(!app.data_dir().join("jobs").join(&id).exists());
 }
 
-#[tokio::test]
-async fn a_running_job_stops_when_cancelled() {
+async fn a_running_job_stops_when_cancelled(store: Store) {
     // Three rigs x every noise level x 100 000 trials: far longer than the test, so the job
     // is still running when the cancel arrives; it checks for cancellation between trials.
-    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+    let app = TestApp::spawn_with(store, |c| c.workers = 1).await;
     let response = app
         .post_experiments(&serde_json::json!({"preset": "fig3-position", "trials": 100_000}))
         .await;
@@ -162,12 +168,11 @@ async fn a_running_job_stops_when_cancelled() {
     problem(app.post_job_cancel(&id).await, 409).await;
 }
 
-#[tokio::test]
-async fn a_job_cancelled_as_a_worker_takes_it_is_never_queued_again() {
+async fn a_job_cancelled_as_a_worker_takes_it_is_never_queued_again(store: Store) {
     // Cancels sent right after each submission reach the job while the idle worker is
     // taking it (or just after): the 202 says `cancelled` (it never started) or `running`
     // (it was asked to stop), never `queued`, and no later read goes back to `queued`.
-    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+    let app = TestApp::spawn_with(store, |c| c.workers = 1).await;
     let body = two_view_request(20_000);
     let mut answered = std::collections::BTreeMap::new();
     for _ in 0..20 {
@@ -196,9 +201,8 @@ async fn a_job_cancelled_as_a_worker_takes_it_is_never_queued_again() {
     eprintln!("cancel answers: {answered:?}");
 }
 
-#[tokio::test]
-async fn a_full_queue_answers_429_with_retry_after() {
-    let app = TestApp::spawn_with(|c| {
+async fn a_full_queue_answers_429_with_retry_after(store: Store) {
+    let app = TestApp::spawn_with(store, |c| {
         c.workers = 0;
         c.limits.max_queued_jobs = 2;
     })
@@ -215,9 +219,8 @@ async fn a_full_queue_answers_429_with_retry_after() {
     problem(app.post_triangulations(&bad).await, 422).await;
 }
 
-#[tokio::test]
-async fn a_sweep_over_the_trial_limit_is_422() {
-    let app = TestApp::spawn_with(|c| {
+async fn a_sweep_over_the_trial_limit_is_422(store: Store) {
+    let app = TestApp::spawn_with(store, |c| {
         c.workers = 0;
         c.limits.max_trials_per_sweep = 50;
     })

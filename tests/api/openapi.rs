@@ -2,7 +2,9 @@
 
 use serde_json::Value;
 
-use crate::common::app::TestApp;
+use crate::common::app::{Store, TestApp};
+
+crate::on_each_store!(the_served_spec_is_the_committed_one,);
 
 const COMMITTED: &str = include_str!("../../openapi/openapi.json");
 
@@ -50,9 +52,8 @@ fn every_response_has_an_example_and_errors_are_problems() {
     }
 }
 
-#[tokio::test]
-async fn the_served_spec_is_the_committed_one() {
-    let app = TestApp::spawn().await;
+async fn the_served_spec_is_the_committed_one(store: Store) {
+    let app = TestApp::spawn(store).await;
     let served: Value = app.get_openapi().await.json().await.unwrap();
     assert_eq!(served, serde_json::from_str::<Value>(COMMITTED).unwrap());
 }

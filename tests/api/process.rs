@@ -9,10 +9,19 @@ use crate::common::app::{Backing, Store};
 
 const BINARY: &str = env!("CARGO_BIN_EXE_trilab");
 
-#[test]
-fn serve_stops_on_sigterm_and_healthcheck_follows_it() {
-    let runtime = tokio::runtime::Runtime::new().unwrap();
-    let backing = runtime.block_on(Backing::new(Store::of_this_binary()));
+crate::on_each_store!(serve_stops_on_sigterm_and_healthcheck_follows_it);
+
+async fn serve_stops_on_sigterm_and_healthcheck_follows_it(store: Store) {
+    let backing = Backing::new(store).await;
+    // The server is another process: drive it from a thread that may block.
+    tokio::task::spawn_blocking(move || serve_and_stop(&backing))
+        .await
+        .unwrap();
+}
+
+/// `trilab serve` on `backing`: healthcheck answers, SIGTERM stops it with status 0, and
+/// healthcheck then fails.
+fn serve_and_stop(backing: &Backing) {
     let mut child = Command::new(BINARY)
         .args(["serve", "--bind", "127.0.0.1:0"])
         .args(backing.serve_args())

@@ -5,8 +5,18 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 use crate::common::sfm_scenes::{Scene, scene};
+
+crate::on_each_store!(
+    a_noise_free_scene_is_recovered_exactly,
+    pixel_noise_gives_small_errors_and_the_same_seed_the_same_result,
+    the_event_stream_counts_the_pipeline_steps,
+    all_points_estimation_and_no_ground_truth,
+    the_default_method_is_midpoint_and_points_alone_may_be_the_truth,
+    invalid_requests_are_422_with_the_field_pointer,
+    limits_size_and_content_type_are_enforced,
+);
 
 /// The request body of a scene: camera `i` named `c{i}`, track `t` named `t{t}`, observed
 /// by camera id; the ground truth of the scene's points and poses.
@@ -86,9 +96,8 @@ fn max_camera_errors(result: &Value) -> (f64, f64) {
     )
 }
 
-#[tokio::test]
-async fn a_noise_free_scene_is_recovered_exactly() {
-    let app = TestApp::spawn().await;
+async fn a_noise_free_scene_is_recovered_exactly(store: Store) {
+    let app = TestApp::spawn(store).await;
     let scene = seeded_scene(1, 4, 60, 0.0);
     let (job, result) = run(&app, &body(&scene, &["midpoint", "l2"], json!({}))).await;
     assert_eq!(job["status"], "succeeded", "{job}");
@@ -149,9 +158,8 @@ async fn a_noise_free_scene_is_recovered_exactly() {
     }
 }
 
-#[tokio::test]
-async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result() {
-    let app = TestApp::spawn().await;
+async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result(store: Store) {
+    let app = TestApp::spawn(store).await;
     let scene = seeded_scene(2, 2, 150, 0.5);
     let request = body(&scene, &["midpoint", "l2"], json!({"seed": 11}));
     let (job, result) = run(&app, &request).await;
@@ -188,9 +196,8 @@ async fn pixel_noise_gives_small_errors_and_the_same_seed_the_same_result() {
     assert_eq!(again, result, "deterministic in the request and seed");
 }
 
-#[tokio::test]
-async fn the_event_stream_counts_the_pipeline_steps() {
-    let app = TestApp::spawn().await;
+async fn the_event_stream_counts_the_pipeline_steps(store: Store) {
+    let app = TestApp::spawn(store).await;
     let scene = seeded_scene(4, 5, 80, 0.5);
     let response = app
         .post_reconstructions(&body(&scene, &["midpoint", "l2", "dlt"], json!({})))
@@ -210,9 +217,8 @@ async fn the_event_stream_counts_the_pipeline_steps() {
     assert!(done.windows(2).all(|w| w[0] <= w[1]), "{done:?}");
 }
 
-#[tokio::test]
-async fn all_points_estimation_and_no_ground_truth() {
-    let app = TestApp::spawn().await;
+async fn all_points_estimation_and_no_ground_truth(store: Store) {
+    let app = TestApp::spawn(store).await;
     let scene = seeded_scene(3, 3, 40, 0.0);
     let mut request = body(
         &scene,
@@ -250,9 +256,8 @@ async fn all_points_estimation_and_no_ground_truth() {
     assert_eq!(listed["total"], 1);
 }
 
-#[tokio::test]
-async fn the_default_method_is_midpoint_and_points_alone_may_be_the_truth() {
-    let app = TestApp::spawn().await;
+async fn the_default_method_is_midpoint_and_points_alone_may_be_the_truth(store: Store) {
+    let app = TestApp::spawn(store).await;
     let scene = seeded_scene(4, 2, 30, 0.0);
     let mut request = body(&scene, &[], json!({}));
     let object = request.as_object_mut().unwrap();
@@ -282,9 +287,8 @@ fn with(body: &Value, pointer: &str, value: Value) -> Value {
     body
 }
 
-#[tokio::test]
-async fn invalid_requests_are_422_with_the_field_pointer() {
-    let app = TestApp::spawn_with(|c| c.workers = 0).await;
+async fn invalid_requests_are_422_with_the_field_pointer(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
     let scene = seeded_scene(5, 3, 12, 0.0);
     let good = body(&scene, &["midpoint"], json!({}));
     let reflection = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]);
@@ -447,9 +451,8 @@ async fn invalid_requests_are_422_with_the_field_pointer() {
     assert_eq!(jobs["total"], 0, "no invalid request became a job");
 }
 
-#[tokio::test]
-async fn limits_size_and_content_type_are_enforced() {
-    let app = TestApp::spawn_with(|c| {
+async fn limits_size_and_content_type_are_enforced(store: Store) {
+    let app = TestApp::spawn_with(store, |c| {
         c.workers = 0;
         c.limits.max_reconstruction_cameras = 2;
         c.limits.max_points = 10;

@@ -9,6 +9,12 @@ use trilab::jobs::{JobRecord, JobStatus};
 use crate::common::app::{Backing, Store, TestApp};
 use crate::common::bodies::two_view_request;
 
+crate::on_each_store!(
+    a_job_stopped_mid_run_completes_after_a_restart_with_the_same_result,
+    queued_jobs_and_finished_jobs_are_all_listed_after_a_restart,
+    a_job_left_running_by_a_killed_process_runs_again,
+);
+
 async fn submit(app: &TestApp, body: &Value) -> String {
     let response = app.post_triangulations(body).await;
     assert_eq!(response.status(), 202);
@@ -18,10 +24,9 @@ async fn submit(app: &TestApp, body: &Value) -> String {
         .to_owned()
 }
 
-#[tokio::test]
-async fn a_job_stopped_mid_run_completes_after_a_restart_with_the_same_result() {
+async fn a_job_stopped_mid_run_completes_after_a_restart_with_the_same_result(store: Store) {
     let body = two_view_request(150_000);
-    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+    let app = TestApp::spawn_with(store, |c| c.workers = 1).await;
     let expected: Value = app.post_triangulate(&body).await.json().await.unwrap();
     let id = submit(&app, &body).await;
     app.wait_for_job(&id, Duration::from_secs(60), |j| j["status"] == "running")
@@ -39,9 +44,8 @@ async fn a_job_stopped_mid_run_completes_after_a_restart_with_the_same_result() 
     assert_eq!(result, expected);
 }
 
-#[tokio::test]
-async fn queued_jobs_and_finished_jobs_are_all_listed_after_a_restart() {
-    let app = TestApp::spawn_with(|c| c.workers = 1).await;
+async fn queued_jobs_and_finished_jobs_are_all_listed_after_a_restart(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 1).await;
     let done = submit(&app, &two_view_request(5)).await;
     app.wait_until_finished(&done).await;
     let app_temp = app.stop().await;
@@ -65,10 +69,9 @@ async fn queued_jobs_and_finished_jobs_are_all_listed_after_a_restart() {
     );
 }
 
-#[tokio::test]
-async fn a_job_left_running_by_a_killed_process_runs_again() {
+async fn a_job_left_running_by_a_killed_process_runs_again(store: Store) {
     // What a SIGKILL leaves behind: the record says `running`, there is no result.
-    let backing = Backing::new(Store::of_this_binary()).await;
+    let backing = Backing::new(store).await;
     let store = backing.open_store().await;
     let mut record = JobRecord::new("triangulation");
     record.status = JobStatus::Running;

@@ -1,14 +1,28 @@
+//! `POST /v1/triangulate`: exact points come back, cameras are accepted in every form,
+//! parallel rays are reported, limits hold, every rejection points at the offending field,
+//! and large bodies give what their points give one by one.
+
 use serde_json::{Value, json};
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 use crate::common::bodies::{IDENTITY, camera, point, two_view_request};
+
+crate::on_each_store!(
+    triangulate_recovers_exact_points_with_ids_and_diagnostics,
+    triangulate_accepts_projection_matrices_and_translations,
+    triangulate_reports_parallel_rays_as_low_parallax_without_position,
+    triangulate_rejects_a_rotation_with_negative_determinant,
+    triangulate_points_at_the_offending_field,
+    triangulate_enforces_the_configured_limits,
+    triangulate_points_at_the_offending_field_of_large_bodies,
+    triangulate_large_bodies_like_their_points_one_by_one,
+);
 
 /// Exact pixels and midpoint: the points come back to rounding error.
 const EXACT_TOLERANCE: f64 = 1e-9;
 
-#[tokio::test]
-async fn triangulate_recovers_exact_points_with_ids_and_diagnostics() {
-    let app = TestApp::spawn().await;
+async fn triangulate_recovers_exact_points_with_ids_and_diagnostics(store: Store) {
+    let app = TestApp::spawn(store).await;
     let response = app.post_triangulate(&two_view_request(20)).await;
     assert_eq!(response.status(), 200);
     let body: Value = response.json().await.unwrap();
@@ -34,9 +48,8 @@ async fn triangulate_recovers_exact_points_with_ids_and_diagnostics() {
     assert_eq!(result["summary"]["ok"], 20);
 }
 
-#[tokio::test]
-async fn triangulate_accepts_projection_matrices_and_translations() {
-    let app = TestApp::spawn().await;
+async fn triangulate_accepts_projection_matrices_and_translations(store: Store) {
+    let app = TestApp::spawn(store).await;
     let mut body = two_view_request(3);
     // Camera 0 as P = K [I | t] with t = -c = (0, 0, 5); camera 1 with its translation.
     body["cameras"][0] = json!({"projection": [[300.0, 0.0, 320.0, 1600.0], [0.0, 300.0, 240.0, 1200.0], [0.0, 0.0, 1.0, 5.0]]});
@@ -52,9 +65,8 @@ async fn triangulate_accepts_projection_matrices_and_translations() {
     );
 }
 
-#[tokio::test]
-async fn triangulate_reports_parallel_rays_as_low_parallax_without_position() {
-    let app = TestApp::spawn().await;
+async fn triangulate_reports_parallel_rays_as_low_parallax_without_position(store: Store) {
+    let app = TestApp::spawn(store).await;
     let body = json!({"cameras": [camera(0), camera(1)], "points": [{"observations": [
         {"camera": 0, "pixel": [320.0, 240.0]}, {"camera": 1, "pixel": [320.0, 240.0]}]}]});
     let body: Value = app.post_triangulate(&body).await.json().await.unwrap();
@@ -66,9 +78,8 @@ async fn triangulate_reports_parallel_rays_as_low_parallax_without_position() {
     assert_eq!(body["results"][0]["summary"]["low_parallax"], 1);
 }
 
-#[tokio::test]
-async fn triangulate_rejects_a_rotation_with_negative_determinant() {
-    let app = TestApp::spawn().await;
+async fn triangulate_rejects_a_rotation_with_negative_determinant(store: Store) {
+    let app = TestApp::spawn(store).await;
     let mut body = two_view_request(1);
     body["cameras"][1]["rotation"] = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]);
     let problem = problem(app.post_triangulate(&body).await, 422).await;
@@ -77,9 +88,8 @@ async fn triangulate_rejects_a_rotation_with_negative_determinant() {
     assert_eq!(problem["type"], "/problems/invalid-camera");
 }
 
-#[tokio::test]
-async fn triangulate_points_at_the_offending_field() {
-    let app = TestApp::spawn().await;
+async fn triangulate_points_at_the_offending_field(store: Store) {
+    let app = TestApp::spawn(store).await;
     type Edit = Box<dyn Fn(&mut Value)>;
     let cases: Vec<(Edit, &str, &str)> = vec![
         (
@@ -161,9 +171,8 @@ async fn triangulate_points_at_the_offending_field() {
     }
 }
 
-#[tokio::test]
-async fn triangulate_enforces_the_configured_limits() {
-    let app = TestApp::spawn_with(|c| {
+async fn triangulate_enforces_the_configured_limits(store: Store) {
+    let app = TestApp::spawn_with(store, |c| {
         c.limits.max_points = 5;
         c.limits.max_views_per_point = 3;
     })
@@ -179,9 +188,8 @@ async fn triangulate_enforces_the_configured_limits() {
 
 /// The camera of an observation is an index or an id, nothing else; in a large body (parsed
 /// and triangulated in parallel) errors still point at the first offending field.
-#[tokio::test]
-async fn triangulate_points_at_the_offending_field_of_large_bodies() {
-    let app = TestApp::spawn().await;
+async fn triangulate_points_at_the_offending_field_of_large_bodies(store: Store) {
+    let app = TestApp::spawn(store).await;
     let not_a_camera = "data did not match any variant of untagged enum CameraRef";
     for n in [2, 3000] {
         let last = n - 1;
@@ -255,9 +263,8 @@ async fn triangulate_points_at_the_offending_field_of_large_bodies() {
 
 /// A request large enough to be parsed, triangulated and serialised in parallel gives, point
 /// by point, the document of the same points sent one at a time.
-#[tokio::test]
-async fn triangulate_large_bodies_like_their_points_one_by_one() {
-    let app = TestApp::spawn().await;
+async fn triangulate_large_bodies_like_their_points_one_by_one(store: Store) {
+    let app = TestApp::spawn(store).await;
     let n = 3000;
     let whole = two_view_request(n);
     let body: Value = app.post_triangulate(&whole).await.json().await.unwrap();

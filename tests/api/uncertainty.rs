@@ -9,8 +9,17 @@ use trilab::geometry::rotation::exp;
 use trilab::geometry::{Camera, Intrinsics, Pose};
 use trilab::triangulation::{Method, PointResult, TriangulationOptions, View, triangulate_point};
 
-use crate::common::app::{TestApp, problem};
+use crate::common::app::{Store, TestApp, problem};
 use crate::common::bodies::two_view_request;
+
+crate::on_each_store!(
+    results_and_covariances_equal_the_library_for_every_method_and_endpoint,
+    without_uncertainties_the_method_is_first_order_l2_and_with_centre_noise_the_midpoint,
+    covariances_appear_only_when_asked_and_are_null_without_a_position,
+    invalid_uncertainties_are_422_with_the_pointer_on_both_endpoints,
+    the_methods_list_says_what_the_uncertainty_method_reads,
+    reconstruction_tracks_refuse_pixel_uncertainties_they_would_ignore,
+);
 
 /// Three cameras around the origin, as (centre, twist about the camera's own axes of a
 /// camera looking at the origin).
@@ -182,9 +191,8 @@ fn matrix(value: &Value) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| m[i][j])
 }
 
-#[tokio::test]
-async fn results_and_covariances_equal_the_library_for_every_method_and_endpoint() {
-    let app = TestApp::spawn().await;
+async fn results_and_covariances_equal_the_library_for_every_method_and_endpoint(store: Store) {
+    let app = TestApp::spawn(store).await;
     let methods = ["uncertainty", "midpoint", "l2", "dlt"];
     let body = request(&methods, json!({"covariance": true}));
     let response = app.post_triangulate(&body).await;
@@ -232,9 +240,10 @@ async fn results_and_covariances_equal_the_library_for_every_method_and_endpoint
     assert_eq!(stored, direct);
 }
 
-#[tokio::test]
-async fn without_uncertainties_the_method_is_first_order_l2_and_with_centre_noise_the_midpoint() {
-    let app = TestApp::spawn().await;
+async fn without_uncertainties_the_method_is_first_order_l2_and_with_centre_noise_the_midpoint(
+    store: Store,
+) {
+    let app = TestApp::spawn(store).await;
     let mut body = request(&["uncertainty", "l2", "midpoint"], json!({}));
     for camera in body["cameras"].as_array_mut().unwrap() {
         let camera = camera.as_object_mut().unwrap();
@@ -303,9 +312,8 @@ async fn without_uncertainties_the_method_is_first_order_l2_and_with_centre_nois
     }
 }
 
-#[tokio::test]
-async fn covariances_appear_only_when_asked_and_are_null_without_a_position() {
-    let app = TestApp::spawn().await;
+async fn covariances_appear_only_when_asked_and_are_null_without_a_position(store: Store) {
+    let app = TestApp::spawn(store).await;
     for options in [json!({}), json!({"covariance": false})] {
         let body = request(&["uncertainty", "midpoint"], options);
         let result: Value = app.post_triangulate(&body).await.json().await.unwrap();
@@ -332,9 +340,8 @@ async fn covariances_appear_only_when_asked_and_are_null_without_a_position() {
     }
 }
 
-#[tokio::test]
-async fn invalid_uncertainties_are_422_with_the_pointer_on_both_endpoints() {
-    let app = TestApp::spawn().await;
+async fn invalid_uncertainties_are_422_with_the_pointer_on_both_endpoints(store: Store) {
+    let app = TestApp::spawn(store).await;
     type Edit = Box<dyn Fn(&mut Value)>;
     let mut asymmetric = rows(&pose_covariance());
     asymmetric[0][4] += 1e-3;
@@ -448,9 +455,8 @@ async fn invalid_uncertainties_are_422_with_the_pointer_on_both_endpoints() {
     assert_eq!(app.post_triangulate(&body).await.status(), 200);
 }
 
-#[tokio::test]
-async fn the_methods_list_says_what_the_uncertainty_method_reads() {
-    let app = TestApp::spawn().await;
+async fn the_methods_list_says_what_the_uncertainty_method_reads(store: Store) {
+    let app = TestApp::spawn(store).await;
     let methods: Vec<Value> = app.get_methods().await.json().await.unwrap();
     for method in &methods {
         let inputs = method["uncertainty_inputs"].as_array().unwrap();
@@ -471,9 +477,8 @@ async fn the_methods_list_says_what_the_uncertainty_method_reads() {
     }
 }
 
-#[tokio::test]
-async fn reconstruction_tracks_refuse_pixel_uncertainties_they_would_ignore() {
-    let app = TestApp::spawn().await;
+async fn reconstruction_tracks_refuse_pixel_uncertainties_they_would_ignore(store: Store) {
+    let app = TestApp::spawn(store).await;
     let intrinsics = json!({"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0});
     let tracks: Vec<Value> = (0..8)
         .map(|i| {

@@ -1,8 +1,8 @@
 //! `TestApp`: the service spawned on port 0 on a fresh store, and one reqwest helper per
-//! endpoint. Shared by the API tests and the figure-replay client.
+//! endpoint. Shared by the API suite, the replica tests and the figure-replay client.
 //!
-//! The store is the file store, except in the test binary `api_pg` (`tests/api_pg.rs`),
-//! which runs the same API suite on PostgreSQL: one suite, two stores.
+//! The API suite runs on every store: each test is an `async fn(Store)`, and
+//! [`on_each_store!`](crate::on_each_store) makes it two tests, one per store.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -24,19 +24,31 @@ pub enum Store {
     Postgres,
 }
 
-impl Store {
-    /// PostgreSQL in the `api_pg` test binary, files everywhere else. With
-    /// `TRILAB_SKIP_POSTGRES_TESTS=1`, `api_pg` runs on files too (and says so).
-    pub fn of_this_binary() -> Self {
-        if env!("CARGO_CRATE_NAME") != "api_pg" {
-            return Store::File;
-        }
-        if postgres::skipped() {
-            eprintln!("TRILAB_SKIP_POSTGRES_TESTS=1: the api_pg suite runs on the file store");
-            return Store::File;
-        }
-        Store::Postgres
-    }
+/// Makes each listed test, an `async fn(Store)` of the calling module, into two tests:
+/// `<test>::on_file_store` and `<test>::on_postgres`. The PostgreSQL one gets a database of
+/// its own on `TRILAB_TEST_DATABASE_URL`; without one it fails, unless
+/// `TRILAB_SKIP_POSTGRES_TESTS=1` opts out (then it passes without running: see
+/// `tests/common/postgres.rs`). A test left out of the list is dead code, which the lints
+/// refuse.
+#[macro_export]
+macro_rules! on_each_store {
+    ($($test:ident),+ $(,)?) => {
+        $(
+            mod $test {
+                #[tokio::test]
+                async fn on_file_store() {
+                    super::$test($crate::common::app::Store::File).await;
+                }
+
+                #[tokio::test]
+                async fn on_postgres() {
+                    if $crate::common::postgres::server_url().is_some() {
+                        super::$test($crate::common::app::Store::Postgres).await;
+                    }
+                }
+            }
+        )+
+    };
 }
 
 /// What a [`TestApp`] keeps across a restart: its data directory and, on PostgreSQL, its
@@ -55,7 +67,7 @@ impl Backing {
             Store::Postgres => Some(
                 postgres::fresh_database()
                     .await
-                    .expect("Store::of_this_binary gives Postgres only when not skipped"),
+                    .expect("no PostgreSQL store when the PostgreSQL tests are opted out of"),
             ),
         };
         Arc::new(Self {
@@ -107,15 +119,14 @@ pub struct TestApp {
 }
 
 impl TestApp {
-    /// The service with default settings on a fresh store.
-    pub async fn spawn() -> Self {
-        Self::spawn_with(|_| {}).await
+    /// The service with default settings on a fresh `store`.
+    pub async fn spawn(store: Store) -> Self {
+        Self::spawn_with(store, |_| {}).await
     }
 
-    /// The service on a fresh store, with `configure` applied to the config.
-    pub async fn spawn_with(configure: impl FnOnce(&mut Config)) -> Self {
-        let backing = Backing::new(Store::of_this_binary()).await;
-        Self::spawn_in(backing, configure).await
+    /// The service on a fresh `store`, with `configure` applied to the config.
+    pub async fn spawn_with(store: Store, configure: impl FnOnce(&mut Config)) -> Self {
+        Self::spawn_in(Backing::new(store).await, configure).await
     }
 
     /// The service on an existing (possibly used) store.
