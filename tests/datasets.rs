@@ -1,5 +1,7 @@
 //! The bundled Fountain-P11 files: they parse, their tracks are consistent with the
-//! ground-truth cameras, and they agree with the source data in ../shared when present.
+//! ground-truth cameras, and they agree with the source data in `../shared/data` (or
+//! `$TRILAB_SHARED_DATA`). Without the source data that comparison fails, unless
+//! `TRILAB_SKIP_SHARED_DATA_TESTS=1` opts out of it.
 
 use std::path::PathBuf;
 
@@ -12,20 +14,29 @@ const REPROJECTION_THRESHOLD_PX: f64 = 2.0;
 /// The real experiment draws this many correspondences per subset of views.
 const CORRESPONDENCES_PER_RUN: usize = 20;
 
+/// Opts out of the comparison with the source data, for a checkout without it.
+const SKIP_VAR: &str = "TRILAB_SKIP_SHARED_DATA_TESTS";
+
+/// The source Fountain-P11 folder, `fountain-P11` in `$TRILAB_SHARED_DATA` or else in
+/// `../shared/data`; `None` when opted out. Panics naming the missing folder otherwise.
 fn shared_fountain() -> Option<PathBuf> {
     let dir = std::env::var_os("TRILAB_SHARED_DATA")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")))
         .join("fountain-P11");
-    if dir.join("gt_dense_cameras").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipped: {} not present (set TRILAB_SHARED_DATA to the folder holding fountain-P11)",
-            dir.display()
-        );
-        None
+    let cameras = dir.join("gt_dense_cameras");
+    if cameras.is_dir() {
+        return Some(dir);
     }
+    if std::env::var(SKIP_VAR).is_ok_and(|v| v == "1") {
+        eprintln!("{SKIP_VAR}=1: not comparing with {}", cameras.display());
+        return None;
+    }
+    panic!(
+        "{} is missing: set TRILAB_SHARED_DATA to the folder holding fountain-P11 \
+         (or set {SKIP_VAR}=1 to skip the comparison with the source data)",
+        cameras.display()
+    );
 }
 
 #[test]
