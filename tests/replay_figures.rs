@@ -138,13 +138,14 @@ async fn replay(app: &TestApp, preset: &Value, validator: &jsonschema::Validator
                 );
             }
         }
-        let committed = std::path::Path::new("docs/reproduction").join(format!("{id}.svg"));
         if name == preset["figure_name"].as_str().unwrap_or_default() {
-            let committed = std::fs::read_to_string(&committed).unwrap_or_default();
+            let path = std::path::Path::new("docs/reproduction").join(format!("{id}.svg"));
+            let committed = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e} (run `trilab report`)", path.display()));
             assert!(
                 committed == svg,
                 "{id}: the figure served differs from {} (run `trilab report`)",
-                committed.len()
+                path.display()
             );
         }
     }
@@ -343,7 +344,7 @@ mod claims {
             Tie,
         );
 
-        // Beyond the paper (issue 9): the uncertainty method told the pipeline's pose noise
+        // Beyond the paper: the uncertainty method told the pipeline's pose noise
         // (calibrated on a pilot). Measured: a tie with mid-point for two cameras; for three,
         // rare huge errors make its mean decisively worse than mid-point's.
         expect(

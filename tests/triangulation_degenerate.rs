@@ -165,7 +165,7 @@ fn a_point_behind_a_camera_is_returned_and_flagged() {
 }
 
 #[test]
-fn sideways_motion_with_the_epipole_at_infinity_is_handled() {
+fn sideways_motion_with_the_epipoles_at_infinity_recovers_the_point() {
     // Same orientation, baseline along the image x axis: both epipoles at infinity.
     let cameras: Vec<Camera> = (0..4)
         .map(|i| camera(Matrix3::identity(), Vector3::new(0.7 * i as f64, 0.0, 0.0)))

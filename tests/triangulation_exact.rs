@@ -307,7 +307,7 @@ fn normalized_camera(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Camer
 }
 
 #[test]
-fn theia_two_view_fixture() {
+fn l2_and_l1_meet_the_theia_reprojection_bounds_with_and_without_noise() {
     // TheiaSfM triangulation_test.cc, BasicTest and NoiseTest: pose1 = [R | normalize(t)],
     // R = AngleAxis(0.15, y), t = (-3, 1.5, 11); pose2 = identity; normalised image
     // coordinates; squared reprojection error <= 1e-12 noise-free and <= 1e-5 with
@@ -344,7 +344,7 @@ fn theia_two_view_fixture() {
 }
 
 #[test]
-fn colmap_fixtures() {
+fn l2_and_l1_recover_the_colmap_points_and_flag_its_parallel_and_behind_camera_rays() {
     // COLMAP triangulation_test.cc, TriangulatePoint.Nominal: cam1 = identity, cam2 with
     // quaternion (w, x, y, z) = (0.2, 0.3, 0.4, z / 5) (normalised) and t = (tx, 2, 3),
     // tx in 0, 2, .., 8; noise-free points recovered to 1e-10.

@@ -630,7 +630,7 @@ fn midpoint_covariance_is_calibrated_under_pixel_noise_and_under_pose_noise() {
 }
 
 #[test]
-fn coverage_under_the_papers_non_gaussian_orientation_noise() {
+fn uncertainty_covariance_is_calibrated_under_the_papers_non_gaussian_orientation_noise() {
     // The point error sums several independent non-Gaussian terms, close enough to Gaussian
     // for the same band to hold (measured, not assumed).
     let fraction = coverage(

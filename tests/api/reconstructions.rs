@@ -12,7 +12,7 @@ crate::on_each_store!(
     a_noise_free_scene_is_recovered_exactly,
     pixel_noise_gives_small_errors_and_the_same_seed_the_same_result,
     the_event_stream_counts_the_pipeline_steps,
-    all_points_estimation_and_no_ground_truth,
+    all_points_estimation_uses_every_point_and_without_ground_truth_evaluates_nothing,
     the_default_method_is_midpoint_and_points_alone_may_be_the_truth,
     invalid_requests_are_422_with_the_field_pointer,
     limits_size_and_content_type_are_enforced,
@@ -217,7 +217,9 @@ async fn the_event_stream_counts_the_pipeline_steps(store: Store) {
     assert!(done.windows(2).all(|w| w[0] <= w[1]), "{done:?}");
 }
 
-async fn all_points_estimation_and_no_ground_truth(store: Store) {
+async fn all_points_estimation_uses_every_point_and_without_ground_truth_evaluates_nothing(
+    store: Store,
+) {
     let app = TestApp::spawn(store).await;
     let scene = seeded_scene(3, 3, 40, 0.0);
     let mut request = body(

@@ -1,4 +1,4 @@
-//! The uncertainty fields of `POST /v1/triangulate` and `POST /v1/triangulations` (issue 9):
+//! The uncertainty fields of `POST /v1/triangulate` and `POST /v1/triangulations`:
 //! results equal the library's for the same inputs (oracle: `triangulate_point` on views
 //! built directly), every validation error has its pointer, the defaults reduce to the
 //! documented methods, and covariances appear only when asked.
