@@ -22,6 +22,10 @@ trap 'scripts/ci-postgres.sh destroy "$TRILAB_TEST_PG_DIR"' EXIT
 
 cargo test --all-features --locked
 
+# The library alone (`default-features = false`: no service stack), as a user depending on
+# it without the service builds it.
+cargo test --no-default-features --locked
+
 cargo build --all-features --locked --bin trilab
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
 TRILAB_BIN=target/debug/trilab scripts/openapi-client-test.sh

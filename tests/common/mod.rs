@@ -8,10 +8,13 @@
 //! - `pencil`: the brute-force two-view oracle.
 #![allow(dead_code)]
 
+#[cfg(feature = "service")]
 pub mod app;
 pub mod bodies;
 pub mod pencil;
+#[cfg(feature = "service")]
 pub mod postgres;
+#[cfg(feature = "service")]
 pub mod replica;
 pub mod scenes;
 pub mod sfm_scenes;
