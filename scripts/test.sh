@@ -7,7 +7,8 @@
 #      replica tests, destroyed on exit;
 #   3. `cargo test --all-features --locked`: unit, integration, peer fixtures, the API suite
 #      on both stores, the replica tests, the figure replay through the HTTP API, the
-#      reproduction-report check;
+#      reproduction-report check; then `cargo test --no-default-features --locked`, the
+#      library without the service stack;
 #   4. the running server against its own spec: schemathesis (seeded, bounded) and a client
 #      generated from openapi/openapi.json driving it.
 set -euo pipefail
