@@ -4,6 +4,7 @@ pub mod camera;
 pub mod dataset;
 pub mod job;
 pub mod method;
+pub mod point;
 pub mod reconstruction;
 pub mod reconstruction_result;
 pub mod triangulate;

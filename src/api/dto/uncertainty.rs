@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix6, SMatrix};
 
 use super::camera::CameraDto;
-use super::triangulate::{ObservationDto, PointDto};
+use super::point::{ObservationDto, PointDto};
 use crate::api::error::{ApiError, InvalidKind};
 use crate::triangulation::noise::{pose_covariance_from_sigmas, validate_covariance};
 use crate::triangulation::{BatchUncertainty, Method, Track, TriangulationError};
