@@ -14,6 +14,7 @@ mod openapi;
 pub mod routes;
 mod split_json;
 pub mod state;
+pub mod usecase;
 
 pub use app::{App, BuildError, openapi};
 pub use config::{Config, Limits};

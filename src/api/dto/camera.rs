@@ -1,9 +1,12 @@
 //! Camera DTOs and their conversion into validated [`Camera`]s, with JSON pointers on errors.
 
+use std::collections::HashMap;
+
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
 
@@ -178,6 +181,39 @@ impl From<&Camera> for CameraDto {
             rotation_sigma_deg: None,
         }
     }
+}
+
+/// Validated cameras (in request order) and their ids.
+pub fn convert_cameras(
+    cameras: &[CameraDto],
+    limits: &Limits,
+) -> Result<(Vec<Camera>, HashMap<String, usize>), ApiError> {
+    if cameras.len() > limits.max_views_per_point {
+        return Err(ApiError::invalid(
+            InvalidKind::Limit,
+            "/cameras",
+            format!(
+                "{} cameras exceed the limit of {}",
+                cameras.len(),
+                limits.max_views_per_point
+            ),
+        ));
+    }
+    let mut ids = HashMap::new();
+    let mut out = Vec::with_capacity(cameras.len());
+    for (i, dto) in cameras.iter().enumerate() {
+        out.push(dto.to_camera(&format!("/cameras/{i}"))?);
+        if let Some(id) = &dto.id
+            && ids.insert(id.clone(), i).is_some()
+        {
+            return Err(ApiError::invalid(
+                InvalidKind::Camera,
+                format!("/cameras/{i}/id"),
+                format!("duplicate camera id '{id}'"),
+            ));
+        }
+    }
+    Ok((out, ids))
 }
 
 fn camera_error(pointer: String, reason: impl ToString) -> ApiError {

@@ -39,6 +39,11 @@ impl PartialSchema for MethodId {
 
 impl ToSchema for MethodId {}
 
+/// The methods of a request that names none.
+pub fn default_methods() -> Vec<MethodId> {
+    vec![MethodId(Method::Midpoint)]
+}
+
 /// How many views a method takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]

@@ -8,9 +8,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::camera::IntrinsicsDto;
-use super::method::{MethodId, OptionsDto};
+use super::method::{MethodId, OptionsDto, default_methods};
 use super::point::{PointDto, check_view_counts, convert_points};
-use super::triangulate::default_methods;
 use super::uncertainty::reject_pixel_uncertainties;
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};

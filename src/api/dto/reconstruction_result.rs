@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 use super::camera::IntrinsicsDto;
 use super::method::MethodId;
 use super::reconstruction::ReconstructionRequest;
-use super::triangulate::{PointResultDto, SummaryDto, point_result_dto, summarise};
+use super::triangulate::{PointResultDto, SummaryDto};
 use crate::geometry::alignment::{ErrorStats, Similarity};
 use crate::sfm::{CameraError, MethodResult, PairEdge, PointEvaluation, Reconstruction};
 
@@ -265,9 +265,9 @@ fn method_dto(result: MethodResult, request: &ReconstructionRequest) -> Reconstr
         .points
         .into_iter()
         .zip(&request.tracks)
-        .map(|(point, track)| point_result_dto(track.id.clone(), point))
+        .map(|(point, track)| PointResultDto::new(track.id.clone(), point))
         .collect();
-    let summary = summarise(&points);
+    let summary = SummaryDto::of(&points);
     ReconstructionMethodDto {
         method: MethodId(result.method),
         points,

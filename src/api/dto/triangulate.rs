@@ -1,29 +1,15 @@
-//! `POST /v1/triangulate`: request and response bodies, and the conversion into
-//! [`crate::triangulation`] calls.
+//! `POST /v1/triangulate`: the request and response bodies (also those of the
+//! `triangulation` job), and the response parts built from the library's results.
 
-use std::collections::HashMap;
-
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::camera::CameraDto;
-use super::method::{MethodId, OptionsDto, StatusDto};
-use super::point::{PointDto, check_view_counts, convert_points};
-use super::uncertainty::Uncertainties;
-use crate::api::config::Limits;
-use crate::api::error::{ApiError, InvalidKind};
+use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
+use super::point::PointDto;
 use crate::api::extract::JsonBody;
 use crate::api::split_json::parse_split;
-use crate::geometry::Camera;
-use crate::triangulation::{
-    BatchUncertainty, Method, PARALLEL_THRESHOLD, PointResult, Status, Track,
-    TriangulationError, TriangulationOptions, triangulate_tracks_with_uncertainty,
-};
-
-pub fn default_methods() -> Vec<MethodId> {
-    vec![MethodId(Method::Midpoint)]
-}
+use crate::triangulation::{PointResult, Status};
 
 /// Cameras, points observed in them, and the methods to triangulate with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -119,211 +105,68 @@ pub struct TriangulateResponse {
     pub results: Vec<MethodResultDto>,
 }
 
-/// Validated cameras (in request order) and their ids.
-pub fn convert_cameras(
-    cameras: &[CameraDto],
-    limits: &Limits,
-) -> Result<(Vec<Camera>, HashMap<String, usize>), ApiError> {
-    if cameras.len() > limits.max_views_per_point {
-        return Err(ApiError::invalid(
-            InvalidKind::Limit,
-            "/cameras",
-            format!(
-                "{} cameras exceed the limit of {}",
-                cameras.len(),
-                limits.max_views_per_point
-            ),
-        ));
-    }
-    let mut ids = HashMap::new();
-    let mut out = Vec::with_capacity(cameras.len());
-    for (i, dto) in cameras.iter().enumerate() {
-        out.push(dto.to_camera(&format!("/cameras/{i}"))?);
-        if let Some(id) = &dto.id
-            && ids.insert(id.clone(), i).is_some()
-        {
-            return Err(ApiError::invalid(
-                InvalidKind::Camera,
-                format!("/cameras/{i}/id"),
-                format!("duplicate camera id '{id}'"),
-            ));
+impl PointResultDto {
+    /// The DTO of a point result; `covariance` present when the result carries one.
+    pub fn new(id: Option<String>, result: PointResult) -> Self {
+        Self {
+            id,
+            position: result.position.map(|p| [p.x, p.y, p.z]),
+            status: result.status.into(),
+            reprojection_errors_px: result
+                .views
+                .iter()
+                .map(|v| v.reprojection_error_px)
+                .collect(),
+            angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
+            depths: result.views.iter().map(|v| v.depth).collect(),
+            parallax_deg: result.parallax_deg,
+            covariance: result
+                .covariance
+                .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
         }
     }
-    Ok((out, ids))
 }
 
-/// A request converted and checked, ready to triangulate.
-#[derive(Debug)]
-pub struct PreparedRequest {
-    pub cameras: Vec<Camera>,
-    pub tracks: Vec<Track>,
-    pub uncertainties: Uncertainties,
-    pub options: TriangulationOptions,
-}
-
-/// Converts and checks a request: every error `POST /v1/triangulate` and
-/// `POST /v1/triangulations` answer with (422 with a pointer), in one place.
-pub fn prepare(request: &TriangulateRequest, limits: &Limits) -> Result<PreparedRequest, ApiError> {
-    let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
-    let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
-    if request.methods.is_empty() {
-        return Err(ApiError::invalid(
-            InvalidKind::Method,
-            "/methods",
-            "give at least one method",
-        ));
-    }
-    check_view_counts(&tracks, "/points", &request.methods)?;
-    let uncertainties = check_uncertainties(request, &tracks)?;
-    let options = request.options.to_options("/options")?;
-    Ok(PreparedRequest {
-        cameras,
-        tracks,
-        uncertainties,
-        options,
-    })
-}
-
-/// Runs the whole request: validation (422 with a pointer), then every method.
-pub fn triangulate(
-    request: &TriangulateRequest,
-    limits: &Limits,
-) -> Result<TriangulateResponse, ApiError> {
-    let PreparedRequest {
-        cameras,
-        tracks,
-        uncertainties,
-        options,
-    } = prepare(request, limits)?;
-    let results = request
-        .methods
-        .iter()
-        .map(|&method| {
-            method_result(
-                &cameras,
-                &tracks,
-                &uncertainties.batch(0, tracks.len()),
-                &request.points,
-                method,
-                &options,
-            )
-        })
-        .collect::<Result<_, _>>()?;
-    Ok(TriangulateResponse { results })
-}
-
-/// The request's uncertainties, validated against its methods.
-pub fn check_uncertainties(
-    request: &TriangulateRequest,
-    tracks: &[Track],
-) -> Result<Uncertainties, ApiError> {
-    let uncertainties = Uncertainties::from_request(&request.cameras, &request.points)?;
-    let methods: Vec<Method> = request.methods.iter().map(|m| m.0).collect();
-    uncertainties.check_rays(tracks, &methods)?;
-    Ok(uncertainties)
-}
-
-fn method_result(
-    cameras: &[Camera],
-    tracks: &[Track],
-    uncertainty: &BatchUncertainty<'_>,
-    points: &[PointDto],
-    method: MethodId,
-    options: &TriangulationOptions,
-) -> Result<MethodResultDto, ApiError> {
-    let results: Vec<PointResult> =
-        triangulate_tracks_with_uncertainty(cameras, tracks, uncertainty, method.0, options)
-            .into_iter()
-            .enumerate()
-            .map(|(i, result)| result.map_err(|e| point_error(i, e)))
-            .collect::<Result<_, _>>()?;
-    let dto = |(result, point): (PointResult, &PointDto)| {
-        requested_point_dto(point.id.clone(), result, options)
-    };
-    let points: Vec<PointResultDto> = if results.len() < PARALLEL_THRESHOLD {
-        results.into_iter().zip(points).map(dto).collect()
-    } else {
-        results.into_par_iter().zip(points).map(dto).collect()
-    };
-    let summary = summarise(&points);
-    Ok(MethodResultDto {
-        method,
-        points,
-        summary,
-    })
-}
-
-/// A library error on point `i`, pointed at the observation it names when it names one.
-pub fn point_error(i: usize, error: TriangulationError) -> ApiError {
-    let pointer = match error {
-        TriangulationError::InvalidUncertainty { view, .. } => {
-            format!("/points/{i}/observations/{view}")
+impl SummaryDto {
+    /// Status counts and reprojection statistics of `points`.
+    pub fn of(points: &[PointResultDto]) -> Self {
+        let count = |status: Status| {
+            points
+                .iter()
+                .filter(|p| p.status == StatusDto::from(status))
+                .count()
+        };
+        let errors = points
+            .iter()
+            .filter(|p| p.position.is_some())
+            .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
+        let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
+        for e in errors {
+            sum += e;
+            n += 1;
+            max = Some(max.map_or(e, |m| m.max(e)));
         }
-        _ => format!("/points/{i}"),
-    };
-    ApiError::invalid(InvalidKind::Observation, pointer, error)
-}
-
-/// [`point_result_dto`] with `covariance` present (null where it does not exist) exactly
-/// when `options.covariance` asked for it.
-pub fn requested_point_dto(
-    id: Option<String>,
-    result: PointResult,
-    options: &TriangulationOptions,
-) -> PointResultDto {
-    let mut dto = point_result_dto(id, result);
-    if options.covariance {
-        dto.covariance.get_or_insert(None);
-    }
-    dto
-}
-
-/// The DTO of a point result; `covariance` present when the result carries one.
-pub fn point_result_dto(id: Option<String>, result: PointResult) -> PointResultDto {
-    PointResultDto {
-        id,
-        position: result.position.map(|p| [p.x, p.y, p.z]),
-        status: result.status.into(),
-        reprojection_errors_px: result
-            .views
-            .iter()
-            .map(|v| v.reprojection_error_px)
-            .collect(),
-        angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
-        depths: result.views.iter().map(|v| v.depth).collect(),
-        parallax_deg: result.parallax_deg,
-        covariance: result
-            .covariance
-            .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
+        Self {
+            points: points.len(),
+            ok: count(Status::Ok),
+            behind_camera: count(Status::BehindCamera),
+            low_parallax: count(Status::LowParallax),
+            degenerate: count(Status::Degenerate),
+            not_converged: count(Status::NotConverged),
+            mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
+            max_reprojection_error_px: max,
+        }
     }
 }
 
-/// Status counts and reprojection statistics.
-pub fn summarise(points: &[PointResultDto]) -> SummaryDto {
-    let count = |status: Status| {
-        points
-            .iter()
-            .filter(|p| p.status == StatusDto::from(status))
-            .count()
-    };
-    let errors = points
-        .iter()
-        .filter(|p| p.position.is_some())
-        .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
-    let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
-    for e in errors {
-        sum += e;
-        n += 1;
-        max = Some(max.map_or(e, |m| m.max(e)));
-    }
-    SummaryDto {
-        points: points.len(),
-        ok: count(Status::Ok),
-        behind_camera: count(Status::BehindCamera),
-        low_parallax: count(Status::LowParallax),
-        degenerate: count(Status::Degenerate),
-        not_converged: count(Status::NotConverged),
-        mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
-        max_reprojection_error_px: max,
+impl MethodResultDto {
+    /// The points of `method` with their summary.
+    pub fn new(method: MethodId, points: Vec<PointResultDto>) -> Self {
+        let summary = SummaryDto::of(&points);
+        Self {
+            method,
+            points,
+            summary,
+        }
     }
 }

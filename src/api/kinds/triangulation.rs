@@ -1,14 +1,11 @@
-//! Batch triangulation as a job: the body of `POST /v1/triangulate`, run in chunks with
+//! Batch triangulation as a job: [`crate::api::usecase::triangulate`] run in chunks with
 //! progress and cancellation, for requests too large to wait for.
 
 use crate::api::config::Limits;
-use crate::api::dto::triangulate::{
-    MethodResultDto, PreparedRequest, TriangulateRequest, TriangulateResponse, point_error,
-    prepare, requested_point_dto, summarise,
-};
+use crate::api::dto::triangulate::{MethodResultDto, TriangulateRequest, TriangulateResponse};
 use crate::api::error::ApiError;
+use crate::api::usecase::triangulate::prepare;
 use crate::jobs::{JobFailure, JobKind, JobOutput, JobProgress};
-use crate::triangulation::triangulate_tracks_with_uncertainty;
 
 /// Points triangulated between two progress reports and cancellation checks.
 pub const CHUNK: usize = 1024;
@@ -41,44 +38,22 @@ impl JobKind for TriangulationJob {
         let failed = |e: ApiError| JobFailure::Failed(e.to_string());
         let request: TriangulateRequest = serde_json::from_value(input.clone())
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
-        let PreparedRequest {
-            cameras,
-            tracks,
-            uncertainties,
-            options,
-        } = prepare(&request, &self.limits).map_err(failed)?;
-        progress.set_total((tracks.len() * request.methods.len()) as u64);
+        let prepared = prepare(&request, &self.limits).map_err(failed)?;
+        let count = request.points.len();
+        progress.set_total((count * request.methods.len()) as u64);
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {
-            let mut points = Vec::with_capacity(tracks.len());
-            for (c, (chunk, dtos)) in tracks
-                .chunks(CHUNK)
-                .zip(request.points.chunks(CHUNK))
-                .enumerate()
-            {
+            let mut points = Vec::with_capacity(count);
+            for first in (0..count).step_by(CHUNK) {
                 if progress.is_cancelled() {
                     return Err(JobFailure::Cancelled);
                 }
-                let uncertainty = uncertainties.batch(c * CHUNK, chunk.len());
-                let results = triangulate_tracks_with_uncertainty(
-                    &cameras,
-                    chunk,
-                    &uncertainty,
-                    method.0,
-                    &options,
-                );
-                for (k, (result, dto)) in results.into_iter().zip(dtos).enumerate() {
-                    let result = result.map_err(|e| failed(point_error(c * CHUNK + k, e)))?;
-                    points.push(requested_point_dto(dto.id.clone(), result, &options));
-                }
-                progress.advance(chunk.len() as u64);
+                let chunk = first..count.min(first + CHUNK);
+                let done = chunk.len() as u64;
+                points.extend(prepared.points(method, chunk).map_err(failed)?);
+                progress.advance(done);
             }
-            let summary = summarise(&points);
-            results.push(MethodResultDto {
-                method,
-                points,
-                summary,
-            });
+            results.push(MethodResultDto::new(method, points));
         }
         let result = serde_json::to_value(TriangulateResponse { results })
             .map_err(|e| JobFailure::Failed(e.to_string()))?;

@@ -4,13 +4,14 @@ use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::Response;
 
-use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse, triangulate as run};
+use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJson, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
+use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Triangulates every point with every requested method and reports per-view diagnostics.

@@ -1,0 +1,3 @@
+//! What the service does, each use case once, for the handlers and the job kinds to share.
+
+pub mod triangulate;

@@ -1,0 +1,146 @@
+//! Triangulating a [`TriangulateRequest`]: checked into library types, every point
+//! triangulated with every method, answered with a [`TriangulateResponse`].
+//!
+//! `POST /v1/triangulate` runs it at once and the `triangulation` job kind in chunks with
+//! progress; both come here, so they check the same things and give the same document. It
+//! sits between them and the library: it speaks the wire types of [`crate::api::dto`] but
+//! knows neither HTTP nor the job queue.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use crate::api::config::Limits;
+use crate::api::dto::camera::convert_cameras;
+use crate::api::dto::method::MethodId;
+use crate::api::dto::point::{PointDto, check_view_counts, convert_points};
+use crate::api::dto::triangulate::{
+    MethodResultDto, PointResultDto, TriangulateRequest, TriangulateResponse,
+};
+use crate::api::dto::uncertainty::Uncertainties;
+use crate::api::error::{ApiError, InvalidKind};
+use crate::geometry::Camera;
+use crate::triangulation::{
+    Method, PARALLEL_THRESHOLD, PointResult, Track, TriangulationError, TriangulationOptions,
+    triangulate_tracks_with_uncertainty,
+};
+
+/// A request converted and checked, ready to triangulate.
+#[derive(Debug)]
+pub struct Prepared<'r> {
+    request: &'r TriangulateRequest,
+    cameras: Vec<Camera>,
+    tracks: Vec<Track>,
+    uncertainties: Uncertainties,
+    options: TriangulationOptions,
+}
+
+/// Converts and checks a request: every error `POST /v1/triangulate` and
+/// `POST /v1/triangulations` answer with (422 with a pointer), in one place.
+pub fn prepare<'r>(
+    request: &'r TriangulateRequest,
+    limits: &Limits,
+) -> Result<Prepared<'r>, ApiError> {
+    let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
+    let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
+    if request.methods.is_empty() {
+        return Err(ApiError::invalid(
+            InvalidKind::Method,
+            "/methods",
+            "give at least one method",
+        ));
+    }
+    check_view_counts(&tracks, "/points", &request.methods)?;
+    let uncertainties = check_uncertainties(request, &tracks)?;
+    let options = request.options.to_options("/options")?;
+    Ok(Prepared {
+        request,
+        cameras,
+        tracks,
+        uncertainties,
+        options,
+    })
+}
+
+/// Runs the whole request: validation (422 with a pointer), then every method.
+pub fn triangulate(
+    request: &TriangulateRequest,
+    limits: &Limits,
+) -> Result<TriangulateResponse, ApiError> {
+    let prepared = prepare(request, limits)?;
+    let everything = 0..request.points.len();
+    let results = request
+        .methods
+        .iter()
+        .map(|&method| {
+            let points = prepared.points(method, everything.clone())?;
+            Ok(MethodResultDto::new(method, points))
+        })
+        .collect::<Result<_, ApiError>>()?;
+    Ok(TriangulateResponse { results })
+}
+
+/// The request's uncertainties, validated against its methods.
+fn check_uncertainties(
+    request: &TriangulateRequest,
+    tracks: &[Track],
+) -> Result<Uncertainties, ApiError> {
+    let uncertainties = Uncertainties::from_request(&request.cameras, &request.points)?;
+    let methods: Vec<Method> = request.methods.iter().map(|m| m.0).collect();
+    uncertainties.check_rays(tracks, &methods)?;
+    Ok(uncertainties)
+}
+
+impl Prepared<'_> {
+    /// The results of the request's points in `range` with `method`, in point order.
+    ///
+    /// # Errors
+    /// The library's error on the first point it fails on, pointed at that point (422).
+    pub fn points(
+        &self,
+        method: MethodId,
+        range: Range<usize>,
+    ) -> Result<Vec<PointResultDto>, ApiError> {
+        let first = range.start;
+        let uncertainty = self.uncertainties.batch(first, range.len());
+        let results: Vec<PointResult> = triangulate_tracks_with_uncertainty(
+            &self.cameras,
+            &self.tracks[range.clone()],
+            &uncertainty,
+            method.0,
+            &self.options,
+        )
+        .into_iter()
+        .enumerate()
+        .map(|(k, result)| result.map_err(|e| point_error(first + k, e)))
+        .collect::<Result<_, _>>()?;
+        let points = &self.request.points[range];
+        let dto = |(result, point): (PointResult, &PointDto)| self.point_dto(point, result);
+        Ok(if results.len() < PARALLEL_THRESHOLD {
+            results.into_iter().zip(points).map(dto).collect()
+        } else {
+            results.into_par_iter().zip(points).map(dto).collect()
+        })
+    }
+
+    /// The DTO of a point's result, with `covariance` present (null where it does not exist)
+    /// exactly when `options.covariance` asked for it.
+    fn point_dto(&self, point: &PointDto, result: PointResult) -> PointResultDto {
+        let mut dto = PointResultDto::new(point.id.clone(), result);
+        if self.options.covariance {
+            dto.covariance.get_or_insert(None);
+        }
+        dto
+    }
+}
+
+/// A library error on point `i`, pointed at the observation it names when it names one.
+fn point_error(i: usize, error: TriangulationError) -> ApiError {
+    let pointer = match error {
+        TriangulationError::InvalidUncertainty { view, .. } => {
+            format!("/points/{i}/observations/{view}")
+        }
+        _ => format!("/points/{i}"),
+    };
+    ApiError::invalid(InvalidKind::Observation, pointer, error)
+}
