@@ -21,7 +21,7 @@ use super::kinds::experiment::ExperimentJob;
 use super::kinds::reconstruction::ReconstructionJob;
 use super::kinds::triangulation::TriangulationJob;
 use super::metrics::{self, Metrics};
-use super::openapi::{ApiDoc, add_problem_responses, name_experiment_variants};
+use super::openapi::{ApiDoc, name_experiment_variants};
 use super::routes::{datasets, experiments, jobs, methods, reconstructions, system, triangulate};
 use super::state::AppState;
 use crate::jobs::{
@@ -82,7 +82,6 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 
 /// What the served and the committed documents add to the routes' own description.
 fn complete(spec: &mut utoipa::openapi::OpenApi) {
-    add_problem_responses(spec);
     allow_experiment_tags(spec);
     name_experiment_variants(spec);
 }
@@ -217,4 +216,32 @@ fn router(state: AppState, config: &Config) -> Router {
         .layer(DefaultBodyLimit::max(config.limits.max_body_bytes))
         .layer(axum::Extension(BodyLimit(config.limits.max_body_bytes)))
         .layer(TraceLayer::new_for_http())
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    /// The problem responses each handler declares agree with what every operation shares:
+    /// the 500, the extractor's rejections of a JSON body and the bearer token middleware.
+    #[test]
+    fn handlers_declare_the_shared_problem_responses() {
+        let spec = serde_json::to_value(super::openapi()).unwrap();
+        for (path, item) in spec["paths"].as_object().unwrap() {
+            for (method, operation) in item.as_object().unwrap() {
+                let declares = |status: &str| operation["responses"].get(status).is_some();
+                let at = format!("{method} {path}");
+                assert!(declares("500"), "{at}");
+                let has_body = operation.get("requestBody").is_some();
+                for status in ["400", "413", "415", "422"] {
+                    assert!(!has_body || declares(status), "{at} {status}");
+                }
+                let guarded = matches!(method.as_str(), "post" | "delete");
+                assert_eq!(declares("401"), guarded, "{at}");
+                let security = guarded.then(|| json!([{}, {"bearer": []}]));
+                assert_eq!(operation.get("security").cloned(), security, "{at}");
+            }
+        }
+        assert!(spec["components"]["securitySchemes"]["bearer"].is_object());
+    }
 }

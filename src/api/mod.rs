@@ -11,6 +11,7 @@ pub mod extract;
 pub mod kinds;
 mod metrics;
 mod openapi;
+mod problems;
 pub mod routes;
 mod split_json;
 pub mod state;

@@ -6,6 +6,7 @@ use axum::extract::rejection::RawPathParamsRejection;
 use crate::api::dto::dataset::{DatasetDto, DatasetSummaryDto};
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::ApiJsonResponse;
+use crate::api::problems;
 use crate::datasets::{DatasetError, bundled, bundled_ids};
 
 fn dataset(id: &str) -> Result<&'static crate::datasets::Dataset, ApiError> {
@@ -19,7 +20,8 @@ fn dataset(id: &str) -> Result<&'static crate::datasets::Dataset, ApiError> {
 
 /// Every bundled dataset: id, name, citation, view and track counts.
 #[utoipa::path(get, path = "/v1/datasets", tag = "datasets",
-    responses((status = 200, description = "the bundled datasets", body = Vec<DatasetSummaryDto>)))]
+    responses((status = 200, description = "the bundled datasets", body = Vec<DatasetSummaryDto>),
+        problems::Internal))]
 pub async fn list_datasets() -> Result<ApiJsonResponse<Vec<DatasetSummaryDto>>, ApiError> {
     let datasets = bundled_ids()
         .into_iter()
@@ -31,7 +33,8 @@ pub async fn list_datasets() -> Result<ApiJsonResponse<Vec<DatasetSummaryDto>>, 
 /// One bundled dataset: description, citation, ground-truth views, track counts, provenance.
 #[utoipa::path(get, path = "/v1/datasets/{id}", tag = "datasets",
     params(("id" = String, Path, description = "dataset id (see GET /v1/datasets)")),
-    responses((status = 200, description = "the dataset", body = DatasetDto)))]
+    responses((status = 200, description = "the dataset", body = DatasetDto),
+        problems::DatasetNotFound, problems::Internal))]
 pub async fn get_dataset(
     params: Result<RawPathParams, RawPathParamsRejection>,
 ) -> Result<ApiJsonResponse<DatasetDto>, ApiError> {

@@ -10,6 +10,7 @@ use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::api::extract::{ApiJson, JsonBody};
 use crate::api::kinds::experiment::ExperimentJob;
+use crate::api::problems;
 use crate::api::state::AppState;
 use crate::experiments::{ExperimentSpec, Preset, SpecOverrides, preset, presets};
 
@@ -105,7 +106,10 @@ fn check_trials(
 #[utoipa::path(post, path = "/v1/experiments", tag = "experiments",
     request_body = ExperimentRequest,
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
-               headers(("Location" = String, description = "/v1/jobs/{id}")))))]
+               headers(("Location" = String, description = "/v1/jobs/{id}"))),
+        problems::RejectedBody, problems::InvalidExperiment, problems::Unauthorized,
+        problems::QueueFull, problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn submit_experiment(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<ExperimentRequest>,
@@ -121,7 +125,8 @@ pub async fn submit_experiment(
 
 /// Every preset: one per paper figure and the extra variants, with caption and full spec.
 #[utoipa::path(get, path = "/v1/experiments/presets", tag = "experiments",
-    responses((status = 200, description = "the presets", body = Vec<Preset>)))]
+    responses((status = 200, description = "the presets", body = Vec<Preset>),
+        problems::Internal))]
 pub async fn list_presets() -> Json<Vec<Preset>> {
     Json(presets())
 }

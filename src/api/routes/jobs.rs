@@ -13,6 +13,7 @@ use futures::StreamExt;
 use crate::api::dto::job::{DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE};
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, json_bytes};
+use crate::api::problems;
 use crate::api::state::AppState;
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
 
@@ -85,7 +86,8 @@ pub async fn submit(
 
 /// Jobs, newest first, filtered by kind and status, paginated.
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobQuery),
-    responses((status = 200, description = "one page of jobs", body = JobListDto)))]
+    responses((status = 200, description = "one page of jobs", body = JobListDto),
+        problems::InvalidQuery, problems::Internal))]
 pub async fn list_jobs(
     State(state): State<AppState>,
     ApiQuery(query): ApiQuery<JobQuery>,
@@ -114,7 +116,8 @@ pub async fn list_jobs(
 /// A job's kind, status, progress, timestamps, error and links.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 200, description = "the job", body = JobDto)))]
+    responses((status = 200, description = "the job", body = JobDto),
+        problems::JobNotFound, problems::Internal))]
 pub async fn get_job(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -126,7 +129,8 @@ pub async fn get_job(
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 200, description = "the result JSON as stored",
-               body = serde_json::Value, example = json!({"results": []}))))]
+               body = serde_json::Value, example = json!({"results": []})),
+        problems::JobNotFound, problems::JobConflict, problems::Internal))]
 pub async fn get_result(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -155,7 +159,8 @@ pub async fn get_result(
 /// The figures of a job (empty until it succeeds).
 #[utoipa::path(get, path = "/v1/jobs/{id}/figures", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 200, description = "names and links of the SVG figures", body = Vec<FigureLinkDto>)))]
+    responses((status = 200, description = "names and links of the SVG figures", body = Vec<FigureLinkDto>),
+        problems::JobNotFound, problems::Internal))]
 pub async fn list_figures(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -177,7 +182,8 @@ pub async fn list_figures(
     params(("id" = String, Path, description = "job id (UUID)"),
            ("file" = String, Path, description = "`<name>.svg`, a name from the figure list")),
     responses((status = 200, description = "the figure", body = String, content_type = "image/svg+xml",
-               example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>")))]
+               example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"),
+        problems::FigureNotFound, problems::Internal))]
 pub async fn get_figure(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -207,7 +213,8 @@ pub async fn get_figure(
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 200, description = "an event stream (the schema is that of one event)",
                content_type = "text/event-stream", body = crate::api::dto::job::JobEventDto,
-               example = json!({"event": "progress", "data": "{\"id\":\"3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11\",\"kind\":\"experiment\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}"}))))]
+               example = json!({"event": "progress", "data": "{\"id\":\"3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11\",\"kind\":\"experiment\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}"})),
+        problems::JobNotFound, problems::Internal))]
 pub async fn job_events(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -244,7 +251,10 @@ pub async fn job_events(
 /// Cancels a queued job at once or asks a running one to stop (`202`, poll the job).
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 202, description = "cancelled, or asked to stop", body = JobDto)))]
+    responses((status = 202, description = "cancelled, or asked to stop", body = JobDto),
+        problems::Unauthorized, problems::JobNotFound, problems::JobConflict,
+        problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn cancel_job(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -256,7 +266,10 @@ pub async fn cancel_job(
 /// Deletes a finished job and its stored files.
 #[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 204, description = "deleted")))]
+    responses((status = 204, description = "deleted"),
+        problems::Unauthorized, problems::JobNotFound, problems::JobConflict,
+        problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn delete_job(
     State(state): State<AppState>,
     JobId(id): JobId,

@@ -7,6 +7,7 @@ use crate::api::dto::reconstruction::ReconstructionRequest;
 use crate::api::error::ApiError;
 use crate::api::extract::ApiJson;
 use crate::api::kinds::reconstruction::ReconstructionJob;
+use crate::api::problems;
 use crate::api::state::AppState;
 
 /// Estimates the camera poses from the tracks (relative poses of every pair sharing enough
@@ -22,7 +23,10 @@ use crate::api::state::AppState;
 #[utoipa::path(post, path = "/v1/reconstructions", tag = "reconstruction",
     request_body = ReconstructionRequest,
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
-               headers(("Location" = String, description = "/v1/jobs/{id}")))))]
+               headers(("Location" = String, description = "/v1/jobs/{id}"))),
+        problems::RejectedBody, problems::InvalidReconstruction, problems::Unauthorized,
+        problems::QueueFull, problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn submit_reconstruction(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<ReconstructionRequest>,

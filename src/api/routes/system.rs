@@ -8,6 +8,7 @@ use utoipa::ToSchema;
 
 use crate::api::error::ApiError;
 use crate::api::extract::ApiJsonResponse;
+use crate::api::problems;
 use crate::api::state::AppState;
 
 /// Liveness and readiness answer.
@@ -27,7 +28,8 @@ fn ok() -> HealthDto {
 
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/health", tag = "system",
-    responses((status = 200, description = "the service is alive", body = HealthDto)))]
+    responses((status = 200, description = "the service is alive", body = HealthDto),
+        problems::Internal))]
 pub async fn health() -> ApiJsonResponse<HealthDto> {
     ApiJsonResponse(ok())
 }
@@ -36,10 +38,8 @@ pub async fn health() -> ApiJsonResponse<HealthDto> {
 #[utoipa::path(get, path = "/ready", tag = "system",
     responses(
         (status = 200, description = "the store is writable", body = HealthDto),
-        (status = 503, description = "the store cannot be written", body = crate::api::error::Problem,
-         content_type = "application/problem+json",
-         example = json!({"type": "/problems/unavailable", "title": "service unavailable",
-                          "status": 503, "detail": "job store is not writable"})),
+        problems::Unavailable,
+        problems::Internal,
     ))]
 pub async fn ready(State(state): State<AppState>) -> Result<ApiJsonResponse<HealthDto>, ApiError> {
     match state.jobs.store().check_writable().await {
@@ -57,7 +57,8 @@ pub async fn ready(State(state): State<AppState>) -> Result<ApiJsonResponse<Heal
 #[utoipa::path(get, path = "/metrics", tag = "system",
     responses((status = 200, description = "Prometheus text exposition format", body = String,
                content_type = "text/plain; version=0.0.4",
-               example = "# TYPE trilab_jobs gauge\ntrilab_jobs{status=\"queued\"} 0\n")))]
+               example = "# TYPE trilab_jobs gauge\ntrilab_jobs{status=\"queued\"} 0\n"),
+        problems::Internal))]
 pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
     let jobs = state.jobs.counts_by_status().await;
     (

@@ -9,6 +9,7 @@ use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJson, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
+use crate::api::problems;
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
 use crate::api::usecase::triangulate::triangulate as run;
@@ -20,7 +21,10 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 /// runtime keeps answering other requests meanwhile.
 #[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
     request_body = TriangulateRequest,
-    responses((status = 200, description = "one result per method", body = TriangulateResponse)))]
+    responses((status = 200, description = "one result per method", body = TriangulateResponse),
+        problems::RejectedBody, problems::InvalidTriangulation, problems::Unauthorized,
+        problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn triangulate(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<TriangulateRequest>,
@@ -52,7 +56,10 @@ pub async fn triangulate(
 #[utoipa::path(post, path = "/v1/triangulations", tag = "triangulation",
     request_body = TriangulateRequest,
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
-               headers(("Location" = String, description = "/v1/jobs/{id}")))))]
+               headers(("Location" = String, description = "/v1/jobs/{id}"))),
+        problems::RejectedBody, problems::InvalidTriangulation, problems::Unauthorized,
+        problems::QueueFull, problems::Internal),
+    security((), ("bearer" = [])))]
 pub async fn submit_triangulation(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<TriangulateRequest>,

@@ -1,0 +1,242 @@
+//! The problem responses of the operations, for the `responses(...)` of each
+//! `#[utoipa::path]`: one type per way to fail, its example the problem document the server
+//! sends (rendered by [`ApiError::problem`]).
+
+use std::collections::BTreeMap;
+
+use serde_json::json;
+use utoipa::IntoResponses;
+use utoipa::openapi::content::ContentBuilder;
+use utoipa::openapi::header::{Header, HeaderBuilder};
+use utoipa::openapi::response::{Response, ResponseBuilder};
+use utoipa::openapi::schema::{ObjectBuilder, Type};
+use utoipa::openapi::{Ref, RefOr};
+
+use super::config::Limits;
+use super::dto::job::MAX_PAGE;
+use super::error::{ApiError, InvalidKind, PROBLEM_JSON};
+use crate::jobs::RETRY_AFTER_S;
+
+/// The job id of the examples.
+const JOB: &str = "3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11";
+
+type Responses = BTreeMap<String, RefOr<Response>>;
+
+/// The response with `error`'s status: `description`, `error`'s document as the example and
+/// `headers`.
+fn problem(description: &str, error: &ApiError, headers: Vec<(&str, Header)>) -> Responses {
+    let example = serde_json::to_value(error.problem()).unwrap_or_default();
+    let content = ContentBuilder::new()
+        .schema(Some(Ref::from_schema_name("Problem")))
+        .example(Some(example))
+        .build();
+    let mut response = ResponseBuilder::new()
+        .description(description)
+        .content(PROBLEM_JSON, content);
+    for (name, header) in headers {
+        response = response.header(name, header);
+    }
+    let status = error.status().as_u16().to_string();
+    BTreeMap::from([(status, RefOr::T(response.build()))])
+}
+
+/// 500, which any operation can give.
+#[derive(Debug)]
+pub struct Internal;
+
+impl IntoResponses for Internal {
+    fn responses() -> Responses {
+        problem(
+            "internal error (details are logged, not shown)",
+            &ApiError::Internal,
+            Vec::new(),
+        )
+    }
+}
+
+/// 401 with `WWW-Authenticate`: every POST and DELETE when a bearer token is configured.
+#[derive(Debug)]
+pub struct Unauthorized;
+
+impl IntoResponses for Unauthorized {
+    fn responses() -> Responses {
+        let challenge = HeaderBuilder::new()
+            .schema(Some(ObjectBuilder::new().schema_type(Type::String)))
+            .example(Some(json!("Bearer")))
+            .build();
+        problem(
+            "a bearer token is configured and this request lacks it",
+            &ApiError::Unauthorized,
+            vec![("WWW-Authenticate", challenge)],
+        )
+    }
+}
+
+/// 400, 413 and 415: a JSON body rejected before its fields are read.
+#[derive(Debug)]
+pub struct RejectedBody;
+
+impl IntoResponses for RejectedBody {
+    fn responses() -> Responses {
+        let malformed =
+            ApiError::MalformedJson("EOF while parsing an object at line 1 column 12".to_owned());
+        let too_large = ApiError::PayloadTooLarge {
+            limit: Limits::default().max_body_bytes,
+        };
+        let mut responses = problem("the body is not JSON", &malformed, Vec::new());
+        responses.extend(problem(
+            "the body exceeds the size limit",
+            &too_large,
+            Vec::new(),
+        ));
+        responses.extend(problem(
+            "the content type is not application/json",
+            &ApiError::UnsupportedMediaType,
+            Vec::new(),
+        ));
+        responses
+    }
+}
+
+/// The 422 of a body whose field is invalid, with `error` as the example.
+fn invalid(error: &ApiError) -> Responses {
+    problem("a field is invalid; `pointer` names it", error, Vec::new())
+}
+
+/// 422 of a triangulation request.
+#[derive(Debug)]
+pub struct InvalidTriangulation;
+
+impl IntoResponses for InvalidTriangulation {
+    fn responses() -> Responses {
+        invalid(&ApiError::invalid(
+            InvalidKind::Camera,
+            "/cameras/1/rotation",
+            "not a rotation: det = -1.000",
+        ))
+    }
+}
+
+/// 422 of a reconstruction request.
+#[derive(Debug)]
+pub struct InvalidReconstruction;
+
+impl IntoResponses for InvalidReconstruction {
+    fn responses() -> Responses {
+        invalid(&ApiError::invalid(
+            InvalidKind::Camera,
+            "/cameras",
+            "a reconstruction needs at least 2 cameras, got 1",
+        ))
+    }
+}
+
+/// 422 of an experiment request.
+#[derive(Debug)]
+pub struct InvalidExperiment;
+
+impl IntoResponses for InvalidExperiment {
+    fn responses() -> Responses {
+        invalid(&ApiError::invalid(
+            InvalidKind::Spec,
+            "/preset",
+            "unknown preset 'fig99' (see GET /v1/experiments/presets)",
+        ))
+    }
+}
+
+/// 429 with `Retry-After`: a job submitted to a full queue.
+#[derive(Debug)]
+pub struct QueueFull;
+
+impl IntoResponses for QueueFull {
+    fn responses() -> Responses {
+        let retry_after = HeaderBuilder::new()
+            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+            .description(Some("seconds to wait before retrying"))
+            .example(Some(json!(RETRY_AFTER_S)))
+            .build();
+        let error = ApiError::QueueFull {
+            queued: Limits::default().max_queued_jobs,
+            retry_after_s: RETRY_AFTER_S,
+        };
+        problem(
+            "the job queue is full; retry after `Retry-After` seconds",
+            &error,
+            vec![("Retry-After", retry_after)],
+        )
+    }
+}
+
+/// 400: a query parameter of the job list.
+#[derive(Debug)]
+pub struct InvalidQuery;
+
+impl IntoResponses for InvalidQuery {
+    fn responses() -> Responses {
+        let error =
+            ApiError::InvalidQuery(format!("limit must be between 1 and {MAX_PAGE}, got 0"));
+        problem("a query parameter is invalid", &error, Vec::new())
+    }
+}
+
+/// 404: no job with the path's id.
+#[derive(Debug)]
+pub struct JobNotFound;
+
+impl IntoResponses for JobNotFound {
+    fn responses() -> Responses {
+        let error = ApiError::NotFound(format!("no job with id {JOB}"));
+        problem("no such job", &error, Vec::new())
+    }
+}
+
+/// 404: no job with the path's id, or no figure of that name.
+#[derive(Debug)]
+pub struct FigureNotFound;
+
+impl IntoResponses for FigureNotFound {
+    fn responses() -> Responses {
+        let error = ApiError::NotFound(format!("job {JOB} has no figure 'errors.svg'"));
+        problem("no such job, or it has no such figure", &error, Vec::new())
+    }
+}
+
+/// 409: the job's status does not allow the request (a result of an unfinished job,
+/// cancelling a finished one, deleting an unfinished one).
+#[derive(Debug)]
+pub struct JobConflict;
+
+impl IntoResponses for JobConflict {
+    fn responses() -> Responses {
+        let error = ApiError::Conflict(format!("job {JOB} is running, it has no result"));
+        problem(
+            "the job is not in a state that allows this",
+            &error,
+            Vec::new(),
+        )
+    }
+}
+
+/// 404: no bundled dataset with the path's id.
+#[derive(Debug)]
+pub struct DatasetNotFound;
+
+impl IntoResponses for DatasetNotFound {
+    fn responses() -> Responses {
+        let error =
+            ApiError::NotFound("no dataset with id 'fountain-p12' (see GET /v1/datasets)".into());
+        problem("no such dataset", &error, Vec::new())
+    }
+}
+
+/// 503: the job store cannot be written.
+#[derive(Debug)]
+pub struct Unavailable;
+
+impl IntoResponses for Unavailable {
+    fn responses() -> Responses {
+        let error = ApiError::Unavailable("job store is not writable".to_owned());
+        problem("the store cannot be written", &error, Vec::new())
+    }
+}
