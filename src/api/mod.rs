@@ -11,9 +11,11 @@ pub mod extract;
 pub mod kinds;
 mod metrics;
 mod openapi;
+mod problems;
 pub mod routes;
 mod split_json;
 pub mod state;
+pub mod usecase;
 
 pub use app::{App, BuildError, openapi};
 pub use config::{Config, Limits};

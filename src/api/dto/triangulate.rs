@@ -1,135 +1,15 @@
-//! `POST /v1/triangulate`: request and response bodies, and the conversion into
-//! [`crate::triangulation`] calls.
+//! `POST /v1/triangulate`: the request and response bodies (also those of the
+//! `triangulation` job), and the response parts built from the library's results.
 
-use std::collections::HashMap;
-
-use nalgebra::Vector2;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::camera::CameraDto;
-use super::method::{MethodId, OptionsDto, StatusDto};
-use super::uncertainty::Uncertainties;
-use crate::api::config::Limits;
-use crate::api::error::{ApiError, InvalidKind};
+use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
+use super::point::PointDto;
 use crate::api::extract::JsonBody;
 use crate::api::split_json::parse_split;
-use crate::geometry::Camera;
-use crate::triangulation::{
-    BatchUncertainty, Method, Observation, PARALLEL_THRESHOLD, PointResult, Status, Track,
-    TriangulationError, TriangulationOptions, triangulate_tracks_with_uncertainty,
-};
-
-/// Which camera an observation was made in: its index in `cameras`, or its `id`.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
-#[serde(untagged)]
-pub enum CameraRef {
-    Index(usize),
-    Id(String),
-}
-
-// Deserialised by hand: serde's untagged enums buffer every value before trying the
-// variants, a large part of parsing big bodies; the error message is untagged's.
-impl<'de> Deserialize<'de> for CameraRef {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        deserializer.deserialize_any(CameraRefVisitor)
-    }
-}
-
-struct CameraRefVisitor;
-
-impl CameraRefVisitor {
-    fn mismatch<E: serde::de::Error>() -> E {
-        E::custom("data did not match any variant of untagged enum CameraRef")
-    }
-}
-
-impl<'de> serde::de::Visitor<'de> for CameraRefVisitor {
-    type Value = CameraRef;
-
-    fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
-        formatter.write_str("a camera index or id")
-    }
-
-    fn visit_u64<E: serde::de::Error>(self, index: u64) -> Result<CameraRef, E> {
-        usize::try_from(index)
-            .map(CameraRef::Index)
-            .map_err(|_| Self::mismatch())
-    }
-
-    fn visit_i64<E: serde::de::Error>(self, index: i64) -> Result<CameraRef, E> {
-        usize::try_from(index)
-            .map(CameraRef::Index)
-            .map_err(|_| Self::mismatch())
-    }
-
-    fn visit_str<E: serde::de::Error>(self, id: &str) -> Result<CameraRef, E> {
-        Ok(CameraRef::Id(id.to_owned()))
-    }
-
-    fn visit_string<E: serde::de::Error>(self, id: String) -> Result<CameraRef, E> {
-        Ok(CameraRef::Id(id))
-    }
-
-    fn visit_bool<E: serde::de::Error>(self, _: bool) -> Result<CameraRef, E> {
-        Err(Self::mismatch())
-    }
-
-    fn visit_f64<E: serde::de::Error>(self, _: f64) -> Result<CameraRef, E> {
-        Err(Self::mismatch())
-    }
-
-    fn visit_unit<E: serde::de::Error>(self) -> Result<CameraRef, E> {
-        Err(Self::mismatch())
-    }
-
-    /// Read whole, so that a syntax error inside is reported as one (as untagged did).
-    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<CameraRef, A::Error> {
-        while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
-        Err(Self::mismatch())
-    }
-
-    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<CameraRef, A::Error> {
-        while map
-            .next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?
-            .is_some()
-        {}
-        Err(Self::mismatch())
-    }
-}
-
-/// A pixel observation `[u, v]` (pixel (0, 0) is the centre of the top-left pixel), with
-/// an optional pixel uncertainty: `pixel_sigma` or `pixel_covariance`, not both.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-#[schema(example = json!({"camera": 0, "pixel": [320.0, 240.0], "pixel_sigma": 0.5}))]
-pub struct ObservationDto {
-    pub camera: CameraRef,
-    pub pixel: [f64; 2],
-    /// Isotropic pixel noise, pixels, standard deviation per coordinate (`>= 0`). Used by
-    /// the `uncertainty` method and `options.covariance`. Default 1 px.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pixel_sigma: Option<f64>,
-    /// 2x2 covariance of the pixel error `[du, dv]`, px^2, row-major, symmetric positive
-    /// semi-definite. Default `I` (1 px per coordinate).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pixel_covariance: Option<[[f64; 2]; 2]>,
-}
-
-/// One 3D point to triangulate from its observations.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PointDto {
-    /// Echoed in the result.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub id: Option<String>,
-    pub observations: Vec<ObservationDto>,
-}
-
-pub fn default_methods() -> Vec<MethodId> {
-    vec![MethodId(Method::Midpoint)]
-}
+use crate::triangulation::{PointResult, Status};
 
 /// Cameras, points observed in them, and the methods to triangulate with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -225,313 +105,68 @@ pub struct TriangulateResponse {
     pub results: Vec<MethodResultDto>,
 }
 
-/// Validated cameras (in request order) and their ids.
-pub fn convert_cameras(
-    cameras: &[CameraDto],
-    limits: &Limits,
-) -> Result<(Vec<Camera>, HashMap<String, usize>), ApiError> {
-    if cameras.len() > limits.max_views_per_point {
-        return Err(ApiError::invalid(
-            InvalidKind::Limit,
-            "/cameras",
-            format!(
-                "{} cameras exceed the limit of {}",
-                cameras.len(),
-                limits.max_views_per_point
-            ),
-        ));
-    }
-    let mut ids = HashMap::new();
-    let mut out = Vec::with_capacity(cameras.len());
-    for (i, dto) in cameras.iter().enumerate() {
-        out.push(dto.to_camera(&format!("/cameras/{i}"))?);
-        if let Some(id) = &dto.id
-            && ids.insert(id.clone(), i).is_some()
-        {
-            return Err(ApiError::invalid(
-                InvalidKind::Camera,
-                format!("/cameras/{i}/id"),
-                format!("duplicate camera id '{id}'"),
-            ));
+impl PointResultDto {
+    /// The DTO of a point result; `covariance` present when the result carries one.
+    pub fn new(id: Option<String>, result: PointResult) -> Self {
+        Self {
+            id,
+            position: result.position.map(|p| [p.x, p.y, p.z]),
+            status: result.status.into(),
+            reprojection_errors_px: result
+                .views
+                .iter()
+                .map(|v| v.reprojection_error_px)
+                .collect(),
+            angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
+            depths: result.views.iter().map(|v| v.depth).collect(),
+            parallax_deg: result.parallax_deg,
+            covariance: result
+                .covariance
+                .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
         }
     }
-    Ok((out, ids))
 }
 
-/// Tracks with camera references resolved to indices; errors point at the observation
-/// under `base` (`/points` here, `/tracks` in a reconstruction).
-pub fn convert_points(
-    points: &[PointDto],
-    base: &str,
-    cameras: usize,
-    ids: &HashMap<String, usize>,
-    limits: &Limits,
-) -> Result<Vec<Track>, ApiError> {
-    if points.len() > limits.max_points {
-        return Err(ApiError::invalid(
-            InvalidKind::Limit,
-            base,
-            format!(
-                "{} {} exceed the limit of {}",
-                points.len(),
-                base.trim_start_matches('/'),
-                limits.max_points
-            ),
-        ));
-    }
-    let track = |(i, point): (usize, &PointDto)| {
-        if point.observations.len() > limits.max_views_per_point {
-            return Err(ApiError::invalid(
-                InvalidKind::Limit,
-                format!("{base}/{i}/observations"),
-                format!(
-                    "{} observations exceed the limit of {}",
-                    point.observations.len(),
-                    limits.max_views_per_point
-                ),
-            ));
+impl SummaryDto {
+    /// Status counts and reprojection statistics of `points`.
+    pub fn of(points: &[PointResultDto]) -> Self {
+        let count = |status: Status| {
+            points
+                .iter()
+                .filter(|p| p.status == StatusDto::from(status))
+                .count()
+        };
+        let errors = points
+            .iter()
+            .filter(|p| p.position.is_some())
+            .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
+        let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
+        for e in errors {
+            sum += e;
+            n += 1;
+            max = Some(max.map_or(e, |m| m.max(e)));
         }
-        let observations = point
-            .observations
-            .iter()
-            .enumerate()
-            .map(|(j, o)| {
-                let at = || format!("{base}/{i}/observations/{j}/camera");
-                let camera = match &o.camera {
-                    CameraRef::Index(index) if *index < cameras => *index,
-                    CameraRef::Index(index) => {
-                        return Err(ApiError::invalid(
-                            InvalidKind::Observation,
-                            at(),
-                            format!(
-                                "camera index {index} out of range (there are {cameras} cameras)"
-                            ),
-                        ));
-                    }
-                    CameraRef::Id(id) => *ids.get(id).ok_or_else(|| {
-                        ApiError::invalid(
-                            InvalidKind::Observation,
-                            at(),
-                            format!("no camera with id '{id}'"),
-                        )
-                    })?,
-                };
-                Ok(Observation {
-                    camera,
-                    pixel: Vector2::from(o.pixel),
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Track { observations })
-    };
-    if points.len() < PARALLEL_THRESHOLD {
-        return points.iter().enumerate().map(track).collect();
-    }
-    // In parallel, then the first error in point order, as sequentially.
-    let tracks: Vec<Result<Track, ApiError>> = points.par_iter().enumerate().map(track).collect();
-    tracks.into_iter().collect()
-}
-
-/// Checks every point's view count against every method before any work is done; errors
-/// point under `base` (`/points` or `/tracks`).
-pub fn check_view_counts(
-    tracks: &[Track],
-    base: &str,
-    methods: &[MethodId],
-) -> Result<(), ApiError> {
-    for method in methods {
-        let expected = method.0.info().views;
-        if let Some(i) = tracks
-            .iter()
-            .position(|t| !expected.accepts(t.observations.len()))
-        {
-            let error = TriangulationError::WrongViewCount {
-                method: method.0,
-                expected,
-                got: tracks[i].observations.len(),
-            };
-            return Err(ApiError::invalid(
-                InvalidKind::Observation,
-                format!("{base}/{i}/observations"),
-                error,
-            ));
+        Self {
+            points: points.len(),
+            ok: count(Status::Ok),
+            behind_camera: count(Status::BehindCamera),
+            low_parallax: count(Status::LowParallax),
+            degenerate: count(Status::Degenerate),
+            not_converged: count(Status::NotConverged),
+            mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
+            max_reprojection_error_px: max,
         }
     }
-    Ok(())
 }
 
-/// A request converted and checked, ready to triangulate.
-#[derive(Debug)]
-pub struct PreparedRequest {
-    pub cameras: Vec<Camera>,
-    pub tracks: Vec<Track>,
-    pub uncertainties: Uncertainties,
-    pub options: TriangulationOptions,
-}
-
-/// Converts and checks a request: every error `POST /v1/triangulate` and
-/// `POST /v1/triangulations` answer with (422 with a pointer), in one place.
-pub fn prepare(request: &TriangulateRequest, limits: &Limits) -> Result<PreparedRequest, ApiError> {
-    let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
-    let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
-    if request.methods.is_empty() {
-        return Err(ApiError::invalid(
-            InvalidKind::Method,
-            "/methods",
-            "give at least one method",
-        ));
-    }
-    check_view_counts(&tracks, "/points", &request.methods)?;
-    let uncertainties = check_uncertainties(request, &tracks)?;
-    let options = request.options.to_options("/options")?;
-    Ok(PreparedRequest {
-        cameras,
-        tracks,
-        uncertainties,
-        options,
-    })
-}
-
-/// Runs the whole request: validation (422 with a pointer), then every method.
-pub fn triangulate(
-    request: &TriangulateRequest,
-    limits: &Limits,
-) -> Result<TriangulateResponse, ApiError> {
-    let PreparedRequest {
-        cameras,
-        tracks,
-        uncertainties,
-        options,
-    } = prepare(request, limits)?;
-    let results = request
-        .methods
-        .iter()
-        .map(|&method| {
-            method_result(
-                &cameras,
-                &tracks,
-                &uncertainties.batch(0, tracks.len()),
-                &request.points,
-                method,
-                &options,
-            )
-        })
-        .collect::<Result<_, _>>()?;
-    Ok(TriangulateResponse { results })
-}
-
-/// The request's uncertainties, validated against its methods.
-pub fn check_uncertainties(
-    request: &TriangulateRequest,
-    tracks: &[Track],
-) -> Result<Uncertainties, ApiError> {
-    let uncertainties = Uncertainties::from_request(&request.cameras, &request.points)?;
-    let methods: Vec<Method> = request.methods.iter().map(|m| m.0).collect();
-    uncertainties.check_rays(tracks, &methods)?;
-    Ok(uncertainties)
-}
-
-fn method_result(
-    cameras: &[Camera],
-    tracks: &[Track],
-    uncertainty: &BatchUncertainty<'_>,
-    points: &[PointDto],
-    method: MethodId,
-    options: &TriangulationOptions,
-) -> Result<MethodResultDto, ApiError> {
-    let results: Vec<PointResult> =
-        triangulate_tracks_with_uncertainty(cameras, tracks, uncertainty, method.0, options)
-            .into_iter()
-            .enumerate()
-            .map(|(i, result)| result.map_err(|e| point_error(i, e)))
-            .collect::<Result<_, _>>()?;
-    let dto = |(result, point): (PointResult, &PointDto)| {
-        requested_point_dto(point.id.clone(), result, options)
-    };
-    let points: Vec<PointResultDto> = if results.len() < PARALLEL_THRESHOLD {
-        results.into_iter().zip(points).map(dto).collect()
-    } else {
-        results.into_par_iter().zip(points).map(dto).collect()
-    };
-    let summary = summarise(&points);
-    Ok(MethodResultDto {
-        method,
-        points,
-        summary,
-    })
-}
-
-/// A library error on point `i`, pointed at the observation it names when it names one.
-pub fn point_error(i: usize, error: TriangulationError) -> ApiError {
-    let pointer = match error {
-        TriangulationError::InvalidUncertainty { view, .. } => {
-            format!("/points/{i}/observations/{view}")
+impl MethodResultDto {
+    /// The points of `method` with their summary.
+    pub fn new(method: MethodId, points: Vec<PointResultDto>) -> Self {
+        let summary = SummaryDto::of(&points);
+        Self {
+            method,
+            points,
+            summary,
         }
-        _ => format!("/points/{i}"),
-    };
-    ApiError::invalid(InvalidKind::Observation, pointer, error)
-}
-
-/// [`point_result_dto`] with `covariance` present (null where it does not exist) exactly
-/// when `options.covariance` asked for it.
-pub fn requested_point_dto(
-    id: Option<String>,
-    result: PointResult,
-    options: &TriangulationOptions,
-) -> PointResultDto {
-    let mut dto = point_result_dto(id, result);
-    if options.covariance {
-        dto.covariance.get_or_insert(None);
-    }
-    dto
-}
-
-/// The DTO of a point result; `covariance` present when the result carries one.
-pub fn point_result_dto(id: Option<String>, result: PointResult) -> PointResultDto {
-    PointResultDto {
-        id,
-        position: result.position.map(|p| [p.x, p.y, p.z]),
-        status: result.status.into(),
-        reprojection_errors_px: result
-            .views
-            .iter()
-            .map(|v| v.reprojection_error_px)
-            .collect(),
-        angular_errors_deg: result.views.iter().map(|v| v.angular_error_deg).collect(),
-        depths: result.views.iter().map(|v| v.depth).collect(),
-        parallax_deg: result.parallax_deg,
-        covariance: result
-            .covariance
-            .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
-    }
-}
-
-/// Status counts and reprojection statistics.
-pub fn summarise(points: &[PointResultDto]) -> SummaryDto {
-    let count = |status: Status| {
-        points
-            .iter()
-            .filter(|p| p.status == StatusDto::from(status))
-            .count()
-    };
-    let errors = points
-        .iter()
-        .filter(|p| p.position.is_some())
-        .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
-    let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
-    for e in errors {
-        sum += e;
-        n += 1;
-        max = Some(max.map_or(e, |m| m.max(e)));
-    }
-    SummaryDto {
-        points: points.len(),
-        ok: count(Status::Ok),
-        behind_camera: count(Status::BehindCamera),
-        low_parallax: count(Status::LowParallax),
-        degenerate: count(Status::Degenerate),
-        not_converged: count(Status::NotConverged),
-        mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
-        max_reprojection_error_px: max,
     }
 }
