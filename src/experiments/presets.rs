@@ -220,7 +220,7 @@ fn reconstruction_presets() -> Vec<Preset> {
     all
 }
 
-/// Extra figs 8 and 11 variants for the `uncertainty` method (issue 9): the same runs,
+/// Extra figs 8 and 11 variants for the `uncertainty` method: the same runs,
 /// the method told the pixel noise and the pipeline's pose noise calibrated on a pilot
 /// ([`UncertaintyPose::Calibrated`]), against mid-point and L2. (The paper's presets run it
 /// too, told exact poses, since the pipeline gives no pose covariance.)
@@ -254,7 +254,7 @@ fn calibrated_reconstruction_presets() -> Vec<Preset> {
     .collect()
 }
 
-/// Extra fig. 3 variants for the `uncertainty` method (issue 9): the ratio of position to
+/// Extra fig. 3 variants for the `uncertainty` method: the ratio of position to
 /// rotation noise varied, and the method told a wrong model (one sigma off by 2 or 5; a
 /// common factor on both would only rescale its cost and leave the estimate unchanged).
 /// Every method runs as usual; only the `uncertainty` series depends on `uncertainty_noise`.

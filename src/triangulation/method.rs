@@ -121,7 +121,7 @@ impl Method {
                 name: "uncertainty-weighted (maximum likelihood under pose and pixel noise)",
                 cost: "sum of ray offsets r_i^T S_i^-1 r_i, S_i the linearised covariance of pixel, orientation and centre noise (default 1 px pixel noise)",
                 views: ViewCount::AtLeast(2),
-                reference: "trilab docs/uncertainty.md (first-order derivation, issue 9); Lee & Civera, ICCV 2019 (angular L2 special case)",
+                reference: "trilab, docs/uncertainty.md (first-order derivation); Lee & Civera, ICCV 2019 (angular L2 special case)",
             },
             Method::Irmp => MethodInfo {
                 id: "irmp",

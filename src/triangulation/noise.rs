@@ -48,8 +48,9 @@ pub fn rotation_sigma_per_axis(angle_sigma: f64) -> f64 {
 /// `G = B^T R^T (I - b b^T) K^-1 [e1 e2] / |K^-1 [u, v, 1]|` (`b` the bearing). Hence
 /// `S(rho) = A + rho M + rho^2 C` with `A = B^T S_nn B`, `M = P S_wn B + B^T S_nw P^T`,
 /// `C = P S_ww P^T + G S_px G^T`. For isotropic sigmas `S = (sc^2 + rho^2 (sr^2 + sp^2
-/// g^2)) I2` with `g ~ 1/f` near the principal point: the per-view variance, times
-/// `rho^2` because `r` is a distance rather than an angle.
+/// g^2)) I2` with `g ~ 1/f` near the principal point: the per-view angular variance
+/// `sr^2 + sc^2 / rho^2 + sp^2 / f^2` of isotropic noise, times `rho^2` because `r` is a
+/// distance rather than an angle.
 ///
 /// # Degenerate cases
 /// Non-finite, asymmetric or indefinite covariances are

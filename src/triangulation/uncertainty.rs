@@ -33,7 +33,7 @@ const FLAT_STEP: f64 = 1e-8;
 /// Fisher information `(sum_i B_i S_i^-1 B_i^T)^-1` ([`fisher_covariance`]).
 ///
 /// # Reference
-/// docs/uncertainty.md (derivation and checks); trilab issue 9; Lee & Civera, ICCV 2019
+/// docs/uncertainty.md (derivation and checks); Lee & Civera, ICCV 2019
 /// (angular L2); Nasiri, Hosseini, Moradi (noise model).
 ///
 /// # Degenerate cases
