@@ -3,11 +3,9 @@
 //! bodies, so each sample covers parsing, validation, triangulation, diagnostics and
 //! serialisation of the response, and reading it back.
 //!
-//! - `triangulate_100k_midpoint`: 100 000 two-view points, `midpoint` (issue 5 target:
-//!   <= 150 ms);
-//! - `triangulate_1_point`: one two-view point, one request at a time (latency; the
-//!   throughput target of >= 20 000 requests/s is measured with wrk by
-//!   `scripts/load-test.sh`).
+//! - `triangulate_100k_midpoint`: 100 000 two-view points, `midpoint`;
+//! - `triangulate_1_point`: one two-view point, one request at a time (latency; throughput
+//!   under concurrent requests is measured with wrk by `scripts/load-test.sh`).
 //!
 //! Run: `cargo bench --bench api`.
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Throughput and latency of one-point `POST /v1/triangulate` requests (issue 5 target: >= 20 000
-# requests/s on 2 cores with p99 <= 5 ms), measured with wrk against the release binary.
+# Throughput and latency of one-point `POST /v1/triangulate` requests, measured with wrk
+# against the release binary (scripts/benchmarks.sh puts the summary on docs/benchmarks.md).
 #
 # Usage: scripts/load-test.sh [duration_s] [connections] [wrk_threads]
 #        (TRILAB_BIN=path to use a binary already built; default: cargo build --release)
