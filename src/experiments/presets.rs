@@ -113,7 +113,7 @@ pub fn presets() -> Vec<Preset> {
 }
 
 /// Figures 12 to 14: Fountain-P11, every pair (36 x 10 runs) and every triple (84 x 10).
-/// trilab uses SIFT where the paper used SURF (patented, in no build here).
+/// trilab uses SIFT where the paper used SURF (patented; none of trilab's libraries has it).
 fn real_presets() -> Vec<Preset> {
     let spec = |views_per_subset| {
         ExperimentSpec::RealReconstruction(RealReconstructionSpec {
