@@ -10,7 +10,7 @@ FROM docker.io/library/rust:1.95-bookworm AS builder
 
 WORKDIR /src
 
-# The release profile keeps line tables (file:line in backtraces, 31 MB of a 42 MB binary);
+# The release profile keeps line tables (file:line in backtraces, most of the binary's size);
 # `--build-arg CARGO_PROFILE_RELEASE_STRIP=debuginfo` drops them for a smaller image.
 ARG CARGO_PROFILE_RELEASE_STRIP
 
