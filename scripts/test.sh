@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every test of trilab, as CI runs it (README: "Run every test"):
+# Every test of trilab, as CI runs it (README, "The two commands"):
 #   1. the Python tools the tests drive (schemathesis, openapi-python-client; pinned in
 #      scripts/requirements-ci.txt) in .venv;
 #   2. a throwaway PostgreSQL cluster (scripts/ci-postgres.sh: installs the server from
