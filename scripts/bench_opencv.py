@@ -8,12 +8,15 @@ ring of radius 20 at height 2 looking at the origin (f = 800 px, principal point
 one camera pair for the whole batch (its API), so the pair is cameras 0 and 5 of the ring.
 
 trilab's numbers are read from target/criterion (run `cargo bench --bench triangulation`
-first); missing ones are reported as such. Requires: pip install opencv-python-headless numpy
-Usage: python3 scripts/bench_opencv.py [--points N] [--criterion target/criterion]
+first); missing ones are reported as such. `--json PATH` also writes the measurements (for
+scripts/benchmarks-page.py). Requires: pip install opencv-python-headless numpy
+Usage: python3 scripts/bench_opencv.py [--points N] [--criterion target/criterion] [--json PATH]
 """
 
 import argparse
+import datetime
 import json
+import os
 import pathlib
 import time
 
@@ -66,8 +69,12 @@ def main():
     parser.add_argument("--correct-points", type=int, default=None,
                         help="time correctMatches on the first N points only (it is slow)")
     parser.add_argument("--criterion", type=pathlib.Path, default=pathlib.Path("target/criterion"))
+    parser.add_argument("--json", type=pathlib.Path, default=None,
+                        help="also write the measurements to this file")
     args = parser.parse_args()
     cv2.setNumThreads(1)
+    load = os.getloadavg()
+    started = datetime.datetime.now(datetime.timezone.utc)
 
     rng = np.random.default_rng(0xBA7C)
     k = np.array([[800.0, 0.0, 640.0], [0.0, 800.0, 360.0], [0.0, 0.0, 1.0]])
@@ -122,8 +129,25 @@ def main():
                   f"  (trilab {ns:.1f} ns/point)")
     batch = criterion_ns(args.criterion, "batch_million_two_view_midpoint", "triangulate_positions")
     if batch is not None:
-        print(f"  triangulatePoints (1 thread) / trilab batch positions (2 cores, 1M points):"
-              f" {t_tri / (batch * 1e-9):6.1f}x  (trilab {batch * 1e-6:.1f} ms)")
+        print(f"  triangulatePoints (1 thread) / trilab batch positions ({os.cpu_count()} cores,"
+              f" 1M points): {t_tri / (batch * 1e-9):6.1f}x  (trilab {batch * 1e-6:.1f} ms)")
+
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({
+            "tool": "scripts/bench_opencv.py",
+            "opencv_version": cv2.__version__,
+            "numpy_version": np.__version__,
+            "measured_at": started.isoformat(timespec="seconds"),
+            "load_average": load,
+            "threads": 1,
+            "points": n,
+            "correct_points": m,
+            "runs": args.runs,
+            "triangulatePoints_ns_per_point": t_tri / n * 1e9,
+            "correctMatches_ns_per_point": t_cor / n * 1e9,
+            "triangulatePoints_median_3d_error": float(error),
+        }, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ Prints each run, then a summary (medians, with the range over the runs) and the 
 """
 
 import argparse
+import datetime
 import json
 import os
 import re
@@ -136,6 +137,7 @@ def main():
                              text=True).stdout.strip()
     profile = "release" if os.sep + "release" + os.sep in os.path.abspath(binary) else "NOT release"
     load = os.getloadavg()
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     print(f"binary: {binary} ({version}, {profile}); {os.cpu_count()} cores; load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     # fig3-position: 3 configurations x 10 levels x --trials trials.
@@ -206,7 +208,8 @@ def main():
     if args.json:
         with open(args.json, "w") as out:
             json.dump({"binary": binary, "version": version, "profile": profile,
-                       "load_average": load, "cores": os.cpu_count(), "args": vars(args),
+                       "measured_at": started, "load_average": load, "cores": os.cpu_count(),
+                       "args": vars(args),
                        "trials_per_run": units, "sweep_seconds": sweep_times,
                        "listing_seconds": {k: dict(zip(("mean", "p50", "p99"), v))
                                            for k, v in listings.items()}}, out, indent=2)

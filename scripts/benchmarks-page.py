@@ -1,0 +1,380 @@
+#!/usr/bin/env python3
+"""Writes docs/benchmarks.md from criterion's output and the comparison scripts' JSON.
+
+    scripts/benchmarks-page.py [--criterion target/criterion] [--out docs/benchmarks.md]
+        [--opencv FILE] [--scale-out FILE] [--load-test FILE] [--command TEXT] [--load TEXT]
+
+Reads every target/criterion/**/new/benchmark.json with its estimates.json (criterion's
+median and its 95 % confidence interval, per iteration) and writes one table per benchmark
+group, with per-element times where the group declares a throughput. Optional inputs:
+--opencv, the JSON of `scripts/bench_opencv.py --json`; --scale-out, the JSON of
+`scripts/bench_scale_out.py --json`; --load-test, the text output of `scripts/load-test.sh`
+(wrk). The page states the machine (CPU model, logical CPUs, memory, kernel, rustc), when
+each group was measured (the modification time of its estimates) and, given --load, the
+load average before the run. `scripts/benchmarks.sh` runs everything and then this script;
+the page says which command produced it. Standard library only.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import platform
+import re
+import subprocess
+import sys
+
+# What each benchmark group measures (the bench files' own descriptions, shortened); a group
+# not listed here gets a table without a description.
+GROUPS = {
+    "two_view_ns_per_point": (
+        "benches/triangulation.rs",
+        "One point per iteration, two views, one thread; 1024 seeded scenes with 1 px noise "
+        "cycled through.",
+    ),
+    "three_view_ns_per_point": (
+        "benches/triangulation.rs",
+        "As above with three views, for the methods that take more than two.",
+    ),
+    "ten_view_ns_per_point": (
+        "benches/triangulation.rs",
+        "As above with ten views.",
+    ),
+    "batch_million_two_view_midpoint": (
+        "benches/triangulation.rs",
+        "One million two-view tracks over a ring of 16 cameras, `midpoint`, on rayon's pool "
+        "(every core): `triangulate_positions` (positions only) and `triangulate_tracks` "
+        "(with the per-point diagnostics).",
+    ),
+    "exact_triangulation": (
+        "benches/triangulation_exact.rs",
+        "The exact methods on 1000 seeded points per iteration (depth 2 to 50, focal 300 to "
+        "1500 px, 1 px noise), one thread.",
+    ),
+    "real_roots": (
+        "benches/triangulation_exact.rs",
+        "`geometry::polynomial::real_roots` on 1000 random polynomials per iteration.",
+    ),
+    "sfm": (
+        "benches/sfm.rs",
+        "Structure from motion on one thread, 64 seeded 20-point scenes with 1 px noise cycled "
+        "through: the minimal five-point solve, the two-view pipeline with every method, the "
+        "three-camera viewing graph and pipeline.",
+    ),
+    "api": (
+        "benches/api.rs",
+        "`POST /v1/triangulate` end to end on loopback (in-process server, reqwest client): "
+        "100 000 two-view points with `midpoint`, and one point per request (latency).",
+    ),
+    "features": (
+        "benches/features.rs",
+        "SIFT on a 768 x 512 image and matching of the Fountain-P11 test pair.",
+    ),
+}
+
+# The per-point groups of the triangulation bench, gathered into one table by method.
+PER_POINT = [("2 views", "two_view_ns_per_point"), ("3 views", "three_view_ns_per_point"),
+             ("10 views", "ten_view_ns_per_point")]
+
+
+def seconds(ns):
+    """A duration in nanoseconds as text with three significant digits and a unit."""
+    for unit, scale in (("s", 1e9), ("ms", 1e6), ("us", 1e3), ("ns", 1.0)):
+        if abs(ns) >= scale or unit == "ns":
+            return f"{ns / scale:#.3g}".rstrip(".") + f" {unit}"
+
+
+def count(n):
+    """An integer with thin groups of three digits: 1 000 000."""
+    return f"{n:,.0f}".replace(",", " ")
+
+
+def span(first, last):
+    """A time range in UTC, the date written once when both ends share it."""
+    text = first.strftime("%Y-%m-%d %H:%M")
+    if last - first >= datetime.timedelta(minutes=1):
+        text += last.strftime(" to %H:%M") if last.date() == first.date() else \
+            last.strftime(" to %Y-%m-%d %H:%M")
+    return text + " UTC"
+
+
+def interval(estimate, divisor=1.0):
+    ci = estimate["confidence_interval"]
+    return f"{seconds(ci['lower_bound'] / divisor)} to {seconds(ci['upper_bound'] / divisor)}"
+
+
+def utc(timestamp):
+    return datetime.datetime.fromtimestamp(timestamp, datetime.timezone.utc)
+
+
+def read_criterion(root):
+    """Every benchmark with a `new` estimate, in the order criterion ran them (the order of
+    the bench files' code: each estimate is written when its benchmark ends)."""
+    benches = []
+    for meta_path in sorted(root.glob("**/new/benchmark.json")):
+        estimates_path = meta_path.with_name("estimates.json")
+        if not estimates_path.exists():
+            continue
+        meta = json.loads(meta_path.read_text())
+        estimates = json.loads(estimates_path.read_text())
+        name = " / ".join(part for part in (meta.get("function_id"), meta.get("value_str"))
+                          if part) or meta.get("full_id", meta_path.parent.parent.name)
+        throughput = meta.get("throughput") or {}
+        elements = throughput.get("Elements")
+        benches.append({
+            "group": meta["group_id"],
+            "name": name,
+            "full_id": meta.get("full_id", name),
+            "median": estimates["median"],
+            "elements": elements,
+            "bytes": throughput.get("Bytes"),
+            "measured": utc(estimates_path.stat().st_mtime),
+        })
+    return sorted(benches, key=lambda b: b["measured"])
+
+
+def machine():
+    cpu, logical = "unknown", os.cpu_count()
+    try:
+        info = pathlib.Path("/proc/cpuinfo").read_text()
+        models = re.findall(r"^model name\s*:\s*(.+)$", info, re.M)
+        if models:
+            cpu = models[0].strip()
+        logical = len(re.findall(r"^processor\s*:", info, re.M)) or logical
+        sockets_cores = set(zip(re.findall(r"^physical id\s*:\s*(\d+)", info, re.M),
+                                re.findall(r"^core id\s*:\s*(\d+)", info, re.M)))
+    except OSError:
+        sockets_cores = set()
+    memory = "unknown"
+    try:
+        meminfo = pathlib.Path("/proc/meminfo").read_text()
+        kib = int(re.search(r"^MemTotal:\s*(\d+) kB", meminfo, re.M).group(1))
+        memory = f"{kib / 1024 / 1024:.1f} GiB"
+    except (OSError, AttributeError):
+        pass
+    try:
+        rustc = subprocess.run(["rustc", "--version"], capture_output=True, text=True,
+                               check=True).stdout.strip()
+        # "rustc 1.95.0 (<commit> 2026-04-14)": the version and its date are enough.
+        rustc = re.sub(r"\(([0-9a-f]{7,40}) ", "(", rustc)
+    except (OSError, subprocess.CalledProcessError):
+        rustc = "unknown"
+    cores = f"{logical} logical"
+    if sockets_cores:
+        cores += f" ({len(sockets_cores)} physical)"
+    return [("CPU", cpu), ("cores", cores), ("memory", memory),
+            ("OS", f"{platform.system()} {platform.release()}"), ("rustc", rustc)]
+
+
+def crate_version():
+    cargo = pathlib.Path(__file__).resolve().parent.parent / "Cargo.toml"
+    match = re.search(r'^version\s*=\s*"([^"]+)"', cargo.read_text(), re.M)
+    return match.group(1) if match else "unknown"
+
+
+def table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
+
+
+def group_section(group, benches):
+    source, description = GROUPS.get(group, (None, None))
+    when = span(min(b["measured"] for b in benches), max(b["measured"] for b in benches))
+    lines = [f"### `{group}`", ""]
+    if description:
+        lines += [f"{description} Source: `{source}`.", ""]
+    lines += [f"Measured {when}.", ""]
+    if any(b["elements"] for b in benches):
+        header = ["benchmark", "elements per iteration", "median per element",
+                  "95 % interval per element", "median per iteration"]
+        rows = [[f"`{b['name']}`", count(b["elements"] or 1),
+                 seconds(b["median"]["point_estimate"] / (b["elements"] or 1)),
+                 interval(b["median"], b["elements"] or 1),
+                 seconds(b["median"]["point_estimate"])]
+                for b in benches]
+    else:
+        header = ["benchmark", "median", "95 % interval"]
+        rows = [[f"`{b['name']}`", seconds(b["median"]["point_estimate"]), interval(b["median"])]
+                for b in benches]
+    return lines + table(header, rows) + [""]
+
+
+def per_point_section(by_group):
+    present = [(label, group) for label, group in PER_POINT if group in by_group]
+    if not present:
+        return []
+    medians = {label: {b["name"]: b["median"]["point_estimate"] for b in by_group[group]}
+               for label, group in present}
+    methods = list(dict.fromkeys(name for label, _ in present for name in medians[label]))
+    rows = [[f"`{method}`"] + [seconds(medians[label][method]) if method in medians[label]
+                                else "" for label, _ in present]
+            for method in methods]
+    return (["## Triangulation per point, by method", "",
+             "Criterion's medians of the per-point groups below (`benches/triangulation.rs`), "
+             "one thread; an empty cell is a method that takes exactly two views.", ""]
+            + table(["method"] + [label for label, _ in present], rows) + [""])
+
+
+def opencv_section(path, by_group):
+    data = json.loads(path.read_text())
+    lines = ["## OpenCV, the same points", "",
+             f"`scripts/bench_opencv.py` (OpenCV {data['opencv_version']}, numpy "
+             f"{data['numpy_version']}, one thread), measured {data['measured_at']} with load "
+             f"average {data['load_average'][0]:.2f}: {count(data['points'])} two-view points "
+             "built like trilab's batch benchmark; `correctMatches` timed on the first "
+             f"{count(data['correct_points'])} and scaled. `correctMatches` returns corrected "
+             "pixels only, no 3D point.", ""]
+    two_view = {b["name"]: b["median"]["point_estimate"]
+                for b in by_group.get("two_view_ns_per_point", [])}
+    rows = []
+    for cv_name, key, methods in (("triangulatePoints", "triangulatePoints_ns_per_point",
+                                   ("midpoint", "dlt")),
+                                  ("correctMatches", "correctMatches_ns_per_point",
+                                   ("l2", "lindstrom"))):
+        cv_ns = data[key]
+        for method in methods:
+            trilab = two_view.get(method)
+            rows.append([f"`{cv_name}`", seconds(cv_ns), f"`{method}`",
+                         seconds(trilab) if trilab else "not measured",
+                         f"{cv_ns / trilab:.1f}x" if trilab else ""])
+    lines += table(["OpenCV", "per point", "trilab method", "trilab per point (criterion median)",
+                    "OpenCV / trilab"], rows)
+    batch = {b["name"]: b["median"]["point_estimate"]
+             for b in by_group.get("batch_million_two_view_midpoint", [])}
+    if "triangulate_positions" in batch and data["points"] == 1_000_000:
+        ratio = data["triangulatePoints_ns_per_point"] * 1e6 / batch["triangulate_positions"]
+        lines += ["", f"`triangulatePoints` on one thread over trilab's "
+                  f"`triangulate_positions` on every core, one million points: {ratio:.1f}x."]
+    return lines + [""]
+
+
+def median(values):
+    values = sorted(values)
+    n = len(values)
+    return values[n // 2] if n % 2 else (values[n // 2 - 1] + values[n // 2]) / 2
+
+
+def scale_out_section(path):
+    data = json.loads(path.read_text())
+    trials = data["trials_per_run"]
+    load = data["load_average"]
+    lines = ["## Scale-out: sweeps on the file store and on PostgreSQL", "",
+             f"`scripts/bench_scale_out.py` ({data['profile']} binary, {data['version']}, "
+             f"{data['cores']} cores, load average {load[0]:.2f} at the start): "
+             f"{data['args']['sweeps']} `fig3-position` sweeps, {count(trials)} trials per run, "
+             f"{data['args']['runs']} runs per setup, every run giving the same result bytes."]
+    if data.get("measured_at"):
+        lines[-1] += f" Measured {data['measured_at']}."
+    lines.append("")
+    rows = []
+    for setup, times in data["sweep_seconds"].items():
+        m = median(times)
+        rows.append([setup, f"{m:.2f} s ({min(times):.2f} to {max(times):.2f})",
+                     count(trials / m)])
+    lines += table(["setup", "sweeps: median (range)", "trials/s"], rows) + [""]
+    listing = data.get("listing_seconds", {})
+    if listing:
+        lines += [f"`GET /v1/jobs?limit=100` of {data['args']['jobs']} stored jobs, "
+                  f"{data['args']['requests']} sequential requests:", ""]
+        names = {"file": "file store", "pg": "PostgreSQL"}
+        lines += table(["store", "mean", "p50", "p99"],
+                       [[names.get(store, store)] + [seconds(v[k] * 1e9)
+                                                     for k in ("mean", "p50", "p99")]
+                        for store, v in listing.items()]) + [""]
+    return lines
+
+
+def load_test_section(path):
+    text = path.read_text()
+    lines = ["## Load test: one-point requests with wrk", ""]
+    header = re.search(r"Running (\S+) test @ (\S+)\s+(\d+) threads? and (\d+) connections", text)
+    rate = re.search(r"Requests/sec:\s*([\d.]+)", text)
+    load = re.search(r"load average before: ([\d.]+)", text)
+    if not (header and rate):
+        return lines + [f"`{path}` holds no wrk summary.", ""]
+    lines += [f"`scripts/load-test.sh`: wrk, {header.group(3)} thread(s), {header.group(4)} "
+              f"connections, {header.group(1)}, one-point `POST /v1/triangulate` (`midpoint`) "
+              "against the release binary on the same machine (client and server share the "
+              "cores)" + (f"; load average {load.group(1)} before." if load else "."), ""]
+    rows = [["requests/s", count(float(rate.group(1)))]]
+    for pct in ("50", "90", "99"):
+        match = re.search(rf"^\s*{pct}(?:\.0+)?%\s+(\S+)", text, re.M)
+        if match:
+            rows.append([f"latency p{pct}", match.group(1)])
+    return lines + table(["", "measured"], rows) + [""]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--criterion", type=pathlib.Path, default=pathlib.Path("target/criterion"))
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/benchmarks.md"))
+    parser.add_argument("--opencv", type=pathlib.Path)
+    parser.add_argument("--scale-out", type=pathlib.Path)
+    parser.add_argument("--load-test", type=pathlib.Path)
+    parser.add_argument("--command", default="scripts/benchmarks.sh",
+                        help="the command that produced the measurements, for the header")
+    parser.add_argument("--load", help="the load average (1, 5, 15 min) before the run")
+    args = parser.parse_args()
+
+    benches = read_criterion(args.criterion)
+    if not benches:
+        sys.exit(f"no criterion results under {args.criterion}: run `cargo bench` first")
+    by_group = {}
+    for bench in benches:
+        by_group.setdefault(bench["group"], []).append(bench)
+    known = [g for g in GROUPS if g in by_group]
+    order = known + sorted(g for g in by_group if g not in GROUPS)
+
+    first = min(b["measured"] for b in benches)
+    last = max(b["measured"] for b in benches)
+    lines = [
+        "# Benchmarks",
+        "",
+        f"<!-- Generated by `{args.command}` (scripts/benchmarks-page.py). Do not edit by "
+        "hand: run the command again. -->",
+        "",
+        f"Generated by `{args.command}`. Every figure below comes from that run, on the "
+        "machine below; compare figures within this page, not with another machine's. Times "
+        "are criterion's median with its 95 % confidence interval.",
+        "",
+        f"Criterion measured {span(first, last)}; trilab {crate_version()}, bench profile "
+        "(`cargo bench`: optimised, as the release build).",
+        "",
+    ]
+    facts = machine()
+    if args.load:
+        facts.append(("load average before the run (1, 5, 15 min)", args.load))
+        cores = os.cpu_count() or 1
+        if float(args.load.split()[0]) > cores:
+            lines += [f"**The machine was loaded** (load average {args.load.split()[0]} on "
+                      f"{cores} logical CPUs): other work shared the cores, so the times below "
+                      "are upper bounds of what the code takes on an idle machine.", ""]
+    lines += ["## Machine", ""] + table(["", ""], [[k, v] for k, v in facts]) + [""]
+    lines += per_point_section(by_group)
+    lines += ["## Criterion groups", ""]
+    for group in order:
+        lines += group_section(group, by_group[group])
+    missing = [g for g in GROUPS if g not in by_group]
+    for path, section in ((args.opencv, opencv_section), (args.scale_out, scale_out_section),
+                          (args.load_test, load_test_section)):
+        if path is not None and path.exists():
+            lines += section(path, by_group) if section is opencv_section else section(path)
+    not_run = []
+    if missing:
+        not_run.append("criterion groups " + ", ".join(f"`{g}`" for g in missing)
+                       + " (`cargo bench --all-features`)")
+    for path, name in ((args.opencv, "the OpenCV comparison (`scripts/bench_opencv.py`)"),
+                       (args.scale_out, "the scale-out benchmark (`scripts/bench_scale_out.py`)"),
+                       (args.load_test, "the wrk load test (`scripts/load-test.sh`)")):
+        if path is None or not path.exists():
+            not_run.append(name)
+    if not_run:
+        lines += ["## Not in this run", ""] + [f"- {item}" for item in not_run] + [""]
+    args.out.write_text("\n".join(lines).rstrip("\n") + "\n")
+    print(f"wrote {args.out}: {len(benches)} benchmarks in {len(by_group)} groups")
+
+
+if __name__ == "__main__":
+    main()
