@@ -73,7 +73,7 @@ impl NoiseSpec {
 /// sigma is zero, so that position-only and rotation-only sweeps share their streams.
 ///
 /// # Reference
-/// Nasiri, Hosseini, Moradi, section "Position Error Sensitivity"; paper-protocol.md.
+/// Nasiri, Hosseini, Moradi, section "Position Error Sensitivity"; docs/experiments.md.
 pub fn perturb_camera(
     camera: &Camera,
     position_sigma: f64,

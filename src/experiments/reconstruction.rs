@@ -32,7 +32,7 @@ use crate::triangulation::{
 ///
 /// # Reference
 /// Nasiri, Hosseini, Moradi, section "Full Reconstruction Procedure on Synthetic
-/// Datasets", steps 1 to 8; paper-protocol.md.
+/// Datasets", steps 1 to 8, with its open parameters fixed as in docs/experiments.md.
 ///
 /// # Degenerate cases
 /// A pipeline error fails the run for every method (the reason is kept); a method that

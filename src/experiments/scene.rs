@@ -10,7 +10,7 @@ use super::SpecError;
 use crate::geometry::{Camera, Intrinsics, Pose};
 
 /// Intrinsics of every synthetic experiment: `K = [[300, 0, 320], [0, 300, 240], [0, 0, 1]]`
-/// (paper eq. (K); used for the sensitivity experiments too, see paper-protocol.md).
+/// (paper eq. (K); the sensitivity experiments use it too, see docs/experiments.md).
 pub const PAPER_INTRINSICS: IntrinsicsSpec = IntrinsicsSpec {
     fx: 300.0,
     fy: 300.0,

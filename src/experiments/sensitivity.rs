@@ -26,7 +26,7 @@ use crate::triangulation::{Method, TriangulationOptions, View};
 ///
 /// # Reference
 /// Nasiri, Hosseini, Moradi, section "Sensitivities", eqs. err_t, err_d, err_a;
-/// paper-protocol.md.
+/// docs/experiments.md (the parameters the paper leaves open).
 ///
 /// # Degenerate cases
 /// A method that returns no point for any of the trial's points fails the trial: its

@@ -32,7 +32,8 @@ pub fn pose_covariance_from_sigmas(
 /// Gaussian: `|w| = |theta|` is half-normal, not chi with 3 dof.)
 ///
 /// # Reference
-/// docs/paper-protocol.md (sensitivity experiments); docs/uncertainty.md.
+/// Nasiri, Hosseini, Moradi, section "Position Error Sensitivity" (the rotation noise of
+/// the sensitivity experiments); docs/uncertainty.md.
 pub fn rotation_sigma_per_axis(angle_sigma: f64) -> f64 {
     angle_sigma / 3f64.sqrt()
 }
