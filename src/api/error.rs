@@ -15,7 +15,7 @@ use utoipa::ToSchema;
     "type": "/problems/invalid-camera",
     "title": "invalid camera",
     "status": 422,
-    "detail": "not a rotation, det = -1.000",
+    "detail": "not a rotation: det = -1.000",
     "pointer": "/cameras/1/rotation"
 }))]
 pub struct Problem {
@@ -202,7 +202,7 @@ mod tests {
         let error = ApiError::invalid(
             InvalidKind::Camera,
             "/cameras/1/rotation",
-            "not a rotation, det = -1.000",
+            "not a rotation: det = -1.000",
         );
         let problem = error.problem();
         assert_eq!(problem.status, 422);
@@ -210,7 +210,7 @@ mod tests {
         assert_eq!(problem.pointer.as_deref(), Some("/cameras/1/rotation"));
         assert_eq!(
             error.to_string(),
-            "/cameras/1/rotation: not a rotation, det = -1.000"
+            "/cameras/1/rotation: not a rotation: det = -1.000"
         );
     }
 

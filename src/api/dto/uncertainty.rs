@@ -1,4 +1,4 @@
-//! The uncertainty fields of cameras and observations (issue 9) and their conversion into
+//! The uncertainty fields of cameras and observations and their conversion into
 //! the covariances of [`crate::triangulation::View`], with JSON pointers on errors.
 
 use nalgebra::{Matrix2, Matrix6, SMatrix};
