@@ -19,6 +19,7 @@ mod run;
 mod scene;
 mod sensitivity;
 mod shard;
+mod shard_key;
 mod spec;
 mod statistics;
 mod stream;
@@ -38,13 +39,13 @@ pub use scene::{
     RigCamera,
 };
 pub use sensitivity::metric_error;
-pub use shard::{
-    MAX_SHARDS, Outcomes, ShardKey, ShardOutput, UNITS_PER_SHARD, assemble, run_shard, shards,
-};
+pub use shard::{MAX_SHARDS, ShardOutput, UNITS_PER_SHARD, assemble, run_shard, shards};
+pub use shard_key::ShardKey;
 pub use spec::{
     ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, MAX_TRIALS, Metric,
     ReconstructionSpec, SensitivitySpec, SpecOverrides, default_methods,
 };
 pub use statistics::Statistics;
 pub use stream::trial_rng;
+pub use sweep::Outcomes;
 pub use told_noise::{PoseSigmas, ToldNoise, UncertaintyPose, pose_errors};

@@ -25,12 +25,10 @@
 //! The paper's own sweeps take well under a second of one core: sharding pays off for the
 //! large ones.
 
-use std::fmt;
-
 use serde::{Deserialize, Serialize};
 
-use super::sweep::Sweep;
-use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress, RunSummary};
+use super::sweep::{Outcomes, Sweep};
+use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress, ShardKey};
 
 /// Work units per shard, by kind: (sensitivity trials, synthetic_reconstruction runs,
 /// real_reconstruction runs); see the module documentation.
@@ -39,90 +37,12 @@ pub const UNITS_PER_SHARD: (u64, u64, u64) = (5000, 250, 250);
 /// Most shards of one spec; larger specs get larger shards.
 pub const MAX_SHARDS: u64 = 10_000;
 
-/// One shard of a spec: work units `[start, end)`, the `index`-th block of [`shards`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub struct ShardKey {
-    pub index: usize,
-    /// First work unit, inclusive.
-    pub start: u64,
-    /// Last work unit, exclusive.
-    pub end: u64,
-}
-
-impl ShardKey {
-    /// Units of work of the shard (what it adds to the job's progress).
-    pub fn work(&self) -> u64 {
-        self.end - self.start
-    }
-}
-
-impl fmt::Display for ShardKey {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "shard {} (units {}..{})",
-            self.index, self.start, self.end
-        )
-    }
-}
-
 /// What one shard measured: its key and the outcome of each of its units, in unit order.
 /// Serialises to JSON losslessly (serde_json's `float_roundtrip`), for storing.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShardOutput {
     pub key: ShardKey,
     pub outcomes: Outcomes,
-}
-
-/// The outcomes of consecutive work units, each with one entry per method of the spec.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcomes {
-    /// sensitivity and real_reconstruction: every method's error (`null` = failed).
-    Values(Vec<Vec<Option<f64>>>),
-    /// synthetic_reconstruction: the statistics of every method's point errors.
-    Runs(Vec<Vec<RunSummary>>),
-}
-
-impl Outcomes {
-    /// Number of units.
-    pub fn len(&self) -> usize {
-        match self {
-            Outcomes::Values(v) => v.len(),
-            Outcomes::Runs(r) => r.len(),
-        }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The variant's name, as serialised.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Outcomes::Values(_) => "values",
-            Outcomes::Runs(_) => "runs",
-        }
-    }
-
-    /// Index and method count of the first unit whose method count is not `methods`.
-    fn misfit(&self, methods: usize) -> Option<(usize, usize)> {
-        let widths: Vec<usize> = match self {
-            Outcomes::Values(v) => v.iter().map(Vec::len).collect(),
-            Outcomes::Runs(r) => r.iter().map(Vec::len).collect(),
-        };
-        widths.into_iter().enumerate().find(|&(_, w)| w != methods)
-    }
-
-    /// Appends `other`, which must be of the same variant.
-    fn append(&mut self, other: Outcomes) -> Result<(), Outcomes> {
-        match (self, other) {
-            (Outcomes::Values(a), Outcomes::Values(b)) => a.extend(b),
-            (Outcomes::Runs(a), Outcomes::Runs(b)) => a.extend(b),
-            (_, other) => return Err(other),
-        }
-        Ok(())
-    }
 }
 
 /// The shards of `spec`, in index order; their [`ShardKey::work`] sums to the spec's

@@ -1,5 +1,6 @@
 //! An experiment ready to run: its work units (trials or runs) in one flat order, each
-//! kind's trial, and the result with its provenance.
+//! kind's trial, the outcomes of consecutive units ([`Outcomes`], what a shard stores) and
+//! the result with its provenance.
 //!
 //! Work unit `u` of a spec is the trial or run whose random stream is
 //! [`trial_rng`](super::trial_rng)`(seed, c, l, t)`:
@@ -13,16 +14,67 @@
 use std::ops::Range;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::real_reconstruction::RealReconstructionSweep;
 use super::reconstruction::ReconstructionSweep;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::SensitivitySweep;
-use super::shard::Outcomes;
 use super::{
     ExperimentError, ExperimentResult, ExperimentSpec, Progress, RealReconstructionSpec,
-    ReconstructionSpec, SensitivitySpec,
+    ReconstructionSpec, RunSummary, SensitivitySpec,
 };
+
+/// The outcomes of consecutive work units, each with one entry per method of the spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcomes {
+    /// sensitivity and real_reconstruction: every method's error (`null` = failed).
+    Values(Vec<Vec<Option<f64>>>),
+    /// synthetic_reconstruction: the statistics of every method's point errors.
+    Runs(Vec<Vec<RunSummary>>),
+}
+
+impl Outcomes {
+    /// Number of units.
+    pub fn len(&self) -> usize {
+        match self {
+            Outcomes::Values(v) => v.len(),
+            Outcomes::Runs(r) => r.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The variant's name, as serialised.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcomes::Values(_) => "values",
+            Outcomes::Runs(_) => "runs",
+        }
+    }
+
+    /// Index and method count of the first unit whose method count is not `methods`.
+    pub(super) fn misfit(&self, methods: usize) -> Option<(usize, usize)> {
+        let widths: Vec<usize> = match self {
+            Outcomes::Values(v) => v.iter().map(Vec::len).collect(),
+            Outcomes::Runs(r) => r.iter().map(Vec::len).collect(),
+        };
+        widths.into_iter().enumerate().find(|&(_, w)| w != methods)
+    }
+
+    /// Appends `other`, which must be of the same variant.
+    pub(super) fn append(&mut self, other: Outcomes) -> Result<(), Outcomes> {
+        match (self, other) {
+            (Outcomes::Values(a), Outcomes::Values(b)) => a.extend(b),
+            (Outcomes::Runs(a), Outcomes::Runs(b)) => a.extend(b),
+            (_, other) => return Err(other),
+        }
+        Ok(())
+    }
+}
 
 /// A validated spec with its defaults filled in, with what its trials need prepared once
 /// (parsed methods, rig cameras, the dataset).
