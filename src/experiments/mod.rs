@@ -21,6 +21,7 @@ mod sensitivity;
 mod shard;
 mod shard_key;
 mod spec;
+mod spec_checks;
 mod statistics;
 mod stream;
 mod sweep;
@@ -42,10 +43,11 @@ pub use sensitivity::metric_error;
 pub use shard::{MAX_SHARDS, ShardOutput, UNITS_PER_SHARD, assemble, run_shard, shards};
 pub use shard_key::ShardKey;
 pub use spec::{
-    ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, MAX_TRIALS, Metric,
-    ReconstructionSpec, SensitivitySpec, SpecOverrides, default_methods,
+    ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, Metric, ReconstructionSpec,
+    SensitivitySpec, SpecOverrides, UncertaintyPose,
 };
+pub use spec_checks::{MAX_TRIALS, default_methods};
 pub use statistics::Statistics;
 pub use stream::trial_rng;
 pub use sweep::Outcomes;
-pub use told_noise::{PoseSigmas, ToldNoise, UncertaintyPose, pose_errors};
+pub use told_noise::{PoseSigmas, ToldNoise, pose_errors};

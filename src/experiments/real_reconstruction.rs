@@ -7,7 +7,7 @@ use std::borrow::Cow;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::spec::{default_methods, parse_methods, validate_methods, validate_trials};
+use super::spec_checks::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
 use super::{ExperimentError, Series, SpecError, Statistics};
 use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};

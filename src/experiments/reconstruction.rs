@@ -3,7 +3,7 @@
 use rand::RngExt;
 
 use super::scene::RigCamera;
-use super::spec::parse_methods;
+use super::spec_checks::parse_methods;
 use super::stream::trial_rng;
 use super::told_noise::{ToldNoise, draw_run};
 use super::{ExperimentError, ReconstructionSpec, RunSummary, Series, Statistics};

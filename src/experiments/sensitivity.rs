@@ -4,7 +4,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::noise::{perturb_camera, perturb_pixel};
 use super::scene::{RigCamera, sample_visible};
-use super::spec::parse_methods;
+use super::spec_checks::parse_methods;
 use super::stream::trial_rng;
 use super::{ExperimentError, Metric, NoiseSpec, SensitivitySpec, Series, Statistics};
 use crate::geometry::Camera;

@@ -4,12 +4,10 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError, UncertaintyPose};
+use super::spec_checks::{default_methods, validate_methods, validate_trials};
+use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError};
 use crate::sfm::ReconstructionOptions;
-use crate::triangulation::Method;
 
-/// Most trials (per configuration and level, or runs) one spec may ask for.
-pub const MAX_TRIALS: usize = 100_000;
 /// Most noise levels of one sensitivity spec.
 pub const MAX_LEVELS: usize = 1000;
 /// Most configurations (rigs) of one sensitivity spec.
@@ -160,6 +158,23 @@ impl Default for ReconstructionSpec {
             uncertainty_pose: UncertaintyPose::Exact,
         }
     }
+}
+
+/// How the `uncertainty` method of a synthetic reconstruction is told the pose noise of
+/// the estimated cameras (it is always told the spec's pixel noise).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum UncertaintyPose {
+    /// The poses are treated as exact: the pipeline reports no pose covariance. The method
+    /// is then first-order L2 reprojection.
+    #[default]
+    Exact,
+    /// Per camera, isotropic sigmas equal to the root mean square per axis of that
+    /// camera's pose error (rotation vector and centre, in the estimate's gauge: camera 0
+    /// at `[I | 0]`, the scale fitted to the true centres) over a pilot of `trials`
+    /// reconstructions drawn on a separate random stream: the pipeline's pose noise level,
+    /// known to the method as the sensitivity sweeps' noise is. Not the runs' own errors.
+    Calibrated,
 }
 
 /// Most points per reconstruction run.
@@ -400,60 +415,11 @@ fn validate_levels(levels: &[f64]) -> Result<(), SpecError> {
     Ok(())
 }
 
-pub(super) fn validate_trials(pointer: &str, trials: usize) -> Result<(), SpecError> {
-    if trials == 0 || trials > MAX_TRIALS {
-        return Err(SpecError::new(
-            pointer,
-            format!("must be between 1 and {MAX_TRIALS}, got {trials}"),
-        ));
-    }
-    Ok(())
-}
-
-/// Checks each id names a method of [`Method::ALL`] taking every view count, once.
-pub(super) fn validate_methods(methods: &[String], view_counts: &[usize]) -> Result<(), SpecError> {
-    for (i, id) in methods.iter().enumerate() {
-        let pointer = format!("/methods/{i}");
-        let method: Method = id
-            .parse()
-            .map_err(|e: crate::triangulation::UnknownMethod| {
-                SpecError::new(&pointer, e.to_string())
-            })?;
-        let takes = method.info().views;
-        if let Some(&views) = view_counts.iter().find(|&&n| !takes.accepts(n)) {
-            return Err(SpecError::new(
-                pointer,
-                format!("method {method} takes {takes}, but a rig has {views} cameras"),
-            ));
-        }
-        if methods[..i].contains(id) {
-            return Err(SpecError::new(
-                pointer,
-                format!("method {id} is listed twice"),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Every method of [`Method::ALL`] that takes all of the view counts, by id.
-pub fn default_methods(view_counts: &[usize]) -> Vec<String> {
-    Method::ALL
-        .iter()
-        .filter(|m| view_counts.iter().all(|&n| m.info().views.accepts(n)))
-        .map(|m| m.id().to_owned())
-        .collect()
-}
-
-/// Parses method ids already checked by [`validate_methods`].
-pub(super) fn parse_methods(ids: &[String]) -> Vec<Method> {
-    ids.iter().filter_map(|id| id.parse().ok()).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::experiments::{CameraSpec, CustomRig};
+    use crate::triangulation::Method;
 
     fn sensitivity(json: &str) -> ExperimentSpec {
         serde_json::from_str(json).unwrap()

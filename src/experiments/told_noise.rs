@@ -11,7 +11,7 @@ use utoipa::ToSchema;
 use super::noise::perturb_pixel;
 use super::scene::{MAX_DRAWS, RigCamera, sample_visible};
 use super::stream::trial_rng;
-use super::{ExperimentError, ReconstructionSpec};
+use super::{ExperimentError, ReconstructionSpec, UncertaintyPose};
 use crate::geometry::rotation::log;
 use crate::sfm::{EstimatedCamera, ReconstructionInput, reconstruct};
 use crate::triangulation::noise::{DEFAULT_PIXEL_SIGMA, pose_covariance_from_sigmas};
@@ -19,23 +19,6 @@ use crate::triangulation::{Observation, Track};
 
 /// The `configuration` index of the pilot's random streams (the runs use 0).
 const PILOT_STREAM: usize = 1;
-
-/// How the `uncertainty` method of a synthetic reconstruction is told the pose noise of
-/// the estimated cameras (it is always told the spec's pixel noise).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum UncertaintyPose {
-    /// The poses are treated as exact: the pipeline reports no pose covariance. The method
-    /// is then first-order L2 reprojection.
-    #[default]
-    Exact,
-    /// Per camera, isotropic sigmas equal to the root mean square per axis of that
-    /// camera's pose error (rotation vector and centre, in the estimate's gauge: camera 0
-    /// at `[I | 0]`, the scale fitted to the true centres) over a pilot of `trials`
-    /// reconstructions drawn on a separate random stream: the pipeline's pose noise level,
-    /// known to the method as the sensitivity sweeps' noise is. Not the runs' own errors.
-    Calibrated,
-}
 
 /// Isotropic pose sigmas of one camera.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
