@@ -5,6 +5,7 @@
 //! Epipolar convention: `x1^T E x0 = 0` for normalised coordinates `x = K^-1 [u, v, 1]^T`,
 //! `E = [t]x R` for the relative pose `x_cam1 = R x_cam0 + t`.
 
+mod connectivity;
 mod eight_point;
 mod epipolar;
 mod error;
@@ -18,6 +19,7 @@ mod solver;
 mod translation_averaging;
 mod viewing_graph;
 
+pub use connectivity::unreached_from_first;
 pub use eight_point::{EIGHT_POINT_MIN, eight_point, project_to_essential};
 pub use epipolar::{Correspondences, sampson_error_px};
 pub use error::SfmError;
@@ -35,6 +37,4 @@ pub use relative_pose::{
 pub use rotation_averaging::{RelativeRotation, RotationAveraging, average_rotations};
 pub use solver::EssentialSolver;
 pub use translation_averaging::{CenterDirection, centers_from_directions};
-pub use viewing_graph::{
-    PairEdge, SkippedPair, estimate_pairs, global_poses, unreached_from_first,
-};
+pub use viewing_graph::{PairEdge, SkippedPair, estimate_pairs, global_poses};

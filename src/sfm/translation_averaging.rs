@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use super::SfmError;
+use super::{SfmError, unreached_from_first};
 use crate::geometry::rotation::skew;
 
 /// A measured direction between two camera centres in world coordinates:
@@ -44,10 +44,7 @@ pub fn centers_from_directions(
     if cameras < 2 {
         return Err(SfmError::TooFewCameras { got: cameras });
     }
-    let unreached = super::viewing_graph::unreached_from_first(
-        cameras,
-        edges.iter().map(|e| (e.first, e.second)),
-    );
+    let unreached = unreached_from_first(cameras, edges.iter().map(|e| (e.first, e.second)));
     if !unreached.is_empty() {
         return Err(SfmError::DisconnectedGraph { unreached });
     }

@@ -1,7 +1,6 @@
 //! The viewing graph: relative poses of every camera pair that shares enough tracks, and
 //! the global camera poses they determine.
 
-use std::collections::VecDeque;
 use std::ops::ControlFlow;
 
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -12,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::{
     CenterDirection, Correspondences, EstimationOptions, RelativeRotation, RotationAveraging,
     SfmError, TwoViewEstimate, average_rotations, centers_from_directions, estimate_two_view,
+    unreached_from_first,
 };
 use crate::geometry::{Intrinsics, Pose};
 use crate::triangulation::Track;
@@ -161,45 +161,4 @@ pub fn global_poses(
         .zip(centers)
         .map(|(r, c)| Pose::from_center(r, c))
         .collect())
-}
-
-/// Cameras that no path of edges connects to camera 0, in increasing order.
-pub fn unreached_from_first(
-    cameras: usize,
-    edges: impl Iterator<Item = (usize, usize)> + Clone,
-) -> Vec<usize> {
-    let mut reached = vec![false; cameras];
-    if cameras == 0 {
-        return Vec::new();
-    }
-    reached[0] = true;
-    let mut queue = VecDeque::from([0]);
-    while let Some(camera) = queue.pop_front() {
-        for (a, b) in edges.clone() {
-            let other = if a == camera {
-                b
-            } else if b == camera {
-                a
-            } else {
-                continue;
-            };
-            if other < cameras && !reached[other] {
-                reached[other] = true;
-                queue.push_back(other);
-            }
-        }
-    }
-    (0..cameras).filter(|&c| !reached[c]).collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reachability_follows_edges_in_both_directions() {
-        let edges = [(1, 2), (2, 0), (3, 4)];
-        assert_eq!(unreached_from_first(5, edges.iter().copied()), vec![3, 4]);
-        assert!(unreached_from_first(3, edges.iter().copied()).is_empty());
-    }
 }
