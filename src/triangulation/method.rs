@@ -1,13 +1,10 @@
+//! The triangulation methods by stable string id, with their static descriptions and
+//! view counts (running one is [`Method::triangulate`], in `dispatch.rs`).
+
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
-
-use super::{AngularL1, AngularL2, AngularLinf, Dlt, Irmp, Lindstrom, WeightedMidpoint};
-use super::{
-    Estimate, L1, L2, Midpoint, TriangulationError, TriangulationOptions, Triangulator,
-    Uncertainty, View,
-};
 
 /// How many views a method takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -172,27 +169,6 @@ impl Method {
                 views: ViewCount::Exactly(2),
                 reference: "Lee & Civera, Triangulation: why optimize?, BMVC 2019",
             },
-        }
-    }
-
-    /// Triangulates one point with this method (view count and pixels checked first).
-    pub fn triangulate(
-        self,
-        views: &[View<'_>],
-        options: &TriangulationOptions,
-    ) -> Result<Estimate, TriangulationError> {
-        match self {
-            Method::Midpoint => Midpoint.triangulate(views),
-            Method::L2 => L2 { options: *options }.triangulate(views),
-            Method::L1 => L1.triangulate(views),
-            Method::Uncertainty => Uncertainty::from_options(options).triangulate(views),
-            Method::Irmp => Irmp::new(options).triangulate(views),
-            Method::Dlt => Dlt.triangulate(views),
-            Method::Lindstrom => Lindstrom.triangulate(views),
-            Method::AngularL1 => AngularL1.triangulate(views),
-            Method::AngularL2 => AngularL2.triangulate(views),
-            Method::AngularLinf => AngularLinf.triangulate(views),
-            Method::WeightedMidpoint => WeightedMidpoint.triangulate(views),
         }
     }
 }

@@ -12,6 +12,7 @@ mod batch;
 mod centres;
 mod covariance;
 mod diagnostics;
+mod dispatch;
 mod dlt;
 mod epipolar_pencil;
 mod error;
