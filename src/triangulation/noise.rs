@@ -1,27 +1,16 @@
 //! The linearised noise model of an observed ray: how pixel, orientation and centre errors
 //! move the ray relative to the true point, to first order.
 
-use nalgebra::{DMatrix, Matrix2, Matrix3, Matrix3x2, Matrix6, SMatrix, Vector2, Vector3};
+use nalgebra::{DMatrix, Matrix2, Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
 
 use super::{TriangulationError, View};
 use crate::geometry::rotation::skew;
 
+// The layout of a view's pose covariance, offered here beside the rest of the noise model.
+pub use super::view::pose_covariance_from_sigmas;
+
 /// Pixel noise assumed for an observation without a pixel covariance, px per coordinate.
 pub const DEFAULT_PIXEL_SIGMA: f64 = 1.0;
-
-/// Isotropic pose covariance: `rotation_sigma_per_axis^2 I3` on the rotation vector,
-/// `position_sigma^2 I3` on the centre, no correlation.
-pub fn pose_covariance_from_sigmas(
-    position_sigma: f64,
-    rotation_sigma_per_axis: f64,
-) -> Matrix6<f64> {
-    let mut covariance = Matrix6::zeros();
-    for k in 0..3 {
-        covariance[(k, k)] = rotation_sigma_per_axis * rotation_sigma_per_axis;
-        covariance[(k + 3, k + 3)] = position_sigma * position_sigma;
-    }
-    covariance
-}
 
 /// Per-axis sigma of the rotation vector for the paper's orientation noise.
 ///

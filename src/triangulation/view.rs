@@ -49,11 +49,26 @@ impl<'a> View<'a> {
 
     /// Sets an isotropic pose noise: `position_sigma` world units and
     /// `rotation_sigma_per_axis` radians on each axis of the rotation vector (see
-    /// [`super::noise::pose_covariance_from_sigmas`]).
+    /// [`pose_covariance_from_sigmas`]).
     pub fn with_pose_sigmas(self, position_sigma: f64, rotation_sigma_per_axis: f64) -> Self {
-        self.with_pose_covariance(super::noise::pose_covariance_from_sigmas(
+        self.with_pose_covariance(pose_covariance_from_sigmas(
             position_sigma,
             rotation_sigma_per_axis,
         ))
     }
+}
+
+/// Isotropic pose covariance in the layout of [`View::pose_covariance`]:
+/// `rotation_sigma_per_axis^2 I3` on the rotation vector, `position_sigma^2 I3` on the
+/// centre, no correlation.
+pub fn pose_covariance_from_sigmas(
+    position_sigma: f64,
+    rotation_sigma_per_axis: f64,
+) -> Matrix6<f64> {
+    let mut covariance = Matrix6::zeros();
+    for k in 0..3 {
+        covariance[(k, k)] = rotation_sigma_per_axis * rotation_sigma_per_axis;
+        covariance[(k + 3, k + 3)] = position_sigma * position_sigma;
+    }
+    covariance
 }
