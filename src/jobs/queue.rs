@@ -23,7 +23,9 @@ use futures::future::BoxFuture;
 
 use super::progress::SharedProgress;
 use super::store::{JobStore, StoreError};
-use super::{JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStatus, Progress};
+use super::{
+    JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStatus, Progress, QueueError,
+};
 
 /// How often a running job's progress is sampled.
 pub const TICK: Duration = Duration::from_millis(100);
@@ -34,23 +36,6 @@ pub const PERSIST_EVERY: u32 = 10;
 const START_WAIT: Duration = Duration::from_secs(5);
 /// `Retry-After` of a full queue, seconds.
 pub const RETRY_AFTER_S: u64 = 5;
-
-/// Why a queue operation was refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum QueueError {
-    #[error("the job queue is full ({queued} jobs waiting)")]
-    Full { queued: usize },
-    #[error("unknown job kind '{0}'")]
-    UnknownKind(String),
-    #[error("no job with id {0}")]
-    NotFound(Uuid),
-    #[error("job {id} is {status}")]
-    Finished { id: Uuid, status: JobStatus },
-    #[error("job {id} is {status}: cancel it first")]
-    Unfinished { id: Uuid, status: JobStatus },
-    #[error(transparent)]
-    Store(#[from] StoreError),
-}
 
 /// A job that is waiting or running in this process.
 #[derive(Debug)]
