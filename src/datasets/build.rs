@@ -10,9 +10,9 @@ use super::DatasetError;
 use super::format::TrackRecord;
 use crate::features::{
     Features, GrayImage, PairMatches, SiftOptions, build_tracks, extract_sift,
-    fundamental_from_cameras, match_features, sampson_residual,
+    fundamental_from_cameras, match_features,
 };
-use crate::geometry::Camera;
+use crate::geometry::{Camera, sampson_residual};
 use crate::triangulation::{
     Method, Observation, Status, Track, TriangulationOptions, triangulate_tracks,
 };

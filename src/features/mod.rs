@@ -14,7 +14,10 @@ pub mod matching;
 pub mod sift;
 pub mod tracks;
 
-pub use epipolar::{fundamental_from_cameras, sampson_residual};
+pub use epipolar::fundamental_from_cameras;
+// The residual that verifies a match against the fundamental matrix, kept under this
+// module too, beside that matrix.
+pub use crate::geometry::sampson_residual;
 pub use error::FeatureError;
 #[cfg(feature = "features")]
 pub use image::GrayImage;

@@ -18,9 +18,11 @@ pub mod polynomial;
 mod pose;
 mod ray;
 pub mod rotation;
+mod sampson;
 
 pub use camera::Camera;
 pub use error::GeometryError;
 pub use intrinsics::Intrinsics;
 pub use pose::{Pose, ROTATION_TOLERANCE};
 pub use ray::Ray;
+pub use sampson::sampson_residual;

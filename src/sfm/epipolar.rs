@@ -1,5 +1,5 @@
 //! Epipolar primitives shared by the estimators: matched pixels of a camera pair, the
-//! fundamental matrix of an essential matrix, and the Sampson error in pixels.
+//! fundamental matrix of an essential matrix, and the Sampson errors in pixels.
 //!
 //! Convention: `x1^T E x0 = 0` for normalised coordinates `x = K^-1 [u, v, 1]^T`, with
 //! `E = [t]x R` for the relative pose `x_cam1 = R x_cam0 + t`.
@@ -7,7 +7,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::SfmError;
-use crate::geometry::Intrinsics;
+use crate::geometry::{Intrinsics, sampson_residual};
 
 /// Matched pixels of one camera pair, with their normalised coordinates (last entry 1).
 #[derive(Debug, Clone, PartialEq)]
@@ -68,38 +68,14 @@ impl Correspondences {
             * self.intrinsics[0].inverse_matrix()
     }
 
-    /// Sampson errors in pixels of every correspondence under `essential`.
+    /// Sampson errors in pixels (the absolute [`sampson_residual`]) of every correspondence
+    /// under `essential`.
     pub fn sampson_errors_px(&self, essential: &Matrix3<f64>) -> impl Iterator<Item = f64> + '_ {
         let f = self.fundamental(essential);
         self.pixels[0]
             .iter()
             .zip(&self.pixels[1])
-            .map(move |(u0, u1)| sampson_error_px(&f, u0, u1))
-    }
-}
-
-/// First-order geometric distance of a pixel pair to the epipolar geometry of `F`:
-/// `|u1^T F u0| / sqrt((F u0)_1^2 + (F u0)_2^2 + (F^T u1)_1^2 + (F^T u1)_2^2)`.
-///
-/// # Reference
-/// Hartley & Zisserman, Multiple View Geometry, 2nd ed., eq. (11.9).
-///
-/// # Degenerate cases
-/// Both points at the epipoles (zero gradient): the error is 0 if the constraint holds,
-/// infinity otherwise.
-pub fn sampson_error_px(f: &Matrix3<f64>, u0: &Vector2<f64>, u1: &Vector2<f64>) -> f64 {
-    let x0 = Vector3::new(u0.x, u0.y, 1.0);
-    let x1 = Vector3::new(u1.x, u1.y, 1.0);
-    let fx0 = f * x0;
-    let ftx1 = f.transpose() * x1;
-    let constraint = x1.dot(&fx0);
-    let gradient = fx0.x * fx0.x + fx0.y * fx0.y + ftx1.x * ftx1.x + ftx1.y * ftx1.y;
-    if gradient > 0.0 {
-        constraint.abs() / gradient.sqrt()
-    } else if constraint == 0.0 {
-        0.0
-    } else {
-        f64::INFINITY
+            .map(move |(u0, u1)| sampson_residual(&f, *u0, *u1).abs())
     }
 }
 
@@ -122,13 +98,13 @@ mod tests {
         let (u0, u1) = (c0.project(&point).unwrap(), c1.project(&point).unwrap());
         let corr = Correspondences::new([k, k], vec![u0], vec![u1]).unwrap();
         let f = corr.fundamental(&essential);
-        assert!(sampson_error_px(&f, &u0, &u1) < 1e-9);
+        assert!(sampson_residual(&f, u0, u1).abs() < 1e-9);
         // Move the second pixel by 2 px along the normal of its epipolar line: the Sampson
         // error (which splits the distance over both images) is close to 2 / sqrt(1 + a).
         let line = f * Vector3::new(u0.x, u0.y, 1.0);
         let normal = Vector2::new(line.x, line.y).normalize();
         let moved = u1 + normal * 2.0;
-        let error = sampson_error_px(&f, &u0, &moved);
+        let error = sampson_residual(&f, u0, moved).abs();
         assert!(error > 1.0 && error < 2.0 + 1e-9, "{error}");
     }
 

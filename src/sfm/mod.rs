@@ -21,7 +21,7 @@ mod viewing_graph;
 
 pub use connectivity::unreached_from_first;
 pub use eight_point::{EIGHT_POINT_MIN, eight_point, project_to_essential};
-pub use epipolar::{Correspondences, sampson_error_px};
+pub use epipolar::Correspondences;
 pub use error::SfmError;
 pub use five_point::{FIVE_POINT_MIN, five_point};
 pub use pipeline::{

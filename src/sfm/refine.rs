@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::{Correspondences, relative_pose_from_essential};
 use crate::geometry::rotation::{exp, skew};
+use crate::geometry::sampson_residual;
 
 /// Levenberg-Marquardt iterations of [`refine_essential`].
 const ITERATIONS: usize = 10;
@@ -16,7 +17,7 @@ const ITERATIONS: usize = 10;
 /// `E = [t]x R` with `(R, t)` the cheirality-chosen decomposition of `essential` on the
 /// correspondences. Levenberg-Marquardt over the 5-dimensional manifold: `R <- exp(w) R`,
 /// `t <- normalise(t + a b1 + b b2)` (`b1`, `b2` an orthonormal basis of `t`'s tangent
-/// plane), with the signed Sampson errors `u1^T F u0 / |grad|` as residuals and their
+/// plane), with the signed Sampson residuals ([`sampson_residual`]) as residuals and their
 /// Jacobian by forward differences; a step is kept only when it lowers the cost, and the
 /// damping grows tenfold otherwise (up to 1e10, when the refinement ends). At most 10 steps.
 ///
@@ -43,7 +44,7 @@ pub fn refine_essential(
     let residuals = |rotation: &Matrix3<f64>, translation: &Vector3<f64>, out: &mut Vec<f64>| {
         let f = correspondences.fundamental(&(skew(translation) * rotation));
         out.clear();
-        out.extend(pixels.iter().map(|(u0, u1)| signed_sampson(&f, u0, u1)));
+        out.extend(pixels.iter().map(|(u0, u1)| sampson_residual(&f, *u0, *u1)));
     };
     let cost = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
     let (mut rotation, mut translation) = (pose.rotation, pose.translation);
@@ -117,21 +118,6 @@ pub fn refine_essential(
         let e = skew(&translation) * rotation;
         e / e.norm()
     })
-}
-
-/// `u1^T F u0 / sqrt((F u0)_1^2 + (F u0)_2^2 + (F^T u1)_1^2 + (F^T u1)_2^2)`, signed (0 when
-/// the gradient vanishes).
-fn signed_sampson(f: &Matrix3<f64>, u0: &Vector2<f64>, u1: &Vector2<f64>) -> f64 {
-    let x0 = Vector3::new(u0.x, u0.y, 1.0);
-    let x1 = Vector3::new(u1.x, u1.y, 1.0);
-    let fx0 = f * x0;
-    let ftx1 = f.transpose() * x1;
-    let gradient = fx0.x * fx0.x + fx0.y * fx0.y + ftx1.x * ftx1.x + ftx1.y * ftx1.y;
-    if gradient > 0.0 {
-        x1.dot(&fx0) / gradient.sqrt()
-    } else {
-        0.0
-    }
 }
 
 /// An orthonormal basis of the plane perpendicular to the unit vector `t`.
