@@ -1,6 +1,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{RelativeRays, TriangulationError, View};
+use crate::geometry::polynomial::multiply;
 use crate::geometry::rotation::skew;
 
 /// Two views reduced to Hartley and Sturm's canonical form, shared by `l2` and `l1`.
@@ -96,6 +97,31 @@ impl EpipolarPencil {
             rays,
             r01,
         })
+    }
+
+    /// Ascending coefficients of `Q(t) = (at+b)^2 + f1^2 (ct+d)^2`, the denominator of the
+    /// second squared distance.
+    pub fn second_denominator(&self) -> [f64; 3] {
+        let (f1, a, b, c, d) = (self.f1, self.a, self.b, self.c, self.d);
+        [
+            b * b + f1 * f1 * d * d,
+            2.0 * (a * b + f1 * f1 * c * d),
+            a * a + f1 * f1 * c * c,
+        ]
+    }
+
+    /// Ascending coefficients of `Q(t)^2` ([`Self::second_denominator`]).
+    pub fn second_denominator_squared(&self) -> [f64; 5] {
+        let q = self.second_denominator();
+        let mut q2 = [0.0; 5];
+        multiply(&q, &q, &mut q2);
+        q2
+    }
+
+    /// `ad - bc`, the determinant of `[[a, b], [c, d]]`: the signed second distance
+    /// `(ct+d) / sqrt(Q)` has the derivative `-(ad - bc)(at+b) / Q^(3/2)`.
+    pub fn determinant(&self) -> f64 {
+        self.a * self.d - self.b * self.c
     }
 
     /// Squared pixel distances of the two observations to the epipolar lines of `t`

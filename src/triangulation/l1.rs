@@ -104,15 +104,9 @@ fn kink_is_global_minimum(pencil: &EpipolarPencil, t: f64, bound: f64) -> bool {
     if !bound.is_finite() {
         return false;
     }
-    let EpipolarPencil {
-        f0, f1, a, b, c, d, ..
-    } = *pencil;
+    let EpipolarPencil { f0, a, b, c, .. } = *pencil;
     // Q(x) = q2 x^2 + q1 x + q0, convex: its extremes over [-bound, bound].
-    let (q2, q1, q0) = (
-        a * a + f1 * f1 * c * c,
-        2.0 * (a * b + f1 * f1 * c * d),
-        b * b + f1 * f1 * d * d,
-    );
+    let [q0, q1, q2] = pencil.second_denominator();
     let q = |x: f64| (q2 * x + q1) * x + q0;
     let q_max = q(-bound).max(q(bound));
     if t == 0.0 {
@@ -125,7 +119,7 @@ fn kink_is_global_minimum(pencil: &EpipolarPencil, t: f64, bound: f64) -> bool {
         if !(q_min > 0.0) {
             return false;
         }
-        let lipschitz = (a * d - b * c).abs() * (b.abs() + a.abs() * bound) / q_min.powf(1.5);
+        let lipschitz = pencil.determinant().abs() * (b.abs() + a.abs() * bound) / q_min.powf(1.5);
         lipschitz * MARGIN * MARGIN * (1.0 + f0 * f0 * bound * bound).sqrt() < 1.0
     } else {
         c.abs() > q_max.sqrt() * MARGIN
@@ -142,16 +136,9 @@ fn keep_least(best: &mut Option<(f64, Option<f64>)>, pencil: &EpipolarPencil, t:
 
 /// Ascending coefficients of `Q^3 - (ad-bc)^2 (at+b)^2 W^3`.
 fn stationary_polynomial(pencil: &EpipolarPencil) -> [f64; 9] {
-    let EpipolarPencil {
-        f0, f1, a, b, c, d, ..
-    } = *pencil;
-    let q = [
-        b * b + f1 * f1 * d * d,
-        2.0 * (a * b + f1 * f1 * c * d),
-        a * a + f1 * f1 * c * c,
-    ];
-    let mut q2 = [0.0; 5];
-    multiply(&q, &q, &mut q2);
+    let EpipolarPencil { f0, a, b, .. } = *pencil;
+    let q = pencil.second_denominator();
+    let q2 = pencil.second_denominator_squared();
     let mut q3 = [0.0; 7];
     multiply(&q2, &q, &mut q3);
     let f02 = f0 * f0;
@@ -164,7 +151,7 @@ fn stationary_polynomial(pencil: &EpipolarPencil) -> [f64; 9] {
         0.0,
         f02 * f02 * f02,
     ];
-    let det = a * d - b * c;
+    let det = pencil.determinant();
     let p2 = [
         det * det * b * b,
         det * det * 2.0 * a * b,

@@ -74,21 +74,13 @@ pub(crate) fn optimal_parameter(
 /// Ascending coefficients of `g(t) = t Q(t)^2 - (ad - bc) W(t)^2 (at+b)(ct+d)` with
 /// `Q = (at+b)^2 + f1^2 (ct+d)^2` and `W = 1 + f0^2 t^2`.
 fn derivative_numerator(pencil: &EpipolarPencil) -> [f64; 7] {
-    let EpipolarPencil {
-        f0, f1, a, b, c, d, ..
-    } = *pencil;
-    let q = [
-        b * b + f1 * f1 * d * d,
-        2.0 * (a * b + f1 * f1 * c * d),
-        a * a + f1 * f1 * c * c,
-    ];
-    let mut q2 = [0.0; 5];
-    multiply(&q, &q, &mut q2);
+    let EpipolarPencil { f0, a, b, c, d, .. } = *pencil;
+    let q2 = pencil.second_denominator_squared();
     let w2 = [1.0, 0.0, 2.0 * f0 * f0, 0.0, f0 * f0 * f0 * f0];
     let pq = [b * d, a * d + b * c, a * c];
     let mut second = [0.0; 7];
     multiply(&w2, &pq, &mut second);
-    let det = a * d - b * c;
+    let det = pencil.determinant();
     let mut g = [0.0; 7];
     for i in 0..7 {
         let first = if (1..=5).contains(&i) { q2[i - 1] } else { 0.0 };
