@@ -11,6 +11,7 @@ mod pg_claims;
 mod pg_store;
 mod progress;
 mod queue;
+mod queue_core;
 mod record;
 mod service;
 mod shared_queue;

@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use time::OffsetDateTime;
-use tokio::sync::{Notify, watch};
+use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use uuid::Uuid;
 
@@ -22,6 +22,7 @@ use futures::FutureExt;
 use futures::future::BoxFuture;
 
 use super::progress::SharedProgress;
+use super::queue_core::{QueueCore, serialise_result};
 use super::store::{JobStore, StoreError};
 use super::{
     JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStatus, Progress, QueueError,
@@ -54,19 +55,15 @@ struct State {
 
 /// The queue and its workers.
 pub struct JobQueue {
-    store: Arc<dyn JobStore>,
-    kinds: HashMap<&'static str, Arc<dyn JobKind>>,
+    core: QueueCore,
     max_queued: usize,
     state: Mutex<State>,
-    work_available: Notify,
-    shutdown: Arc<AtomicBool>,
-    workers: Mutex<Vec<JoinHandle<()>>>,
 }
 
 impl std::fmt::Debug for JobQueue {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("JobQueue")
-            .field("kinds", &self.kinds.keys().collect::<Vec<_>>())
+            .field("kinds", &self.core.kind_names())
             .field("max_queued", &self.max_queued)
             .finish_non_exhaustive()
     }
@@ -82,38 +79,30 @@ impl JobQueue {
         max_queued: usize,
     ) -> Result<Arc<Self>, StoreError> {
         let queue = Arc::new(Self {
-            store,
-            kinds: kinds.into_iter().map(|k| (k.name(), k)).collect(),
+            core: QueueCore::new(store, kinds),
             max_queued,
             state: Mutex::new(State::default()),
-            work_available: Notify::new(),
-            shutdown: Arc::new(AtomicBool::new(false)),
-            workers: Mutex::new(Vec::new()),
         });
-        for mut record in queue.store.unfinished().await? {
+        for mut record in queue.store().unfinished().await? {
             if record.status == JobStatus::Running {
                 tracing::info!(id = %record.id, kind = %record.kind, "re-queueing a job interrupted by a restart");
             }
             record.status = JobStatus::Queued;
             record.progress = Progress::default();
             record.started_at = None;
-            queue.store.update(record.clone()).await?;
+            queue.store().update(record.clone()).await?;
             let mut state = queue.lock();
             state.waiting.push_back(record.id);
             state.live.insert(record.id, Live::new(record));
         }
-        let handles = (0..workers)
-            .map(|_| {
-                let queue = Arc::clone(&queue);
-                tokio::spawn(async move { queue.work().await })
-            })
-            .collect();
-        *queue.workers.lock().unwrap_or_else(|e| e.into_inner()) = handles;
+        queue
+            .core
+            .start_workers(workers, || Arc::clone(&queue).work());
         Ok(queue)
     }
 
     pub fn store(&self) -> &Arc<dyn JobStore> {
-        &self.store
+        self.core.store()
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, State> {
@@ -129,9 +118,7 @@ impl JobQueue {
         kind: &str,
         input: serde_json::Value,
     ) -> Result<JobRecord, QueueError> {
-        if !self.kinds.contains_key(kind) {
-            return Err(QueueError::UnknownKind(kind.to_owned()));
-        }
+        self.core.kind(kind)?;
         {
             let mut state = self.lock();
             let queued = state.waiting.len() + state.reserved;
@@ -141,14 +128,14 @@ impl JobQueue {
             state.reserved += 1;
         }
         let record = JobRecord::new(kind);
-        let stored = self.store.insert(record.clone(), input).await;
+        let stored = self.store().insert(record.clone(), input).await;
         let mut state = self.lock();
         state.reserved -= 1;
         stored?;
         state.waiting.push_back(record.id);
         state.live.insert(record.id, Live::new(record.clone()));
         drop(state);
-        self.work_available.notify_one();
+        self.core.wake_one();
         Ok(record)
     }
 
@@ -173,12 +160,12 @@ impl JobQueue {
             }
         };
         if was_waiting {
-            let mut record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
-            record.status = JobStatus::Cancelled;
-            record.finished_at = Some(OffsetDateTime::now_utc());
-            self.store.update(record.clone()).await?;
-            self.finish_live(&record);
-            return Ok(record);
+            let record = self
+                .store()
+                .get(id)
+                .await?
+                .ok_or(QueueError::NotFound(id))?;
+            return Ok(self.finish(record, JobStatus::Cancelled).await?);
         }
         let decided = match taken {
             Some(mut updates) => {
@@ -193,7 +180,11 @@ impl JobQueue {
         let from_worker = decided.is_some();
         let record = match decided {
             Some(record) => record,
-            None => self.store.get(id).await?.ok_or(QueueError::NotFound(id))?,
+            None => self
+                .store()
+                .get(id)
+                .await?
+                .ok_or(QueueError::NotFound(id))?,
         };
         match record.status {
             // Stopped before it started, by this cancellation or an earlier one.
@@ -205,34 +196,36 @@ impl JobQueue {
 
     /// Deletes a finished job and its files.
     pub async fn delete(&self, id: Uuid) -> Result<(), QueueError> {
-        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
-        if !record.status.is_finished() {
-            return Err(QueueError::Unfinished {
-                id,
-                status: record.status,
-            });
-        }
-        self.store.delete(id).await?;
-        Ok(())
+        self.core.delete(id).await
     }
 
-    /// Live updates of a waiting or running job; `None` once it is finished (or unknown).
-    pub fn subscribe(&self, id: Uuid) -> Option<watch::Receiver<JobRecord>> {
+    /// Live updates of `current` while it is waiting or running here; `None` once it is
+    /// finished (or unknown).
+    pub fn subscribe(&self, current: &JobRecord) -> Option<watch::Receiver<JobRecord>> {
         self.lock()
             .live
-            .get(&id)
+            .get(&current.id)
             .map(|live| live.updates.subscribe())
     }
 
     /// Stops taking jobs, tells running jobs to stop and waits for the workers; interrupted
     /// jobs stay `running` in the store and run again at the next start.
     pub async fn shutdown(&self) {
-        self.shutdown.store(true, Ordering::SeqCst);
-        self.work_available.notify_waiters();
-        let handles = std::mem::take(&mut *self.workers.lock().unwrap_or_else(|e| e.into_inner()));
-        for handle in handles {
-            let _ = handle.await;
-        }
+        self.core.shutdown().await;
+    }
+
+    /// Marks `record` finished now with `status`, stores it and sends it as the last live
+    /// update.
+    async fn finish(
+        &self,
+        mut record: JobRecord,
+        status: JobStatus,
+    ) -> Result<JobRecord, StoreError> {
+        record.status = status;
+        record.finished_at = Some(OffsetDateTime::now_utc());
+        self.store().update(record.clone()).await?;
+        self.finish_live(&record);
+        Ok(record)
     }
 
     fn finish_live(&self, record: &JobRecord) {
@@ -243,8 +236,8 @@ impl JobQueue {
 
     async fn work(self: Arc<Self>) {
         loop {
-            let notified = self.work_available.notified();
-            if self.shutdown.load(Ordering::SeqCst) {
+            let notified = self.core.woken();
+            if self.core.is_shutting_down() {
                 return;
             }
             let next = self.lock().waiting.pop_front();
@@ -260,16 +253,16 @@ impl JobQueue {
     }
 
     async fn run(&self, id: Uuid) -> Result<(), QueueError> {
-        let Some(mut record) = self.store.get(id).await? else {
+        let Some(mut record) = self.store().get(id).await? else {
             return Err(QueueError::NotFound(id));
         };
-        let Some(kind) = self.kinds.get(record.kind.as_str()).cloned() else {
-            record.status = JobStatus::Failed;
-            record.error = Some(format!("unknown job kind '{}'", record.kind));
-            record.finished_at = Some(OffsetDateTime::now_utc());
-            self.store.update(record.clone()).await?;
-            self.finish_live(&record);
-            return Ok(());
+        let kind = match self.core.kind_of(&record) {
+            Ok(kind) => kind,
+            Err(reason) => {
+                record.error = Some(reason);
+                self.finish(record, JobStatus::Failed).await?;
+                return Ok(());
+            }
         };
         let (cancel, updates) = {
             let state = self.lock();
@@ -278,25 +271,19 @@ impl JobQueue {
         };
         if cancel.load(Ordering::SeqCst) {
             // Cancelled while this worker was taking it: it never starts.
-            record.status = JobStatus::Cancelled;
-            record.finished_at = Some(OffsetDateTime::now_utc());
-            self.store.update(record.clone()).await?;
+            self.finish(record, JobStatus::Cancelled).await?;
             tracing::info!(%id, "job cancelled before it started");
-            self.finish_live(&record);
             return Ok(());
         }
         record.status = JobStatus::Running;
         record.started_at = Some(OffsetDateTime::now_utc());
         record.attempts += 1;
-        self.store.update(record.clone()).await?;
+        self.store().update(record.clone()).await?;
         updates.send_replace(record.clone());
         tracing::info!(%id, kind = %record.kind, attempt = record.attempts, "job started");
 
-        let input = self.store.input(id).await?;
-        let progress = Arc::new(SharedProgress::new(
-            Arc::clone(&cancel),
-            Arc::clone(&self.shutdown),
-        ));
+        let input = self.store().input(id).await?;
+        let progress = self.core.progress(&cancel);
         let ticker = self.spawn_ticker(record.clone(), Arc::clone(&progress), updates);
         let worker_progress = Arc::clone(&progress);
         let outcome =
@@ -305,20 +292,18 @@ impl JobQueue {
 
         record.progress = progress.snapshot();
         let cancelled = cancel.load(Ordering::SeqCst);
-        match outcome {
-            Ok(Ok(_)) | Ok(Err(JobFailure::Cancelled)) if cancelled => {
-                record.status = JobStatus::Cancelled;
-            }
+        let status = match outcome {
+            Ok(Ok(_)) | Ok(Err(JobFailure::Cancelled)) if cancelled => JobStatus::Cancelled,
             Ok(Ok(output)) => match self.store_output(id, output).await {
                 Ok(figures) => {
-                    record.status = JobStatus::Succeeded;
                     record.figures = figures;
                     record.progress.done = record.progress.total.max(record.progress.done);
+                    JobStatus::Succeeded
                 }
                 Err(error) => {
                     tracing::error!(%id, %error, "storing a job's result");
-                    record.status = JobStatus::Failed;
                     record.error = Some("the result could not be stored".to_owned());
+                    JobStatus::Failed
                 }
             },
             Ok(Err(JobFailure::Cancelled)) => {
@@ -327,30 +312,24 @@ impl JobQueue {
                 return Ok(());
             }
             Ok(Err(JobFailure::Failed(reason))) => {
-                record.status = JobStatus::Failed;
                 record.error = Some(reason);
+                JobStatus::Failed
             }
             Err(panic) => {
                 tracing::error!(%id, error = %panic, "job panicked");
-                record.status = JobStatus::Failed;
                 record.error = Some("internal error while running the job".to_owned());
+                JobStatus::Failed
             }
-        }
-        record.finished_at = Some(OffsetDateTime::now_utc());
-        self.store.update(record.clone()).await?;
+        };
+        let record = self.finish(record, status).await?;
         tracing::info!(%id, status = %record.status, "job finished");
-        self.finish_live(&record);
         Ok(())
     }
 
     async fn store_output(&self, id: Uuid, output: JobOutput) -> Result<Vec<String>, StoreError> {
-        let result = output.result;
-        let bytes = tokio::task::spawn_blocking(move || serde_json::to_vec(&result))
-            .await
-            .map_err(|e| StoreError::Io(e.to_string()))?
-            .map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        let bytes = serialise_result(output.result).await?;
         let names = output.figures.iter().map(|f| f.name.clone()).collect();
-        self.store.put_result(id, bytes, output.figures).await?;
+        self.store().put_result(id, bytes, output.figures).await?;
         Ok(names)
     }
 
@@ -360,7 +339,7 @@ impl JobQueue {
         progress: Arc<SharedProgress>,
         updates: watch::Sender<JobRecord>,
     ) -> JoinHandle<()> {
-        let store = Arc::clone(&self.store);
+        let store = Arc::clone(self.store());
         tokio::spawn(async move {
             let mut interval = tokio::time::interval(TICK);
             let mut ticks = 0u32;
@@ -393,20 +372,9 @@ impl Live {
     }
 }
 
-/// Jobs by status from a store, for metrics (empty when the store does not answer).
-pub(crate) async fn counts_by_status(store: &dyn JobStore) -> Vec<(&'static str, usize)> {
-    match store.counts().await {
-        Ok(counts) => counts.into_iter().map(|(s, n)| (s.as_str(), n)).collect(),
-        Err(error) => {
-            tracing::warn!(%error, "counting jobs");
-            Vec::new()
-        }
-    }
-}
-
 impl JobService for JobQueue {
     fn store(&self) -> &Arc<dyn JobStore> {
-        &self.store
+        JobQueue::store(self)
     }
 
     fn submit<'a>(
@@ -426,11 +394,11 @@ impl JobService for JobQueue {
     }
 
     fn subscribe(&self, current: &JobRecord) -> Option<watch::Receiver<JobRecord>> {
-        JobQueue::subscribe(self, current.id)
+        JobQueue::subscribe(self, current)
     }
 
     fn counts_by_status(&self) -> BoxFuture<'_, Vec<(&'static str, usize)>> {
-        counts_by_status(&*self.store).boxed()
+        self.core.counts_by_status().boxed()
     }
 
     fn shutdown(&self) -> BoxFuture<'_, ()> {

@@ -16,13 +16,13 @@ use std::time::Duration;
 
 use futures::FutureExt;
 use futures::future::BoxFuture;
-use tokio::sync::{Notify, watch};
+use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use uuid::Uuid;
 
 use super::pg_claims::{self, Claim, Ending, Lease, ShardDone};
 use super::progress::SharedProgress;
-use super::queue::counts_by_status;
+use super::queue_core::{QueueCore, serialise_result};
 use super::{
     JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStore, PgStore, Progress, QueueError,
     StoreError,
@@ -49,21 +49,17 @@ pub struct SharedQueueConfig {
 
 /// The queue on PostgreSQL.
 pub struct SharedQueue {
+    core: QueueCore,
     pg: PgStore,
-    store: Arc<dyn JobStore>,
-    kinds: HashMap<&'static str, Arc<dyn JobKind>>,
     config: SharedQueueConfig,
     /// Cancel flags of the jobs running here, for cancellations received here.
     running: Mutex<HashMap<Uuid, Vec<Arc<AtomicBool>>>>,
-    work_available: Notify,
-    shutdown: Arc<AtomicBool>,
-    workers: Mutex<Vec<JoinHandle<()>>>,
 }
 
 impl std::fmt::Debug for SharedQueue {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SharedQueue")
-            .field("kinds", &self.kinds.keys().collect::<Vec<_>>())
+            .field("kinds", &self.core.kind_names())
             .field("config", &self.config)
             .finish_non_exhaustive()
     }
@@ -93,38 +89,36 @@ impl SharedQueue {
         config: SharedQueueConfig,
     ) -> Arc<Self> {
         let queue = Arc::new(Self {
-            store: Arc::new(pg.clone()),
+            core: QueueCore::new(Arc::new(pg.clone()), kinds),
             pg,
-            kinds: kinds.into_iter().map(|k| (k.name(), k)).collect(),
             config,
             running: Mutex::new(HashMap::new()),
-            work_available: Notify::new(),
-            shutdown: Arc::new(AtomicBool::new(false)),
-            workers: Mutex::new(Vec::new()),
         });
-        let handles = (0..config.workers)
-            .map(|_| {
-                let queue = Arc::clone(&queue);
-                tokio::spawn(async move { queue.work().await })
-            })
-            .collect();
-        *queue.workers.lock().unwrap_or_else(|e| e.into_inner()) = handles;
         queue
+            .core
+            .start_workers(config.workers, || Arc::clone(&queue).work());
+        queue
+    }
+
+    pub fn store(&self) -> &Arc<dyn JobStore> {
+        self.core.store()
     }
 
     fn running(&self) -> std::sync::MutexGuard<'_, HashMap<Uuid, Vec<Arc<AtomicBool>>>> {
         self.running.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    async fn submit_job(
+    /// Stores a new job of `kind` with its (already validated) input, and its shards when
+    /// the kind has them.
+    ///
+    /// # Errors
+    /// [`QueueError::Full`] when `max_queued` jobs are queued over every replica.
+    pub async fn submit(
         &self,
         kind: &str,
         input: serde_json::Value,
     ) -> Result<JobRecord, QueueError> {
-        let job_kind = self
-            .kinds
-            .get(kind)
-            .ok_or_else(|| QueueError::UnknownKind(kind.to_owned()))?;
+        let job_kind = self.core.kind(kind)?;
         let mut record = JobRecord::new(kind);
         // A kind that cannot plan this input runs it whole (and reports the error there).
         let plan = job_kind.sharded().and_then(|s| match s.plan(&input) {
@@ -143,11 +137,12 @@ impl SharedQueue {
             self.config.max_queued,
         )
         .await?;
-        self.work_available.notify_one();
+        self.core.wake_one();
         Ok(record)
     }
 
-    async fn cancel_job(&self, id: Uuid) -> Result<JobRecord, QueueError> {
+    /// Cancels a queued job at once, or asks its runners (on any replica) to stop.
+    pub async fn cancel(&self, id: Uuid) -> Result<JobRecord, QueueError> {
         if let Some(flags) = self.running().get(&id) {
             for flag in flags {
                 flag.store(true, Ordering::SeqCst);
@@ -156,37 +151,37 @@ impl SharedQueue {
         if let Some(record) = pg_claims::cancel(self.pg.pool(), id).await? {
             return Ok(record);
         }
-        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
+        let record = self
+            .store()
+            .get(id)
+            .await?
+            .ok_or(QueueError::NotFound(id))?;
         Err(QueueError::Finished {
             id,
             status: record.status,
         })
     }
 
-    async fn delete_job(&self, id: Uuid) -> Result<(), QueueError> {
-        let record = self.store.get(id).await?.ok_or(QueueError::NotFound(id))?;
-        if !record.status.is_finished() {
-            return Err(QueueError::Unfinished {
-                id,
-                status: record.status,
-            });
-        }
-        self.store.delete(id).await?;
-        Ok(())
+    /// Deletes a finished job and everything stored with it.
+    pub async fn delete(&self, id: Uuid) -> Result<(), QueueError> {
+        self.core.delete(id).await
     }
 
-    async fn stop(&self) {
-        self.shutdown.store(true, Ordering::SeqCst);
-        self.work_available.notify_waiters();
-        let handles = std::mem::take(&mut *self.workers.lock().unwrap_or_else(|e| e.into_inner()));
-        for handle in handles {
-            let _ = handle.await;
-        }
+    /// Live updates of `current`, read back from the database, while it is unfinished;
+    /// `None` once it is finished.
+    pub fn subscribe(&self, current: &JobRecord) -> Option<watch::Receiver<JobRecord>> {
+        (!current.status.is_finished()).then(|| self.follow(current.clone()))
+    }
+
+    /// Stops claiming work and waits for the workers; the work they held is released for
+    /// the other replicas.
+    pub async fn shutdown(&self) {
+        self.core.shutdown().await;
     }
 
     async fn work(self: Arc<Self>) {
-        while !self.shutdown.load(Ordering::SeqCst) {
-            let notified = self.work_available.notified();
+        while !self.core.is_shutting_down() {
+            let notified = self.core.woken();
             let token = Uuid::new_v4();
             match pg_claims::claim(self.pg.pool(), token, self.config.lease).await {
                 Ok(Some(claim)) => {
@@ -230,13 +225,6 @@ impl SharedQueue {
         }
     }
 
-    fn kind(&self, record: &JobRecord) -> Result<Arc<dyn JobKind>, String> {
-        self.kinds
-            .get(record.kind.as_str())
-            .cloned()
-            .ok_or_else(|| format!("unknown job kind '{}'", record.kind))
-    }
-
     /// Runs `work` on a blocking thread while renewing the lease of `held`; `None` when the
     /// lease was lost (or the process shuts down) and the outcome must not be stored.
     async fn hold<T: Send + 'static>(
@@ -253,10 +241,7 @@ impl SharedQueue {
             .entry(id)
             .or_default()
             .push(Arc::clone(&cancel));
-        let progress = Arc::new(SharedProgress::new(
-            Arc::clone(&cancel),
-            Arc::clone(&self.shutdown),
-        ));
+        let progress = self.core.progress(&cancel);
         let lost = Arc::new(AtomicBool::new(false));
         let keeper = self.spawn_keeper(
             held,
@@ -277,7 +262,7 @@ impl SharedQueue {
             tracing::warn!(%id, "lease lost: another worker runs this, the outcome is dropped");
             return (None, done);
         }
-        if self.shutdown.load(Ordering::SeqCst) && !cancel.load(Ordering::SeqCst) {
+        if self.core.is_shutting_down() && !cancel.load(Ordering::SeqCst) {
             let shard = match held {
                 Held::Job { .. } | Held::Assembly { .. } => None,
                 Held::Shard { index, .. } => Some(index),
@@ -349,7 +334,7 @@ impl SharedQueue {
     ) -> Result<(), StoreError> {
         let id = record.id;
         tracing::info!(%id, kind = %record.kind, attempt = record.attempts, "job started");
-        let ending = match self.kind(&record) {
+        let ending = match self.core.kind_of(&record) {
             Err(reason) => Ending::Failed(reason),
             Ok(kind) => {
                 let (outcome, done) = self
@@ -375,7 +360,7 @@ impl SharedQueue {
         token: Uuid,
     ) -> Result<(), StoreError> {
         let id = record.id;
-        let kind = match self.kind(&record) {
+        let kind = match self.core.kind_of(&record) {
             Ok(kind) if kind.sharded().is_some() => kind,
             Ok(_) => {
                 return pg_claims::fail_sharded(self.pg.pool(), id, "the job kind has no shards")
@@ -409,7 +394,8 @@ impl SharedQueue {
                 )
                 .await?;
                 if stored == ShardDone::Last {
-                    let (record, input) = (self.store.get(id).await?, self.store.input(id).await?);
+                    let (record, input) =
+                        (self.store().get(id).await?, self.store().input(id).await?);
                     if let Some(record) = record {
                         return self.assemble(record, input, token).await;
                     }
@@ -427,7 +413,7 @@ impl SharedQueue {
     ) -> Result<(), StoreError> {
         let id = record.id;
         let total = record.progress.total;
-        let kind = match self.kind(&record) {
+        let kind = match self.core.kind_of(&record) {
             Ok(kind) => kind,
             Err(reason) => return self.finish(id, token, Ending::Failed(reason)).await,
         };
@@ -459,7 +445,7 @@ impl SharedQueue {
     /// Polls the database for a job's changes until it is finished or nobody listens.
     fn follow(&self, current: JobRecord) -> watch::Receiver<JobRecord> {
         let (sender, receiver) = watch::channel(current);
-        let store = Arc::clone(&self.store);
+        let store = Arc::clone(self.store());
         tokio::spawn(async move {
             loop {
                 tokio::select! {
@@ -494,18 +480,11 @@ async fn ending(
     progress: Progress,
 ) -> Result<Ending, StoreError> {
     Ok(match outcome {
-        Ok(output) => {
-            let result = output.result;
-            let bytes = tokio::task::spawn_blocking(move || serde_json::to_vec(&result))
-                .await
-                .map_err(|e| StoreError::Io(e.to_string()))?
-                .map_err(|e| StoreError::Corrupt(e.to_string()))?;
-            Ending::Succeeded {
-                result: bytes,
-                figures: output.figures,
-                progress,
-            }
-        }
+        Ok(output) => Ending::Succeeded {
+            result: serialise_result(output.result).await?,
+            figures: output.figures,
+            progress,
+        },
         Err(JobFailure::Cancelled) => Ending::Cancelled { progress },
         Err(JobFailure::Failed(reason)) => Ending::Failed(reason),
     })
@@ -513,7 +492,7 @@ async fn ending(
 
 impl JobService for SharedQueue {
     fn store(&self) -> &Arc<dyn JobStore> {
-        &self.store
+        SharedQueue::store(self)
     }
 
     fn submit<'a>(
@@ -521,26 +500,26 @@ impl JobService for SharedQueue {
         kind: &'a str,
         input: serde_json::Value,
     ) -> BoxFuture<'a, Result<JobRecord, QueueError>> {
-        self.submit_job(kind, input).boxed()
+        SharedQueue::submit(self, kind, input).boxed()
     }
 
     fn cancel(&self, id: Uuid) -> BoxFuture<'_, Result<JobRecord, QueueError>> {
-        self.cancel_job(id).boxed()
+        SharedQueue::cancel(self, id).boxed()
     }
 
     fn delete(&self, id: Uuid) -> BoxFuture<'_, Result<(), QueueError>> {
-        self.delete_job(id).boxed()
+        SharedQueue::delete(self, id).boxed()
     }
 
     fn subscribe(&self, current: &JobRecord) -> Option<watch::Receiver<JobRecord>> {
-        (!current.status.is_finished()).then(|| self.follow(current.clone()))
+        SharedQueue::subscribe(self, current)
     }
 
     fn counts_by_status(&self) -> BoxFuture<'_, Vec<(&'static str, usize)>> {
-        counts_by_status(&*self.store).boxed()
+        self.core.counts_by_status().boxed()
     }
 
     fn shutdown(&self) -> BoxFuture<'_, ()> {
-        self.stop().boxed()
+        SharedQueue::shutdown(self).boxed()
     }
 }
