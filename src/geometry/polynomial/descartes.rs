@@ -1,7 +1,7 @@
 //! Root counting on an interval by Descartes' rule of signs: the shortcut of
 //! [`super::sturm`] for intervals that hold at most one root.
 
-use super::MAX_DEGREE;
+use super::roots::MAX_DEGREE;
 
 /// The number of roots of `p` (degree `n >= 1`, ascending coefficients) in the open
 /// interval `(lo, hi)` when Descartes' rule of signs proves it is 0 or 1; `None` when the

@@ -1,7 +1,9 @@
 //! Root isolation by a Sturm sequence: the fast path of [`super::real_roots`].
 
+use super::arithmetic::evaluate;
 use super::descartes::roots_at_most_one;
-use super::{MAX_DEGREE, Roots, bracketed_newton, evaluate, midpoint};
+use super::newton::{bracketed_newton, midpoint};
+use super::roots::{MAX_DEGREE, Roots};
 
 /// Bisection splits allowed before a cluster is declared unresolvable here.
 const MAX_SPLITS: usize = 400;
