@@ -1,5 +1,6 @@
-//! The canvas, axes, legend and per-method series every figure shares, so that the figures
-//! look alike and a change of look is made in one place.
+//! The canvas, axes and tick labels, legend and per-method series every figure shares, so
+//! that the figures look alike and a change of look is made in one place, and the error a
+//! drawing can fail with.
 
 use std::ops::Range;
 
@@ -7,8 +8,10 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use super::DrawError;
 use super::style::{marker, marker_shape, method_style};
+
+/// Errors of the drawing backend (none are expected with the fixed canvas sizes).
+pub(crate) type DrawError = Box<dyn std::error::Error + Send + Sync>;
 
 /// A drawing area of an SVG canvas.
 pub(crate) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -127,7 +130,7 @@ pub(crate) fn grouped_bars(
             })
             .x_desc(x_desc)
             .y_desc(y_desc)
-            .y_label_formatter(&|y| super::tick(*y))
+            .y_label_formatter(&|y| tick(*y))
             .draw()?;
         let width = 0.8 / methods.len().max(1) as f64;
         for (m, (method, values)) in methods.iter().zip(values).enumerate() {
@@ -155,6 +158,19 @@ pub(crate) fn grouped_bars(
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft)
     })
+}
+
+/// An axis tick label: 3 significant digits, scientific only for tiny or huge values.
+pub(crate) fn tick(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 {
+        "0".to_owned()
+    } else if !(1e-3..1e4).contains(&magnitude) {
+        format!("{value:.2e}")
+    } else {
+        let decimals = (2 - magnitude.log10().floor() as i32).max(0) as usize;
+        format!("{value:.decimals$}")
+    }
 }
 
 #[cfg(test)]

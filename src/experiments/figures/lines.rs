@@ -2,8 +2,7 @@
 
 use plotters::prelude::*;
 
-use super::DrawError;
-use super::chart::{self, Area};
+use super::chart::{self, Area, DrawError};
 use crate::experiments::ExperimentResult;
 
 const WIDTH: u32 = 760;
@@ -50,7 +49,7 @@ fn panel(area: &Area, result: &ExperimentResult, configuration: &str) -> Result<
         .configure_mesh()
         .x_desc(result.level_label.as_str())
         .y_desc(format!("mean {} error ({})", result.metric, result.unit))
-        .y_label_formatter(&|y| super::tick(*y))
+        .y_label_formatter(&|y| chart::tick(*y))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     for method in &result.methods {

@@ -3,8 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::DrawError;
-use super::chart;
+use super::chart::{self, DrawError};
 use crate::sfm::{MethodResult, PointEvaluation};
 
 const STATISTICS: [&str; 5] = ["mean", "median", "std", "min", "max"];
@@ -58,7 +57,7 @@ pub fn quantiles(methods: &[MethodResult]) -> Result<String, DrawError> {
             .configure_mesh()
             .x_desc("fraction of the triangulated tracks")
             .y_desc(UNIT)
-            .y_label_formatter(&|y| super::tick(*y))
+            .y_label_formatter(&|y| chart::tick(*y))
             .draw()?;
         for (id, curve) in &curves {
             chart::method_line(&mut chart, id, curve, 2, 2.5)?;

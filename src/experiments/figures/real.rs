@@ -3,8 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::DrawError;
-use super::chart;
+use super::chart::{self, DrawError};
 use crate::experiments::{ALL_SUBSETS, ExperimentResult, Statistics};
 
 /// The statistics of figs 13 and 14, in the paper's order.
@@ -35,7 +34,7 @@ pub fn subsets(result: &ExperimentResult) -> Result<String, DrawError> {
             .configure_mesh()
             .x_desc(result.level_label.as_str())
             .y_desc(format!("mean position error ({})", result.unit))
-            .y_label_formatter(&|y| super::tick(*y))
+            .y_label_formatter(&|y| chart::tick(*y))
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
         for method in &result.methods {

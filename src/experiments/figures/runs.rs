@@ -2,8 +2,7 @@
 
 use plotters::prelude::*;
 
-use super::DrawError;
-use super::chart;
+use super::chart::{self, DrawError};
 use super::style::{marker, marker_shape, method_style};
 use crate::experiments::ExperimentResult;
 
@@ -42,7 +41,7 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
                 "3D error after similarity alignment ({})",
                 result.unit
             ))
-            .y_label_formatter(&|y| super::tick(*y))
+            .y_label_formatter(&|y| chart::tick(*y))
             .draw()?;
         let width = 0.7 / methods.len().max(1) as f64;
         for (m, method) in methods.iter().enumerate() {

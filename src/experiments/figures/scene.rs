@@ -4,8 +4,7 @@
 use nalgebra::{Vector2, Vector3};
 use plotters::prelude::*;
 
-use super::DrawError;
-use super::chart::{self, Area};
+use super::chart::{self, Area, DrawError};
 use crate::experiments::{Region, Rig, RigCamera};
 
 const CAMERA_COLOUR: RGBColor = RGBColor(31, 119, 180);

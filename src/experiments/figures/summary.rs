@@ -1,7 +1,6 @@
 //! Mean, median, std, min and max of the run means, grouped by statistic (figs 8, 11).
 
-use super::DrawError;
-use super::chart;
+use super::chart::{self, DrawError};
 use crate::experiments::{ExperimentResult, Statistics};
 
 const STATISTICS: [&str; 5] = ["mean", "median", "std", "min", "max"];
