@@ -3,14 +3,14 @@
 use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
 
 use super::DatasetError;
 use super::format::TrackRecord;
 use crate::features::{
-    Features, GrayImage, PairMatches, SiftOptions, build_tracks, extract_sift,
-    fundamental_from_cameras, match_features,
+    Features, GrayImage, KeypointTrack, PairMatches, SiftOptions, TrackStats, build_tracks,
+    extract_sift, fundamental_from_cameras, match_features,
 };
 use crate::geometry::{Camera, sampson_residual};
 use crate::triangulation::{
@@ -119,6 +119,56 @@ pub fn build_dataset_tracks(
     progress: &mut dyn FnMut(&str),
 ) -> Result<(Vec<TrackRecord>, BuildReport), DatasetError> {
     let start = Instant::now();
+    let (features, view_reports) = extract_views(views, options, progress)?;
+    let extraction_seconds = start.elapsed().as_secs_f64();
+
+    let t_match = Instant::now();
+    let matched = match_pairs(views, &features, options, progress)?;
+    let matching_seconds = t_match.elapsed().as_secs_f64();
+
+    let (candidates, stats) = link_tracks(&features, &matched.pairs)?;
+    let tracks = rounded_tracks(&features, &candidates, options.pixel_decimals);
+    let kept = reference_points(views, &tracks, options)?;
+
+    let mut pair_reports = matched.reports;
+    for pair in &mut pair_reports {
+        pair.tracks = tracks_seen_in_both(&kept.records, pair.views);
+    }
+    let reprojection_max_px = kept.reprojection_px.iter().copied().fold(0.0, f64::max);
+    let report = BuildReport {
+        views: view_reports,
+        pairs: pair_reports,
+        sampson_sigma_neighbours_px: 1.4826
+            * median(
+                matched
+                    .neighbour_residuals
+                    .iter()
+                    .map(|r| r.abs())
+                    .collect(),
+            ),
+        track_candidates: stats.components,
+        tracks_inconsistent: stats.inconsistent,
+        tracks_reprojection_dropped: candidates.len() - kept.records.len(),
+        tracks: kept.records.len(),
+        track_length_histogram: kept.length_histogram,
+        reprojection_median_px: median(kept.reprojection_px),
+        reprojection_max_px,
+        extraction_seconds,
+        matching_seconds,
+        total_seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((kept.records, report))
+}
+
+/// Step 1: the SIFT features of every view, in view order, with what each took.
+///
+/// # Errors
+/// An unreadable image or a failing detector ([`DatasetError::Io`] naming the image).
+fn extract_views(
+    views: &[BuildView<'_>],
+    options: &BuildOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(Vec<Features>, Vec<ViewReport>), DatasetError> {
     let mut features: Vec<Features> = Vec::with_capacity(views.len());
     let mut view_reports = Vec::with_capacity(views.len());
     for view in views {
@@ -139,12 +189,36 @@ pub fn build_dataset_tracks(
         });
         features.push(found);
     }
-    let extraction_seconds = start.elapsed().as_secs_f64();
+    Ok((features, view_reports))
+}
 
-    let t_match = Instant::now();
-    let mut pairs = Vec::new();
-    let mut pair_reports = Vec::new();
-    let mut neighbour_residuals = Vec::new();
+/// The verified matches of every pair of views, as `match_pairs` returns them.
+#[derive(Debug)]
+struct MatchedPairs {
+    /// One per pair `a < b`, in the order `(0, 1), (0, 2), ..., (1, 2), ...`.
+    pairs: Vec<PairMatches>,
+    /// The same pairs' figures (their `tracks` still 0).
+    reports: Vec<PairReport>,
+    /// Signed Sampson residuals of the verified matches of neighbouring views (`b = a + 1`).
+    neighbour_residuals: Vec<f64>,
+}
+
+/// Steps 2 and 3: every pair's putative matches, verified against its ground-truth
+/// fundamental matrix.
+///
+/// # Errors
+/// Two views with coincident camera centres (no fundamental matrix).
+fn match_pairs(
+    views: &[BuildView<'_>],
+    features: &[Features],
+    options: &BuildOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<MatchedPairs, DatasetError> {
+    let mut matched = MatchedPairs {
+        pairs: Vec::new(),
+        reports: Vec::new(),
+        neighbour_residuals: Vec::new(),
+    };
     for a in 0..views.len() {
         for b in a + 1..views.len() {
             let putative = match_features(&features[a], &features[b], options.ratio);
@@ -154,21 +228,14 @@ pub fn build_dataset_tracks(
                     field: format!("views {a} and {b}"),
                     reason: "coincident camera centres".into(),
                 })?;
-            let mut verified = Vec::new();
-            let mut residuals = Vec::new();
-            for &(i, j) in &putative {
-                let r = sampson_residual(
-                    &fundamental,
-                    features[a].positions[i],
-                    features[b].positions[j],
-                );
-                if r.abs() <= options.sampson_threshold_px {
-                    verified.push((i, j));
-                    residuals.push(r);
-                }
-            }
+            let (verified, residuals) = verify_matches(
+                &fundamental,
+                [&features[a], &features[b]],
+                &putative,
+                options.sampson_threshold_px,
+            );
             if b == a + 1 {
-                neighbour_residuals.extend_from_slice(&residuals);
+                matched.neighbour_residuals.extend_from_slice(&residuals);
             }
             let median_sampson_px = median(residuals.iter().map(|r| r.abs()).collect());
             progress(&format!(
@@ -178,31 +245,70 @@ pub fn build_dataset_tracks(
                 putative.len(),
                 verified.len()
             ));
-            pair_reports.push(PairReport {
+            matched.reports.push(PairReport {
                 views: [a, b],
                 putative: putative.len(),
                 verified: verified.len(),
                 median_sampson_px,
                 tracks: 0,
             });
-            pairs.push(PairMatches {
+            matched.pairs.push(PairMatches {
                 view_a: a,
                 view_b: b,
                 matches: verified,
             });
         }
     }
-    let matching_seconds = t_match.elapsed().as_secs_f64();
+    Ok(matched)
+}
 
+/// Step 3 for one pair: the matches `(i, j)` (keypoint `i` of the first view, `j` of the
+/// second) whose signed Sampson residual `r` under `fundamental` (first view to second)
+/// has `|r| <= threshold_px`, in the given order, with their residuals.
+fn verify_matches(
+    fundamental: &Matrix3<f64>,
+    [first, second]: [&Features; 2],
+    putative: &[(usize, usize)],
+    threshold_px: f64,
+) -> (Vec<(usize, usize)>, Vec<f64>) {
+    let mut verified = Vec::new();
+    let mut residuals = Vec::new();
+    for &(i, j) in putative {
+        let r = sampson_residual(fundamental, first.positions[i], second.positions[j]);
+        if r.abs() <= threshold_px {
+            verified.push((i, j));
+            residuals.push(r);
+        }
+    }
+    (verified, residuals)
+}
+
+/// Step 4: the keypoint tracks of the verified matches, with the link statistics.
+///
+/// # Errors
+/// Matches that name a keypoint a view does not have.
+fn link_tracks(
+    features: &[Features],
+    pairs: &[PairMatches],
+) -> Result<(Vec<KeypointTrack>, TrackStats), DatasetError> {
     let counts: Vec<usize> = features.iter().map(Features::len).collect();
-    let (candidates, stats) = build_tracks(&counts, &pairs).map_err(|e| DatasetError::Invalid {
+    build_tracks(&counts, pairs).map_err(|e| DatasetError::Invalid {
         dataset: "build".into(),
         field: "tracks".into(),
         reason: e.to_string(),
-    })?;
-    let scale = 10f64.powi(options.pixel_decimals);
+    })
+}
+
+/// Step 5, first half: each keypoint track as observed pixels (view index and keypoint
+/// position), rounded to `decimals` decimals.
+fn rounded_tracks(
+    features: &[Features],
+    candidates: &[KeypointTrack],
+    decimals: i32,
+) -> Vec<Track> {
+    let scale = 10f64.powi(decimals);
     let round = |x: f64| (x * scale).round() / scale;
-    let tracks: Vec<Track> = candidates
+    candidates
         .iter()
         .map(|c| Track {
             observations: c
@@ -217,17 +323,44 @@ pub fn build_dataset_tracks(
                 })
                 .collect(),
         })
-        .collect();
+        .collect()
+}
+
+/// The tracks `reference_points` keeps, with the figures of their observations.
+#[derive(Debug)]
+struct KeptTracks {
+    /// In the order of the given tracks.
+    records: Vec<TrackRecord>,
+    /// Reprojection error of every kept observation, pixels.
+    reprojection_px: Vec<f64>,
+    /// `length_histogram[n]`: kept tracks seen in `n` views.
+    length_histogram: Vec<usize>,
+}
+
+/// Step 5, second half: each track's reference point by `options.reference_method` with
+/// the ground-truth cameras, the track kept when the point has status `ok` and every
+/// observation reprojects within `options.reprojection_threshold_px`.
+///
+/// # Errors
+/// A track the method cannot triangulate at all (e.g. too many views for a two-view
+/// method).
+fn reference_points(
+    views: &[BuildView<'_>],
+    tracks: &[Track],
+    options: &BuildOptions,
+) -> Result<KeptTracks, DatasetError> {
     let cameras: Vec<Camera> = views.iter().map(|v| v.camera).collect();
     let results = triangulate_tracks(
         &cameras,
-        &tracks,
+        tracks,
         options.reference_method,
         &TriangulationOptions::default(),
     );
-    let mut records = Vec::new();
-    let mut reprojection = Vec::new();
-    let mut histogram = vec![0usize; views.len() + 1];
+    let mut kept = KeptTracks {
+        records: Vec::new(),
+        reprojection_px: Vec::new(),
+        length_histogram: vec![0usize; views.len() + 1],
+    };
     for (track, result) in tracks.iter().zip(results) {
         let result = result.map_err(|e| DatasetError::Invalid {
             dataset: "build".into(),
@@ -248,37 +381,21 @@ pub fn build_dataset_tracks(
         }) else {
             continue;
         };
-        reprojection.extend_from_slice(&errors);
-        histogram[track.observations.len()] += 1;
-        records.push(record(&point, track));
+        kept.reprojection_px.extend_from_slice(&errors);
+        kept.length_histogram[track.observations.len()] += 1;
+        kept.records.push(record(&point, track));
     }
-    for pair in &mut pair_reports {
-        let [a, b] = pair.views;
-        pair.tracks = records
-            .iter()
-            .filter(|t| {
-                t.observations.iter().any(|o| o.0 == a) && t.observations.iter().any(|o| o.0 == b)
-            })
-            .count();
-    }
-    let reprojection_max_px = reprojection.iter().copied().fold(0.0, f64::max);
-    let report = BuildReport {
-        views: view_reports,
-        pairs: pair_reports,
-        sampson_sigma_neighbours_px: 1.4826
-            * median(neighbour_residuals.iter().map(|r| r.abs()).collect()),
-        track_candidates: stats.components,
-        tracks_inconsistent: stats.inconsistent,
-        tracks_reprojection_dropped: candidates.len() - records.len(),
-        tracks: records.len(),
-        track_length_histogram: histogram,
-        reprojection_median_px: median(reprojection),
-        reprojection_max_px,
-        extraction_seconds,
-        matching_seconds,
-        total_seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok((records, report))
+    Ok(kept)
+}
+
+/// Kept tracks seen in both views `[a, b]`.
+fn tracks_seen_in_both(records: &[TrackRecord], [a, b]: [usize; 2]) -> usize {
+    records
+        .iter()
+        .filter(|t| {
+            t.observations.iter().any(|o| o.0 == a) && t.observations.iter().any(|o| o.0 == b)
+        })
+        .count()
 }
 
 /// The stored track; the point is rounded to 1e-6 (micrometres for a scene in metres).
