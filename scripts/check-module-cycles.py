@@ -8,10 +8,10 @@ The module tree is read from src/lib.rs and src/main.rs (each its own crate) thr
 `super` or `self` in code (comments and strings removed) is a dependency of the file it is
 written in; a name re-exported by a `pub use` is followed to the module that defines it.
 For each module, the dependencies between its children (a dependency of a file counts for
-every child on its way) are checked for pairs that import each other; `--longer` also
-lists the longer cycles, which do not fail the check. A module's dependencies on its own
-descendants (declaring and re-exporting them) are not counted; those on its ancestors
-are. `--exclude` drops a module and everything under it, as importer and as imported.
+every child on its way) are checked for pairs that import each other, a module's own
+items (those its file defines) counting as one more child; `--longer` also lists the
+longer cycles, which do not fail the check. A module's `pub use` of its descendants'
+items (a facade) is not a dependency. `--exclude` drops a module and everything under it, as importer and as imported.
 """
 
 import argparse
@@ -112,8 +112,7 @@ class Crate:
         self.files = {}  # module path (tuple) -> file
         self.inline = set()  # inline module paths
         self.reexports = defaultdict(dict)  # module -> name -> target path
-        self.uses = []  # (file module, module in scope, segments, line)
-        self.code_paths = []
+        self.uses = []  # (file module, absolute path, line, whether a `pub use`)
         self.load(root_file, (name,), root_file.parent)
 
     def load(self, file, module, child_dir):
@@ -158,19 +157,20 @@ class Crate:
                     continue
                 if m.group(1) and alias:
                     self.reexports[scope][alias] = absolute
-                self.uses.append((module, absolute, line))
+                self.uses.append((module, absolute, line, bool(m.group(1))))
             used.append((m.start(), m.end()))
         code = list(text)
         for start, end in used:
             code[start:end] = " " * (end - start)
         code = "".join(code)
-        pattern = r"(?<![A-Za-z0-9_:$])\$?(?:crate|super|self)(?:\s*::\s*" + IDENT + r")+"
+        # Paths from `crate`, `super` or `self`, or from a child module's name.
+        pattern = r"(?<![A-Za-z0-9_:$.])\$?" + IDENT + r"(?:\s*::\s*" + IDENT + r")+"
         for m in re.finditer(pattern, code):
             segments = tuple(s.strip() for s in m.group(0).removeprefix("$").split("::"))
             absolute = self.absolute(self.scope_at(scopes, m.start()), segments)
             if absolute is not None:
                 line = code.count("\n", 0, m.start()) + 1
-                self.uses.append((module, absolute, line))
+                self.uses.append((module, absolute, line, False))
 
     @staticmethod
     def scope_at(scopes, offset):
@@ -260,17 +260,20 @@ def main():
         crate = Crate(root_file, name)
         # parent module -> child -> child -> [(file, line)]
         edges = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
-        for importer, path, line in crate.uses:
+        for importer, path, line, reexport in crate.uses:
             target = crate.resolve(path)
             if any(m[: len(e)] == e for e in excluded for m in (importer, target)):
                 continue
             common = 0
             while common < min(len(importer), len(target)) and importer[common] == target[common]:
                 common += 1
-            if common in (len(importer), len(target)):
-                continue  # itself, a descendant, or an ancestor
+            if importer == target or (reexport and common == len(importer)):
+                continue  # itself, or a module re-exporting a descendant's item
             parent = importer[:common]
-            a, b = importer[: common + 1], target[: common + 1]
+            # A module's own items (those its file defines) stand beside its children.
+            own = parent + (f"<{parent[-1]}>",)
+            a = importer[: common + 1] if common < len(importer) else own
+            b = target[: common + 1] if common < len(target) else own
             where = f"{crate.files[importer].relative_to(src.parent)}:{line}"
             edges[parent][a][b].append((where, "::".join(path)))
             if args.verbose:
