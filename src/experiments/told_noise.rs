@@ -1,5 +1,5 @@
-//! The noise model told to the `uncertainty` series of a synthetic reconstruction
-//! (issue 9): the cameras are estimated, so their pose noise has to be stated.
+//! The noise model told to the `uncertainty` series of a synthetic reconstruction: the
+//! cameras are estimated, so their pose noise has to be stated.
 
 use nalgebra::{Matrix2, Matrix6, Vector3};
 use rand::RngExt;

@@ -232,7 +232,7 @@ mod tests {
             }
         }
         // Degrees up to 12 with coefficients over six decades: about half are trusted to
-        // the Sturm path (1663 of 3000 when written), the rest exercise the fallback.
+        // the Sturm path (1663 of these 3000), the rest exercise the fallback.
         assert!(
             fast > 1500 && fallback > 1000,
             "{fast} fast, {fallback} fallback"
