@@ -24,52 +24,47 @@ IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
 CHAR_LITERAL = re.compile(r"'(?:\\(?:u\{[0-9a-fA-F]+\}|x[0-9a-fA-F]{2}|.)|[^\\'\n])'")
 
 
+START = re.compile(r"//|/\*|\bb?r#*\"|b?\"|'")
+NOT_NEWLINE = re.compile(r"[^\n]")
+
+
 def strip(text):
     """The text with comments, string and char literals blanked (newlines kept)."""
-    out = []
-    i, n = 0, len(text)
-
-    def blank(s):
-        return "".join("\n" if c == "\n" else " " for c in s)
-
-    while i < n:
-        c = text[i]
-        if text.startswith("//", i):
-            j = text.find("\n", i)
-            j = n if j < 0 else j
-            out.append(blank(text[i:j]))
-            i = j
-        elif text.startswith("/*", i):
-            depth, j = 1, i + 2
-            while j < n and depth:
-                if text.startswith("/*", j):
-                    depth, j = depth + 1, j + 2
-                elif text.startswith("*/", j):
-                    depth, j = depth - 1, j + 2
+    out, i, n = [], 0, len(text)
+    while m := START.search(text, i):
+        start, token = m.start(), m.group(0)
+        out.append(text[i:start])
+        if token == "//":
+            end = text.find("\n", start)
+            end = n if end < 0 else end
+        elif token == "/*":
+            depth, end = 1, start + 2
+            while end < n and depth:
+                if text.startswith("/*", end):
+                    depth, end = depth + 1, end + 2
+                elif text.startswith("*/", end):
+                    depth, end = depth - 1, end + 2
                 else:
-                    j += 1
-            out.append(blank(text[i:j]))
-            i = j
-        elif (m := re.compile(r'b?r(#*)"').match(text, i)) and (
-            i == 0 or not re.match(r"[A-Za-z0-9_]", text[i - 1])
-        ):
-            end = '"' + m.group(1)
-            j = text.find(end, m.end())
-            j = n if j < 0 else j + len(end)
-            out.append(blank(text[i:j]))
-            i = j
-        elif c == '"':
-            j = i + 1
-            while j < n and text[j] != '"':
-                j += 2 if text[j] == "\\" else 1
-            out.append(blank(text[i : j + 1]))
-            i = j + 1
-        elif c == "'" and (m := CHAR_LITERAL.match(text, i)):
-            out.append(blank(m.group(0)))
-            i = m.end()
+                    end += 1
+        elif token == "'":
+            literal = CHAR_LITERAL.match(text, start)
+            if not literal:  # a lifetime or a label
+                out.append(token)
+                i = start + 1
+                continue
+            end = literal.end()
+        elif "r" in token:  # a raw string: ends at the quote and as many hashes
+            close = '"' + "#" * token.count("#")
+            end = text.find(close, m.end())
+            end = n if end < 0 else end + len(close)
         else:
-            out.append(c)
-            i += 1
+            end = m.end()
+            while end < n and text[end] != '"':
+                end += 2 if text[end] == "\\" else 1
+            end += 1
+        out.append(NOT_NEWLINE.sub(" ", text[start:end]))
+        i = end
+    out.append(text[i:])
     return "".join(out)
 
 
