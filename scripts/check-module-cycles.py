@@ -4,14 +4,17 @@
 Usage: scripts/check-module-cycles.py [--exclude crate::api ...] [--longer] [--verbose]
 
 The module tree is read from src/lib.rs and src/main.rs (each its own crate) through their
-`mod` declarations, `#[path]` included. Every `use` and every path starting with `crate`,
-`super` or `self` in code (comments and strings removed) is a dependency of the file it is
-written in; a name re-exported by a `pub use` is followed to the module that defines it.
+`mod` declarations, `#[path]` included. Every `use`, and every path in code that starts
+with `crate`, `super`, `self` or a child module's name (comments and literals removed),
+is a dependency of the file it is written in; a name re-exported by a `pub use` is
+followed to the module that defines it.
+
 For each module, the dependencies between its children (a dependency of a file counts for
-every child on its way) are checked for pairs that import each other, a module's own
-items (those its file defines) counting as one more child; `--longer` also lists the
-longer cycles, which do not fail the check. A module's `pub use` of its descendants'
-items (a facade) is not a dependency. `--exclude` drops a module and everything under it, as importer and as imported.
+every child on its way) are checked for pairs that import each other, the module's own
+items (those its file defines) counting as one more child. A module's `pub use` of its
+descendants' items (a facade) is not a dependency. `--longer` also lists the longer
+cycles, which do not fail the check; `--exclude` drops a module and everything under it,
+as importer and as imported.
 """
 
 import argparse
@@ -22,8 +25,6 @@ from pathlib import Path
 
 IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
 CHAR_LITERAL = re.compile(r"'(?:\\(?:u\{[0-9a-fA-F]+\}|x[0-9a-fA-F]{2}|.)|[^\\'\n])'")
-
-
 START = re.compile(r"//|/\*|\bb?r#*\"|b?\"|'")
 NOT_NEWLINE = re.compile(r"[^\n]")
 
