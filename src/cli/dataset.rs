@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use trilab::datasets::{FOUNTAIN_P11_ID, bundled, bundled_ids};
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -83,7 +83,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
                     dataset.info.name
                 );
             }
-            super::print_stdout(&table)
+            super::output::print_stdout(&table)
         }
         Command::Build(build) => run_build(build),
         Command::Fixture(fixture) => run_fixture(fixture),

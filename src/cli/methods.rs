@@ -1,6 +1,6 @@
 use trilab::triangulation::Method;
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -12,7 +12,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), CliError> {
     let infos: Vec<_> = Method::ALL.iter().map(|m| m.info()).collect();
     if args.json {
-        return super::print_stdout(&(serde_json::to_string_pretty(&infos)? + "\n"));
+        return super::output::print_stdout(&(serde_json::to_string_pretty(&infos)? + "\n"));
     }
     let table: String = infos
         .iter()
@@ -23,5 +23,5 @@ pub fn run(args: Args) -> Result<(), CliError> {
             )
         })
         .collect();
-    super::print_stdout(&table)
+    super::output::print_stdout(&table)
 }

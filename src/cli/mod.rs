@@ -4,12 +4,15 @@ mod dataset;
 mod healthcheck;
 mod methods;
 mod openapi;
+mod output;
 mod presets;
 mod report;
 mod run;
 mod serve;
 
 use clap::{Parser, Subcommand};
+
+use output::CliError;
 
 /// trilab: multi-view triangulation and calibrated structure-from-motion evaluation.
 #[derive(Debug, Parser)]
@@ -37,23 +40,6 @@ enum Command {
     Serve(serve::Args),
     /// Print the OpenAPI document.
     Openapi(openapi::Args),
-}
-
-/// Errors of the CLI are reported as text; library errors convert into it.
-pub type CliError = Box<dyn std::error::Error + Send + Sync>;
-
-/// Writes `text` to standard output. A reader that went away (`trilab presets | head`)
-/// ends the output quietly, where `print!` would panic on the broken pipe.
-fn print_stdout(text: &str) -> Result<(), CliError> {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    match stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        Err(error) if error.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        written => Ok(written?),
-    }
 }
 
 pub fn run(cli: Cli) -> Result<(), CliError> {

@@ -1,6 +1,6 @@
 //! `trilab openapi`: prints the OpenAPI document (committed as `openapi/openapi.json`).
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -13,7 +13,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = trilab::api::openapi().to_pretty_json()? + "\n";
     match args.output {
         Some(path) => std::fs::write(path, json)?,
-        None => super::print_stdout(&json)?,
+        None => super::output::print_stdout(&json)?,
     }
     Ok(())
 }

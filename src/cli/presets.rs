@@ -1,6 +1,6 @@
 use trilab::experiments::presets;
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -12,7 +12,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<(), CliError> {
     let all = presets();
     if args.json {
-        return super::print_stdout(&(serde_json::to_string_pretty(&all)? + "\n"));
+        return super::output::print_stdout(&(serde_json::to_string_pretty(&all)? + "\n"));
     }
     let table: String = all
         .iter()
@@ -24,5 +24,5 @@ pub fn run(args: Args) -> Result<(), CliError> {
             )
         })
         .collect();
-    super::print_stdout(&table)
+    super::output::print_stdout(&table)
 }

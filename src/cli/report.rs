@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use trilab::experiments::ranking::rankings;
 use trilab::experiments::{self, NoProgress, ToldNoise, UncertaintyPose, figures, presets};
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -4,7 +4,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use trilab::experiments::{self, ExperimentSpec, Progress, SpecOverrides, figures, preset};
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -100,7 +100,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         );
     }
     if args.out.is_none() && args.figure.is_none() && args.figures_dir.is_none() {
-        super::print_stdout(&(serde_json::to_string_pretty(&result)? + "\n"))?;
+        super::output::print_stdout(&(serde_json::to_string_pretty(&result)? + "\n"))?;
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ use std::time::Duration;
 use trilab::api::config::DEFAULT_LEASE;
 use trilab::api::{App, Config, Limits};
 
-use super::CliError;
+use crate::cli::output::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
