@@ -9,6 +9,10 @@ pub enum GeometryError {
     NotRightHanded { det: f64 },
     #[error("not a rotation: |R^T R - I| = {deviation:.3e} exceeds {tolerance:.0e}")]
     NotOrthonormal { deviation: f64, tolerance: f64 },
+    #[error(
+        "quaternion [w, x, y, z] has norm {norm}, not 1 within {tolerance:.0e} (give a unit quaternion)"
+    )]
+    NonUnitQuaternion { norm: f64, tolerance: f64 },
     #[error("focal lengths must be positive, got fx = {fx}, fy = {fy}")]
     NonPositiveFocal { fx: f64, fy: f64 },
     #[error("intrinsic matrix is not upper triangular with K[2][2] = 1")]

@@ -33,6 +33,50 @@ impl Pose {
         Self::new(rotation, -rotation * center_in_world)
     }
 
+    /// The validated `cam_from_world` pose of a 3x3 rotation and a translation.
+    ///
+    /// # Errors
+    /// As [`Pose::validate`].
+    pub fn from_rotation_matrix(
+        cam_from_world_rotation: Matrix3<f64>,
+        translation: Vector3<f64>,
+    ) -> Result<Self, GeometryError> {
+        let pose = Self::new(cam_from_world_rotation, translation);
+        pose.validate()?;
+        Ok(pose)
+    }
+
+    /// The validated `cam_from_world` pose of a unit quaternion `[w, x, y, z]` (Hamilton,
+    /// COLMAP's `QW QX QY QZ` of images.txt) and a translation (COLMAP's `TX TY TZ`).
+    ///
+    /// # Errors
+    /// As [`rotation::from_unit_quaternion`](super::rotation::from_unit_quaternion) (a norm
+    /// off by more than 1e-6 is an error) and [`Pose::validate`].
+    pub fn from_quaternion(
+        cam_from_world_wxyz: [f64; 4],
+        translation: Vector3<f64>,
+    ) -> Result<Self, GeometryError> {
+        Self::from_rotation_matrix(
+            super::rotation::from_unit_quaternion(cam_from_world_wxyz)?,
+            translation,
+        )
+    }
+
+    /// The validated `cam_from_world` pose of a rotation vector `[rx, ry, rz]` (radians,
+    /// OpenCV's `rvec`, by the exponential map) and a translation (OpenCV's `tvec`).
+    ///
+    /// # Errors
+    /// Non-finite components, as [`Pose::validate`].
+    pub fn from_rotation_vector(
+        cam_from_world_rvec: [f64; 3],
+        translation: Vector3<f64>,
+    ) -> Result<Self, GeometryError> {
+        Self::from_rotation_matrix(
+            super::rotation::from_rotation_vector(cam_from_world_rvec)?,
+            translation,
+        )
+    }
+
     /// Camera centre in world coordinates, `c = -R^T t`.
     pub fn center(&self) -> Vector3<f64> {
         -(self.rotation.transpose() * self.translation)
@@ -107,6 +151,34 @@ mod tests {
         let id = pose.compose(&pose.inverse());
         assert!((id.rotation - Matrix3::identity()).norm() < 1e-14);
         assert!(id.translation.norm() < 1e-14);
+    }
+
+    #[test]
+    fn the_three_rotation_forms_build_the_same_pose() {
+        let rvec = [0.3, -0.8, 1.1];
+        let r = rotation::exp(&Vector3::from(rvec));
+        let q = rotation::to_quaternion(&r);
+        let t = Vector3::new(1.0, -2.0, 0.5);
+        let from_matrix = Pose::from_rotation_matrix(r, t).unwrap();
+        let from_q = Pose::from_quaternion(q, t).unwrap();
+        let from_v = Pose::from_rotation_vector(rvec, t).unwrap();
+        assert!((from_q.rotation - r).norm() < 1e-15);
+        assert!((from_v.rotation - r).norm() < 1e-15);
+        assert_eq!(from_matrix.translation, t);
+        assert!(matches!(
+            Pose::from_quaternion([1.0, 0.0, 0.0, 0.01], t),
+            Err(GeometryError::NonUnitQuaternion { .. })
+        ));
+        assert!(matches!(
+            Pose::from_rotation_matrix(Matrix3::identity() * 1.01, t),
+            Err(GeometryError::NotOrthonormal { .. })
+        ));
+        assert_eq!(
+            Pose::from_rotation_vector(rvec, Vector3::new(0.0, f64::NAN, 0.0)),
+            Err(GeometryError::NonFinite {
+                field: "translation"
+            })
+        );
     }
 
     #[test]

@@ -2,6 +2,14 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
 
+use super::GeometryError;
+
+/// Largest `| |q| - 1 |` that [`from_unit_quaternion`] accepts.
+///
+/// 1e-6 accepts quaternions written with 7 significant digits and nothing that would move a
+/// rotation by more than about 1e-6 rad once normalised.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+
 /// Skew-symmetric matrix `[v]x` with `[v]x w = v x w`.
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
@@ -55,6 +63,56 @@ pub fn from_quaternion(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
     UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
         .to_rotation_matrix()
         .into_inner()
+}
+
+/// The rotation of a unit quaternion `[w, x, y, z]`, Hamilton convention (COLMAP's
+/// `QW QX QY QZ`, Eigen's `Quaternion(w, x, y, z)`): with `v = (x, y, z)`,
+/// `R = I + 2 w [v]x + 2 [v]x^2`, so `q` and `-q` give the same rotation.
+///
+/// A norm within [`QUATERNION_NORM_TOLERANCE`] of 1 is divided out first (rounding in text
+/// files); a larger deviation is an error, not normalised away.
+///
+/// # Errors
+/// A non-finite component, or `| |q| - 1 | > QUATERNION_NORM_TOLERANCE`.
+pub fn from_unit_quaternion(quaternion_wxyz: [f64; 4]) -> Result<Matrix3<f64>, GeometryError> {
+    if quaternion_wxyz.iter().any(|c| !c.is_finite()) {
+        return Err(GeometryError::NonFinite {
+            field: "quaternion",
+        });
+    }
+    let norm = quaternion_wxyz.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        return Err(GeometryError::NonUnitQuaternion {
+            norm,
+            tolerance: QUATERNION_NORM_TOLERANCE,
+        });
+    }
+    let [w, x, y, z] = quaternion_wxyz.map(|c| c / norm);
+    Ok(Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    ))
+}
+
+/// The rotation of a rotation vector `[rx, ry, rz]` (axis times angle in radians, OpenCV's
+/// `rvec`): the exponential map [`exp`], any angle (beyond `pi` it wraps around).
+///
+/// # Errors
+/// A non-finite component.
+pub fn from_rotation_vector(rotation_vector: [f64; 3]) -> Result<Matrix3<f64>, GeometryError> {
+    if rotation_vector.iter().any(|c| !c.is_finite()) {
+        return Err(GeometryError::NonFinite {
+            field: "rotation_vector",
+        });
+    }
+    Ok(exp(&Vector3::from(rotation_vector)))
 }
 
 /// Unit quaternion `(w, x, y, z)` with `w >= 0` of a rotation matrix.
@@ -154,6 +212,77 @@ mod tests {
         let q = to_quaternion(&from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2));
         let h = std::f64::consts::FRAC_1_SQRT_2;
         assert!((q[0] - h).abs() < 1e-15 && (q[3] - h).abs() < 1e-15);
+    }
+
+    /// Rodrigues' formula `R = cos I + sin [a]x + (1 - cos) a a^T` written out.
+    fn rodrigues(rotation_vector: &Vector3<f64>) -> Matrix3<f64> {
+        let angle = rotation_vector.norm();
+        let a = rotation_vector / angle;
+        Matrix3::identity() * angle.cos()
+            + skew(&a) * angle.sin()
+            + a * a.transpose() * (1.0 - angle.cos())
+    }
+
+    #[test]
+    fn unit_quaternions_match_the_closed_form_and_the_rotation_vector() {
+        // q = (cos(t/2), sin(t/2) a) is the rotation by t about a (Hamilton).
+        for (axis, angle) in [
+            (Vector3::new(1.0, 2.0, -0.5), 0.7),
+            (Vector3::new(0.0, 0.0, 1.0), std::f64::consts::FRAC_PI_2),
+            (Vector3::new(-0.3, 0.1, 0.9), 3.0),
+            (Vector3::new(0.2, -1.0, 0.4), 1e-8),
+        ] {
+            let a = axis.normalize();
+            let (s, c) = (angle / 2.0).sin_cos();
+            let q = [c, s * a.x, s * a.y, s * a.z];
+            let from_q = from_unit_quaternion(q).unwrap();
+            let from_v = from_rotation_vector((a * angle).into()).unwrap();
+            assert!(
+                (from_q - rodrigues(&(a * angle))).norm() < 1e-15,
+                "{axis} {angle}"
+            );
+            assert!(
+                (from_v - rodrigues(&(a * angle))).norm() < 1e-15,
+                "{axis} {angle}"
+            );
+            let negated = from_unit_quaternion(q.map(|x| -x)).unwrap();
+            assert!((negated - from_q).norm() < 1e-16);
+        }
+        // A quarter turn about z maps x to y.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let r = from_unit_quaternion([h, 0.0, 0.0, h]).unwrap();
+        assert!((r * Vector3::x() - Vector3::y()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn quaternions_off_unit_norm_are_errors_not_normalised() {
+        let q = [0.5, 0.5, 0.5, 0.5];
+        let within = q.map(|x| x * (1.0 + 0.9e-6));
+        assert!(from_unit_quaternion(within).is_ok());
+        let r = from_unit_quaternion(within).unwrap();
+        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-15);
+        let beyond = q.map(|x| x * (1.0 + 1.1e-6));
+        let error = from_unit_quaternion(beyond).unwrap_err();
+        assert!(matches!(error, GeometryError::NonUnitQuaternion { .. }));
+        assert!(
+            error
+                .to_string()
+                .starts_with("quaternion [w, x, y, z] has norm 1.0000011")
+        );
+        assert!(from_unit_quaternion([1.0, 0.0, 0.0, 0.0]).is_ok());
+        assert!(from_unit_quaternion([0.0; 4]).is_err());
+        assert_eq!(
+            from_unit_quaternion([f64::NAN, 0.0, 0.0, 1.0]),
+            Err(GeometryError::NonFinite {
+                field: "quaternion"
+            })
+        );
+        assert_eq!(
+            from_rotation_vector([0.0, f64::INFINITY, 0.0]),
+            Err(GeometryError::NonFinite {
+                field: "rotation_vector"
+            })
+        );
     }
 
     #[test]
