@@ -12,6 +12,7 @@
 
 pub mod alignment;
 mod camera;
+pub mod camera_model;
 mod error;
 mod intrinsics;
 pub mod polynomial;
@@ -20,6 +21,9 @@ mod ray;
 pub mod rotation;
 
 pub use camera::Camera;
+pub use camera_model::{
+    CameraModel, CameraModelError, CameraModelId, ProjectionError, UndistortionError,
+};
 pub use error::GeometryError;
 pub use intrinsics::Intrinsics;
 pub use pose::{Pose, ROTATION_TOLERANCE};
