@@ -350,6 +350,39 @@ fn rays_round_trip_through_their_pixels() {
 }
 
 #[test]
+fn projection_jacobians_match_finite_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(19);
+    for model in every_model() {
+        for _ in 0..200 {
+            let angle = rng.random_range(0.0..35f64.to_radians());
+            let azimuth = rng.random_range(0.0..std::f64::consts::TAU);
+            let depth = rng.random_range(0.5..20.0);
+            let point = Vector3::new(
+                angle.sin() * azimuth.cos(),
+                angle.sin() * azimuth.sin(),
+                angle.cos(),
+            ) * depth;
+            let (pixel, jacobian) = model.img_from_cam_with_jacobian(&point).unwrap();
+            assert_eq!(pixel, model.img_from_cam(&point).unwrap());
+            let h = 1e-5 * depth;
+            for j in 0..3 {
+                let mut e = Vector3::zeros();
+                e[j] = h;
+                let numeric = (model.img_from_cam(&(point + e)).unwrap()
+                    - model.img_from_cam(&(point - e)).unwrap())
+                    / (2.0 * h);
+                let error = (jacobian.column(j) - numeric).norm();
+                assert!(
+                    error <= 1e-6 * (1.0 + numeric.norm()),
+                    "{:?} {point} column {j}: {error:e}",
+                    model.id()
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_wide_fisheye_images_and_unprojects_beyond_ninety_degrees() {
     // 200-degree lens: theta = pi * 100 / 180 at the image border of 1000 px radius.
     let f = 1000.0 / (100f64.to_radians() * (1.0 + 0.01 * 100f64.to_radians().powi(2)));

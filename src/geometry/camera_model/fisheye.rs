@@ -9,7 +9,7 @@
 //! take `theta = atan(r / z)` for `z > 0` only; here every direction below the valid field's
 //! angle (at most 180 degrees) has a pixel and every such pixel a unit bearing.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix2x3, Vector2, Vector3};
 
 use super::radial::RadialFactor;
 
@@ -44,6 +44,39 @@ pub(super) fn ideal_from_cam(point_in_cam: &Vector3<f64>) -> Option<Vector2<f64>
     } else {
         None
     }
+}
+
+/// [`ideal_from_cam`] and its Jacobian `d m / d point_in_cam`.
+///
+/// # Method
+/// With `a = theta / r`, `m = a (x, y)`, `d a / dz = -1 / (r^2 + z^2)` and
+/// `d a / d(x, y) = c (x, y)`, `c = (z / (r^2 + z^2) - a) / r^2`. For `z > 0` and
+/// `t = r / z < 0.01` the difference cancels, so `c` is summed from its series
+/// `(-2/3 + 4/5 t^2 - 6/7 t^4 + 8/9 t^6) / z^3` (truncation below `t^8`).
+#[inline]
+pub(super) fn ideal_from_cam_with_jacobian(
+    point_in_cam: &Vector3<f64>,
+) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
+    let (x, y, z) = (point_in_cam.x, point_in_cam.y, point_in_cam.z);
+    let m = ideal_from_cam(point_in_cam)?;
+    let r = x.hypot(y);
+    let (r2, big_r2) = (r * r, r * r + z * z);
+    let a = if r > 0.0 { r.atan2(z) / r } else { 1.0 / z };
+    let c = if z > 0.0 && r < 0.01 * z {
+        let t2 = r2 / (z * z);
+        (-2.0 / 3.0 + t2 * (0.8 - t2 * (6.0 / 7.0 - t2 * (8.0 / 9.0)))) / (z * z * z)
+    } else {
+        (z / big_r2 - a) / r2
+    };
+    let jacobian = Matrix2x3::new(
+        a + c * x * x,
+        c * x * y,
+        -x / big_r2,
+        c * x * y,
+        a + c * y * y,
+        -y / big_r2,
+    );
+    Some((m, jacobian))
 }
 
 /// The unit bearing `(sin(theta) m / theta, cos(theta))` of an ideal fisheye point,
@@ -91,6 +124,35 @@ mod tests {
             assert!((b - p.normalize()).norm() < 1e-15, "{p}: {b}");
         }
         assert_eq!(ideal_from_cam(&Vector3::zeros()), None);
+    }
+
+    #[test]
+    fn the_ideal_point_jacobian_matches_finite_differences() {
+        for (x, y, z) in [
+            (0.3, -0.2, 1.0),
+            (1e-3, 2e-3, 1.0),
+            (2e-9, -1e-9, 0.5),
+            (0.0, 0.0, 2.0),
+            (2.0, 1.0, -0.5),
+            (1.0, 0.2, 0.0),
+        ] {
+            let p = Vector3::new(x, y, z);
+            let (m, jacobian) = ideal_from_cam_with_jacobian(&p).unwrap();
+            assert_eq!(m, ideal_from_cam(&p).unwrap());
+            let h = 1e-6;
+            for j in 0..3 {
+                let mut e = Vector3::zeros();
+                e[j] = h;
+                let numeric = (ideal_from_cam(&(p + e)).unwrap()
+                    - ideal_from_cam(&(p - e)).unwrap())
+                    / (2.0 * h);
+                let error = (jacobian.column(j) - numeric).norm();
+                assert!(
+                    error < 1e-8 * (1.0 + numeric.norm()),
+                    "{p} column {j}: {error:e}"
+                );
+            }
+        }
         assert_eq!(
             ideal_from_cam(&Vector3::new(0.0, 0.0, -2.0)),
             Some(Vector2::new(std::f64::consts::PI, 0.0))

@@ -4,7 +4,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
 use super::error::{CameraModelError, ProjectionError, UndistortionError};
 use super::lens::Lens;
@@ -441,6 +441,57 @@ impl CameraModel {
             }
         };
         self.img_from_ideal(&ideal)
+    }
+
+    /// [`CameraModel::img_from_cam`] and its Jacobian `d pixel / d point_in_cam` (2x3), for
+    /// Gauss-Newton and Levenberg-Marquardt on the distorted image.
+    ///
+    /// # Errors
+    /// As [`CameraModel::img_from_cam`].
+    #[inline]
+    pub fn img_from_cam_with_jacobian(
+        &self,
+        point_in_cam: &Vector3<f64>,
+    ) -> Result<(Vector2<f64>, Matrix2x3<f64>), ProjectionError> {
+        if !point_in_cam.iter().all(|c| c.is_finite()) {
+            return Err(ProjectionError::NonFinite);
+        }
+        let (ideal, ideal_jacobian) = match self.projection {
+            Projection::Perspective => {
+                let (x, y, z) = (point_in_cam.x, point_in_cam.y, point_in_cam.z);
+                if !(z > 0.0) {
+                    return Err(ProjectionError::NotInFront);
+                }
+                let inv_z = 1.0 / z;
+                // As in `img_from_cam`, so both give the same pixel.
+                let (mx, my) = (x / z, y / z);
+                let jacobian = Matrix2x3::new(inv_z, 0.0, -mx * inv_z, 0.0, inv_z, -my * inv_z);
+                (Vector2::new(mx, my), jacobian)
+            }
+            Projection::Equidistant => fisheye::ideal_from_cam_with_jacobian(point_in_cam)
+                .ok_or(ProjectionError::NotInFront)?,
+        };
+        let rho = ideal.norm_squared();
+        if !(rho < self.field.rho) {
+            return Err(if rho.is_finite() {
+                ProjectionError::OutsideValidField
+            } else {
+                ProjectionError::NonFinite
+            });
+        }
+        let (distorted, lens_jacobian) = match &self.lens {
+            None => (ideal, Matrix2::identity()),
+            Some(lens) => lens.distort_with_jacobian(&ideal),
+        };
+        let k = &self.intrinsics;
+        let pixel = pinhole::img_from_normalized(k, &distorted);
+        let k_jacobian = Matrix2::new(k.fx, k.skew, 0.0, k.fy);
+        let jacobian = k_jacobian * lens_jacobian * ideal_jacobian;
+        if pixel.iter().chain(jacobian.iter()).all(|v| v.is_finite()) {
+            Ok((pixel, jacobian))
+        } else {
+            Err(ProjectionError::NonFinite)
+        }
     }
 
     /// The pixel of a normalised image point `(x / z, y / z)` (the point `(x, y, 1)`).
