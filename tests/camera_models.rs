@@ -201,7 +201,11 @@ fn opencv_and_colmap_distortions_of_the_same_lens_agree() {
     ];
     for (colmap, opencv) in pairs {
         for pixel in [Vector2::new(3.0, 7.0), Vector2::new(1200.0, 700.0)] {
-            assert_eq!(colmap.cam_from_img(&pixel), opencv.cam_from_img(&pixel));
+            let (a, b) = (
+                colmap.cam_from_img(&pixel).unwrap(),
+                opencv.cam_from_img(&pixel).unwrap(),
+            );
+            assert!((a - b).norm() < 1e-15, "{a} vs {b}");
         }
     }
 }

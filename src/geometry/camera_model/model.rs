@@ -9,6 +9,7 @@ use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 use super::error::{CameraModelError, ProjectionError, UndistortionError};
 use super::lens::Lens;
 use super::opencv::Decentering;
+use super::pinhole::InverseK;
 use super::radial::{RadialFactor, ValidField};
 use super::{fisheye, opencv, pinhole, radial, thin_prism};
 use crate::geometry::Intrinsics;
@@ -179,6 +180,26 @@ const OPENCV_DISTORTION_PARAMS: &[&str] = &[
 /// Most params of any model (OpenCV's form with 12 coefficients).
 const MAX_PARAMS: usize = 16;
 
+/// The undistortion's start table covers the image's corners times this factor.
+const IMAGE_MARGIN: f64 = 1.25;
+
+/// The largest distorted normalised radius of the image's corners (pixel coordinates of the
+/// params: `[0, width] x [0, height]`); without a size, an image centred on the principal
+/// point, `[0, 2 cx] x [0, 2 cy]`.
+fn image_radius(k: &Intrinsics, image_size: Option<(u64, u64)>) -> f64 {
+    let (w, h) = match image_size {
+        Some((w, h)) => (w as f64, h as f64),
+        None => (2.0 * k.cx.abs(), 2.0 * k.cy.abs()),
+    };
+    let corners = [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)];
+    let inverse_k = InverseK::new(k);
+    let radius = corners
+        .iter()
+        .map(|&(u, v)| inverse_k.normalized_from_img(&Vector2::new(u, v)).norm())
+        .fold(0.0, f64::max);
+    if radius > 0.0 { radius } else { 1.0 }
+}
+
 /// How a point in camera coordinates becomes the ideal (undistorted) image point `m`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Projection {
@@ -207,6 +228,7 @@ pub struct CameraModel {
     param_count: usize,
     image_size: Option<(u64, u64)>,
     intrinsics: Intrinsics,
+    inverse_k: InverseK,
     projection: Projection,
     lens: Option<Lens>,
     field: ValidField,
@@ -247,9 +269,7 @@ impl CameraModel {
         if width == 0 || height == 0 {
             return Err(CameraModelError::EmptyImage { width, height });
         }
-        let mut model = Self::build(id, params, 0.0)?;
-        model.image_size = Some((width, height));
-        Ok(model)
+        Self::build(id, params, 0.0, Some((width, height)))
     }
 
     /// OpenCV's camera: `K` (skew allowed, applied after distortion as in
@@ -274,6 +294,7 @@ impl CameraModel {
             CameraModelId::OpenCvDistortion,
             &params[..4 + distortion.len()],
             intrinsics.skew,
+            None,
         )
         .map_err(|e| match e {
             // Point at the distortion vector, not the combined params.
@@ -296,7 +317,12 @@ impl CameraModel {
         Self::from_opencv(intrinsics, &[0.0; 4])
     }
 
-    fn build(id: CameraModelId, params: &[f64], skew: f64) -> Result<Self, CameraModelError> {
+    fn build(
+        id: CameraModelId,
+        params: &[f64],
+        skew: f64,
+        image_size: Option<(u64, u64)>,
+    ) -> Result<Self, CameraModelError> {
         let names = id.param_names();
         let expected_ok = match id {
             CameraModelId::OpenCvDistortion => {
@@ -366,15 +392,18 @@ impl CameraModel {
         };
         let mut stored = [0.0; MAX_PARAMS];
         stored[..params.len()].copy_from_slice(params);
+        let field = radial.valid_field(rho_cap);
+        let max_distorted_radius = image_radius(&intrinsics, image_size) * IMAGE_MARGIN;
         Ok(Self {
             id,
             params: stored,
             param_count: params.len(),
-            image_size: None,
+            image_size,
             intrinsics,
+            inverse_k: InverseK::new(&intrinsics),
             projection,
-            lens: Lens::new(radial, decentering),
-            field: radial.valid_field(rho_cap),
+            lens: Lens::new(radial, decentering, &field, max_distorted_radius),
+            field,
         })
     }
 
@@ -541,7 +570,10 @@ impl CameraModel {
     pub fn cam_from_img(&self, pixel: &Vector2<f64>) -> Result<Vector3<f64>, UndistortionError> {
         let ideal = self.ideal_from_img(pixel)?;
         Ok(match self.projection {
-            Projection::Perspective => Vector3::new(ideal.x, ideal.y, 1.0).normalize(),
+            Projection::Perspective => {
+                let inverse_norm = 1.0 / (ideal.norm_squared() + 1.0).sqrt();
+                Vector3::new(ideal.x, ideal.y, 1.0) * inverse_norm
+            }
             Projection::Equidistant => fisheye::bearing_from_ideal(&ideal),
         })
     }
@@ -595,7 +627,7 @@ impl CameraModel {
         if !(pixel.x.is_finite() && pixel.y.is_finite()) {
             return Err(UndistortionError::NonFinitePixel);
         }
-        let distorted = pinhole::normalized_from_img(&self.intrinsics, pixel);
+        let distorted = self.inverse_k.normalized_from_img(pixel);
         let Some(lens) = &self.lens else {
             if self.projection == Projection::Equidistant
                 && !(distorted.norm_squared() < self.field.rho)
@@ -609,11 +641,13 @@ impl CameraModel {
         };
         let ideal = lens.undistort(&distorted, &self.field)?;
         let back = pinhole::img_from_normalized(&self.intrinsics, &lens.distort(&ideal));
-        let residual_px = (back - pixel).norm();
-        if residual_px <= ROUND_TRIP_TOLERANCE_PX {
+        let residual_squared = (back - pixel).norm_squared();
+        if residual_squared <= ROUND_TRIP_TOLERANCE_PX * ROUND_TRIP_TOLERANCE_PX {
             Ok(ideal)
         } else {
-            Err(UndistortionError::RoundTrip { residual_px })
+            Err(UndistortionError::RoundTrip {
+                residual_px: residual_squared.sqrt(),
+            })
         }
     }
 }

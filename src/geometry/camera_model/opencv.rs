@@ -27,23 +27,32 @@ pub(super) struct Decentering {
     p1: f64,
     p2: f64,
     s: [f64; 4],
+    /// Any thin prism term is non-zero (OPENCV and FULL_OPENCV have none).
+    prism: bool,
 }
 
 impl Decentering {
     /// `None` when every term is zero (the distortion is then purely radial).
     pub(super) fn new(p1: f64, p2: f64, s: [f64; 4]) -> Option<Self> {
-        (p1 != 0.0 || p2 != 0.0 || s != [0.0; 4]).then_some(Self { p1, p2, s })
+        let prism = s != [0.0; 4];
+        (p1 != 0.0 || p2 != 0.0 || prism).then_some(Self { p1, p2, s, prism })
     }
 
     /// The offset added to the radially distorted point `g m`, at `rho = |m|^2`.
     #[inline]
     pub(super) fn offset(&self, m: &Vector2<f64>, rho: f64) -> Vector2<f64> {
-        let (x, y, [s1, s2, s3, s4]) = (m.x, m.y, self.s);
+        let (x, y) = (m.x, m.y);
         let xy2 = 2.0 * x * y;
-        Vector2::new(
-            self.p1 * xy2 + self.p2 * (rho + 2.0 * x * x) + rho * (s1 + s2 * rho),
-            self.p1 * (rho + 2.0 * y * y) + self.p2 * xy2 + rho * (s3 + s4 * rho),
-        )
+        let decentering = Vector2::new(
+            self.p1 * xy2 + self.p2 * (rho + 2.0 * x * x),
+            self.p1 * (rho + 2.0 * y * y) + self.p2 * xy2,
+        );
+        if self.prism {
+            let [s1, s2, s3, s4] = self.s;
+            decentering + Vector2::new(rho * (s1 + s2 * rho), rho * (s3 + s4 * rho))
+        } else {
+            decentering
+        }
     }
 
     /// The offset and its Jacobian with respect to `m`.
@@ -53,18 +62,21 @@ impl Decentering {
         m: &Vector2<f64>,
         rho: f64,
     ) -> (Vector2<f64>, Matrix2<f64>) {
-        let (x, y, [s1, s2, s3, s4]) = (m.x, m.y, self.s);
-        let (p1, p2) = (self.p1, self.p2);
-        // d(s1 rho + s2 rho^2) / d(x, y) = 2 (s1 + 2 s2 rho) (x, y), likewise for s3, s4.
-        let prism_x = 2.0 * (s1 + 2.0 * s2 * rho);
-        let prism_y = 2.0 * (s3 + 2.0 * s4 * rho);
+        let (x, y, p1, p2) = (m.x, m.y, self.p1, self.p2);
         let cross = 2.0 * (p1 * x + p2 * y);
-        let jacobian = Matrix2::new(
-            2.0 * p1 * y + 6.0 * p2 * x + prism_x * x,
-            cross + prism_x * y,
-            cross + prism_y * x,
-            6.0 * p1 * y + 2.0 * p2 * x + prism_y * y,
+        let mut jacobian = Matrix2::new(
+            2.0 * p1 * y + 6.0 * p2 * x,
+            cross,
+            cross,
+            6.0 * p1 * y + 2.0 * p2 * x,
         );
+        if self.prism {
+            let [s1, s2, s3, s4] = self.s;
+            // d(s1 rho + s2 rho^2) / d(x, y) = 2 (s1 + 2 s2 rho) (x, y), likewise s3, s4.
+            let prism_x = 2.0 * (s1 + 2.0 * s2 * rho);
+            let prism_y = 2.0 * (s3 + 2.0 * s4 * rho);
+            jacobian += Matrix2::new(prism_x * x, prism_x * y, prism_y * x, prism_y * y);
+        }
         (self.offset(m, rho), jacobian)
     }
 }

@@ -27,9 +27,33 @@ pub(super) fn img_from_normalized(k: &Intrinsics, m: &Vector2<f64>) -> Vector2<f
     Vector2::new(k.fx * m.x + k.skew * m.y + k.cx, k.fy * m.y + k.cy)
 }
 
-/// The normalised image point of a pixel, `K^-1 [u, v, 1]` without its last entry.
-#[inline]
-pub(super) fn normalized_from_img(k: &Intrinsics, pixel: &Vector2<f64>) -> Vector2<f64> {
-    let y = (pixel.y - k.cy) / k.fy;
-    Vector2::new((pixel.x - k.cx - k.skew * y) / k.fx, y)
+/// `K^-1` by products: `y = (v - cy) / fy`, `x = (u - cx) / fx - (skew / fx) y`, with the
+/// reciprocals computed once (within an ulp or two of the divisions, and no division on
+/// the undistortion's critical path).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct InverseK {
+    cx: f64,
+    cy: f64,
+    fx_inv: f64,
+    fy_inv: f64,
+    skew_over_fx: f64,
+}
+
+impl InverseK {
+    pub(super) fn new(k: &Intrinsics) -> Self {
+        Self {
+            cx: k.cx,
+            cy: k.cy,
+            fx_inv: 1.0 / k.fx,
+            fy_inv: 1.0 / k.fy,
+            skew_over_fx: k.skew / k.fx,
+        }
+    }
+
+    /// The normalised image point of a pixel, `K^-1 [u, v, 1]` without its last entry.
+    #[inline]
+    pub(super) fn normalized_from_img(&self, pixel: &Vector2<f64>) -> Vector2<f64> {
+        let y = (pixel.y - self.cy) * self.fy_inv;
+        Vector2::new((pixel.x - self.cx) * self.fx_inv - self.skew_over_fx * y, y)
+    }
 }
