@@ -12,6 +12,7 @@
 
 pub mod alignment;
 mod camera;
+pub mod camera_model;
 mod error;
 mod intrinsics;
 pub mod polynomial;
@@ -21,6 +22,9 @@ pub mod rotation;
 mod sampson;
 
 pub use camera::Camera;
+pub use camera_model::{
+    CameraModel, CameraModelError, CameraModelId, ProjectionError, UndistortionError,
+};
 pub use error::GeometryError;
 pub use intrinsics::Intrinsics;
 pub use pose::{Pose, ROTATION_TOLERANCE};
