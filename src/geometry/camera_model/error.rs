@@ -1,6 +1,9 @@
 use thiserror::Error;
 
-use super::model::SUPPORTED_COLMAP_NAMES;
+/// The COLMAP model names `CameraModel::from_colmap` accepts, in COLMAP's id order.
+pub const SUPPORTED_COLMAP_NAMES: &str = "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, \
+     OPENCV, OPENCV_FISHEYE, FULL_OPENCV, SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE, \
+     THIN_PRISM_FISHEYE";
 
 /// Why a camera model was rejected when it was built.
 #[derive(Debug, Clone, PartialEq, Error)]

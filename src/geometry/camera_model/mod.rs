@@ -11,5 +11,5 @@ mod pinhole;
 mod radial;
 mod thin_prism;
 
-pub use error::{CameraModelError, ProjectionError, UndistortionError};
-pub use model::{CameraModel, CameraModelId, ROUND_TRIP_TOLERANCE_PX, SUPPORTED_COLMAP_NAMES};
+pub use error::{CameraModelError, ProjectionError, SUPPORTED_COLMAP_NAMES, UndistortionError};
+pub use model::{CameraModel, CameraModelId, ROUND_TRIP_TOLERANCE_PX};

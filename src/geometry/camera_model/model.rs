@@ -14,11 +14,6 @@ use super::radial::{RadialFactor, ValidField};
 use super::{fisheye, opencv, pinhole, radial, thin_prism};
 use crate::geometry::Intrinsics;
 
-/// The COLMAP model names [`CameraModel::from_colmap`] accepts, in COLMAP's id order.
-pub const SUPPORTED_COLMAP_NAMES: &str = "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, \
-     OPENCV, OPENCV_FISHEYE, FULL_OPENCV, SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE, \
-     THIN_PRISM_FISHEYE";
-
 /// Largest distance in pixels between a pixel and the projection of its undistorted ray.
 pub const ROUND_TRIP_TOLERANCE_PX: f64 = 1e-9;
 
