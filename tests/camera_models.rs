@@ -469,6 +469,19 @@ fn pixels_beyond_the_valid_field_are_errors_not_rays() {
         tangential.cam_from_img(&Vector2::new(f64::NAN, 0.0)),
         Err(UndistortionError::NonFinitePixel)
     );
+    // Pincushion never folds, but at absurd coordinates the double arithmetic cannot close
+    // the round trip to 1e-9 px: an error too, not an imprecise ray.
+    let pincushion =
+        CameraModel::from_colmap("SIMPLE_RADIAL", &[500.0, 320.0, 240.0, 0.1], 640, 480).unwrap();
+    assert!(
+        pincushion
+            .cam_from_img(&Vector2::new(2000.0, 240.0))
+            .is_ok()
+    );
+    assert!(matches!(
+        pincushion.cam_from_img(&Vector2::new(1e12, 240.0)),
+        Err(UndistortionError::RoundTrip { residual_px }) if residual_px > 1e-9
+    ));
 }
 
 #[test]

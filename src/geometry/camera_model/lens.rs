@@ -10,9 +10,9 @@
 //!   1e-6 over the image, so two Newton steps reach rounding.
 //! - With decentering or thin prism terms: Newton's method on the 2x2 Jacobian (COLMAP's
 //!   `IterativeUndistortion` in `src/colmap/sensor/models.h`, with its trust region), from
-//!   the radial inverse of `m_d - decentering(m0)`, `m0` the radial inverse of `m_d` (one
-//!   fixed-point step on the small non-radial terms), then a Newton step and a chord step
-//!   (the same Jacobian) usually reach rounding.
+//!   the radial inverse of `m_d` and two fixed-point steps on the small non-radial terms
+//!   (`m = R^-1(m_d - decentering(m))`); a Newton step and a chord step (the same
+//!   Jacobian) then reach rounding.
 //!   A solution where the Jacobian does not keep orientation, or beyond the radial fold,
 //!   is rejected: it is a preimage on a folded-over sheet, not the lens's ray.
 //!
@@ -129,23 +129,22 @@ impl Lens {
     }
 
     /// The start of Newton's method with non-radial terms `t`: the radial inverse `m0` of
-    /// `m_d`, then one fixed-point step `m1 = q(|c|^2) c`, `c = m_d - t(m0)` (the terms
-    /// are small), with `q(|c|^2)` extrapolated from the table's slope at `|m_d|^2`.
+    /// `m_d`, then two fixed-point steps `m_(k+1) = q(|c_k|^2) c_k`, `c_k = m_d - t(m_k)`
+    /// (the terms are small, each step shrinks the error by about `|dt / dm|`), with
+    /// `q(|c_k|^2)` extrapolated from the table's slope at `|m_d|^2`.
     #[inline(always)]
     fn decentered_start(&self, m_d: &Vector2<f64>, decentering: &Decentering) -> Vector2<f64> {
         let rho_d = m_d.norm_squared();
-        let (q, slope) = match self.inverse.scale_and_slope(rho_d) {
-            Some(table) => table,
-            None => (1.0 / self.radial.value(rho_d), 0.0),
+        let Some((q, slope)) = self.inverse.scale_and_slope(rho_d) else {
+            let m0 = m_d * self.radial_start_scale(rho_d);
+            let corrected = m_d - decentering.offset(&m0, m0.norm_squared());
+            return corrected * self.radial_start_scale(corrected.norm_squared());
         };
-        let m0 = m_d * q;
-        let corrected = m_d - decentering.offset(&m0, m0.norm_squared());
-        let q1 = if slope != 0.0 {
-            q + slope * (corrected.norm_squared() - rho_d)
-        } else {
-            self.radial_start_scale(corrected.norm_squared())
+        let step = |m: &Vector2<f64>| {
+            let corrected = m_d - decentering.offset(m, m.norm_squared());
+            corrected * (q + slope * (corrected.norm_squared() - rho_d))
         };
-        corrected * q1
+        step(&step(&(m_d * q)))
     }
 
     /// The radius `s` in the valid field with `s g(s^2) = r_d > 0`.
