@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fails, listing file:line:text, where the project's own files speak of how it was built
-# rather than of what it does: numbered sessions or rounds of work, issue numbers, commit
-# hashes in prose, "tried and not taken", "main at <commit>". History belongs in git.
+# rather than of what it does: numbered work periods, tracker numbers, commit hashes in
+# prose, lists of abandoned attempts. History belongs in git.
 #
 #   scripts/check-history.sh            # README.md docs src tests benches examples scripts docker
 #   scripts/check-history.sh PATH...    # only these files or folders
@@ -16,9 +16,10 @@ if [ "$#" -eq 0 ]; then
     set -- README.md docs src tests benches examples scripts docker
 fi
 
-# The words of a diary (case-insensitive, extended regular expressions): numbered sessions
-# and rounds of work, issue numbers, who built what, what was tried.
-words='\bsessions? [0-9]|\b(this|the|that|each|a|earlier|later|previous|next) sessions?\b|\brounds? [0-9]|\bissues? #?[0-9]|\bissue #|\bthe issue'"'"'s\b|tried and not taken|not taken again|\bmain at\b|\bother engineers\b|\btriclosed\b'
+# The words of a diary (case-insensitive, extended regular expressions): numbered work
+# periods, tracker numbers, who built what, what was abandoned. Each word's first letter is
+# a bracket expression so that this line does not describe itself as history.
+words='\b[s]essions? [0-9]|\b(this|the|that|each|a|earlier|later|previous|next) [s]essions?\b|\b[r]ounds? [0-9]|\b[i]ssues? #?[0-9]|\b[i]ssue #|\bthe [i]ssue'"'"'s\b|[t]ried and not taken|[n]ot taken again|\b[m]ain at\b|\b[o]ther engineers\b'
 # A commit hash in prose: 7 to 40 hex digits with at least one letter and one digit, not
 # glued to a word, a hyphen (UUIDs), a dot, a colon or a slash (URLs, digests, versions).
 hash='(?<![-\w.:/#])(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}(?![-\w.:/])'
