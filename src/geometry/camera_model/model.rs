@@ -495,14 +495,7 @@ impl CameraModel {
             Projection::Equidistant => fisheye::ideal_from_cam_with_jacobian(point_in_cam)
                 .ok_or(ProjectionError::NotInFront)?,
         };
-        let rho = ideal.norm_squared();
-        if !(rho < self.field.rho) {
-            return Err(if rho.is_finite() {
-                ProjectionError::OutsideValidField
-            } else {
-                ProjectionError::NonFinite
-            });
-        }
+        self.check_field(ideal.norm_squared())?;
         let (distorted, lens_jacobian) = match &self.lens {
             None => (ideal, Matrix2::identity()),
             Some(lens) => lens.distort_with_jacobian(&ideal),
@@ -530,16 +523,21 @@ impl CameraModel {
         self.img_from_cam(&Vector3::new(point_normalized.x, point_normalized.y, 1.0))
     }
 
+    /// `Ok` when an ideal point with squared radius `rho` lies inside the valid field.
+    #[inline]
+    fn check_field(&self, rho: f64) -> Result<(), ProjectionError> {
+        if rho < self.field.rho {
+            Ok(())
+        } else if rho.is_finite() {
+            Err(ProjectionError::OutsideValidField)
+        } else {
+            Err(ProjectionError::NonFinite)
+        }
+    }
+
     #[inline]
     fn img_from_ideal(&self, ideal: &Vector2<f64>) -> Result<Vector2<f64>, ProjectionError> {
-        let rho = ideal.norm_squared();
-        if !(rho < self.field.rho) {
-            return Err(if rho.is_finite() {
-                ProjectionError::OutsideValidField
-            } else {
-                ProjectionError::NonFinite
-            });
-        }
+        self.check_field(ideal.norm_squared())?;
         let distorted = match &self.lens {
             None => *ideal,
             Some(lens) => lens.distort(ideal),
