@@ -15,6 +15,7 @@ mod camera;
 pub mod camera_model;
 mod error;
 mod intrinsics;
+mod lens_camera;
 pub mod polynomial;
 mod pose;
 mod ray;
@@ -27,6 +28,7 @@ pub use camera_model::{
 };
 pub use error::GeometryError;
 pub use intrinsics::Intrinsics;
+pub use lens_camera::LensCamera;
 pub use pose::{Pose, ROTATION_TOLERANCE};
 pub use ray::Ray;
 pub use sampson::sampson_residual;

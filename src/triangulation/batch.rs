@@ -138,30 +138,30 @@ fn map_tracks<'c, T: Send>(
     })
 }
 
-/// Applies `one` to every `(index, track)`, in input order, with a views buffer reused per
+/// Applies `one` to every `(index, track)`, in input order, with a buffer reused per
 /// worker: on the calling thread below [`PARALLEL_THRESHOLD`] tracks, on rayon's pool above.
-fn map_each<'c, T: Send>(
+pub(crate) fn map_each<B: Default + Send, T: Send>(
     tracks: &[Track],
-    one: impl Fn(&mut Vec<View<'c>>, (usize, &Track)) -> T + Sync + Send,
+    one: impl Fn(&mut B, (usize, &Track)) -> T + Sync + Send,
 ) -> Vec<T> {
     if tracks.len() < PARALLEL_THRESHOLD {
-        let mut views = Vec::new();
+        let mut buffer = B::default();
         tracks
             .iter()
             .enumerate()
-            .map(|entry| one(&mut views, entry))
+            .map(|entry| one(&mut buffer, entry))
             .collect()
     } else {
         tracks
             .par_iter()
             .enumerate()
-            .map_init(Vec::new, one)
+            .map_init(B::default, one)
             .collect()
     }
 }
 
 /// Sets the pose and pixel covariances of track `index`'s views.
-fn attach_uncertainty(
+pub(crate) fn attach_uncertainty(
     uncertainty: &BatchUncertainty<'_>,
     index: usize,
     track: &Track,

@@ -18,6 +18,9 @@ pub enum Status {
     Degenerate,
     /// An iterative method hit its iteration cap; the last iterate is reported.
     NotConverged,
+    /// A pixel could not be undistorted through its camera's lens model (no convergence,
+    /// a fold, a failed round trip, outside the model's valid field); no position.
+    UndistortionFailed,
 }
 
 /// Residuals of a triangulated point in one view.

@@ -2,20 +2,34 @@ use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
 
 use super::{Estimate, TriangulationOptions, View};
 
+/// The squared reprojection errors of one point, as Levenberg-Marquardt needs them.
+pub(crate) trait Reprojection {
+    /// Sum of squared pixel reprojection errors; infinite where a residual does not exist.
+    fn cost(&self, point: &Vector3<f64>) -> f64;
+
+    /// `(J^T J, J^T r)` of the stacked residuals at a point of finite cost.
+    fn normal_equations(&self, point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>);
+}
+
+/// The pinhole residuals `pi(K_i (R_i X + t_i)) - u_i` of a point's views.
+struct Pinhole<'v, 'c>(&'v [View<'c>]);
+
+impl Reprojection for Pinhole<'_, '_> {
+    fn cost(&self, point: &Vector3<f64>) -> f64 {
+        reprojection_cost(self.0, point)
+    }
+
+    fn normal_equations(&self, point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+        normal_equations(self.0, point)
+    }
+}
+
 /// N-view L2 triangulation by Levenberg-Marquardt: a local minimum of the sum of squared
-/// pixel reprojection errors, reached from a given start.
+/// pixel reprojection errors, reached from a given start (see [`levenberg_marquardt`]).
 ///
 /// # Method
 /// Residuals `r_i(X) = pi(K_i (R_i X + t_i)) - u_i` (two per view), Jacobian
-/// `J_i = dpi/dx_cam * R_i` in closed form. Each step solves
-/// `(J^T J + lambda diag(J^T J)) delta = -J^T r` (Marquardt's scaling, diagonal floored at
-/// 1e-12 trace); a step that lowers the cost is accepted and `lambda` shrinks tenfold,
-/// otherwise `lambda` grows tenfold. The cost never rises above the start's.
-///
-/// Converged: an accepted step shorter than `tolerance * max(|X|, 1)`, or no step lowering
-/// the cost for `lambda` up to 1e12 (the cost is stationary to rounding). Otherwise, after
-/// `max_iterations` trial steps, the last accepted iterate is returned with
-/// `converged = false`.
+/// `J_i = dpi/dx_cam * R_i` in closed form.
 ///
 /// # Reference
 /// Hartley & Zisserman, Multiple View Geometry, 2nd ed., appendix A6.2 (Levenberg-Marquardt)
@@ -29,8 +43,27 @@ pub(crate) fn refine_l2(
     start: Vector3<f64>,
     options: &TriangulationOptions,
 ) -> Estimate {
+    levenberg_marquardt(&Pinhole(views), start, options)
+}
+
+/// Levenberg-Marquardt on a point's squared reprojection errors from `start`.
+///
+/// Each step solves `(J^T J + lambda diag(J^T J)) delta = -J^T r` (Marquardt's scaling,
+/// diagonal floored at 1e-12 trace); a step that lowers the cost is accepted and `lambda`
+/// shrinks tenfold, otherwise `lambda` grows tenfold. The cost never rises above the
+/// start's; a start of infinite cost is returned as is, not converged.
+///
+/// Converged: an accepted step shorter than `tolerance * max(|X|, 1)`, or no step lowering
+/// the cost for `lambda` up to 1e12 (the cost is stationary to rounding). Otherwise, after
+/// `max_iterations` trial steps, the last accepted iterate is returned with
+/// `converged = false`.
+pub(crate) fn levenberg_marquardt(
+    residuals: &impl Reprojection,
+    start: Vector3<f64>,
+    options: &TriangulationOptions,
+) -> Estimate {
     let mut point = start;
-    let mut cost = reprojection_cost(views, &point);
+    let mut cost = residuals.cost(&point);
     if !cost.is_finite() {
         return Estimate {
             point,
@@ -39,7 +72,7 @@ pub(crate) fn refine_l2(
     }
     let mut lambda = 1e-3;
     for _ in 0..options.max_iterations {
-        let (hessian, gradient) = normal_equations(views, &point);
+        let (hessian, gradient) = residuals.normal_equations(&point);
         if gradient.iter().all(|&g| g == 0.0) {
             return Estimate::converged(point);
         }
@@ -51,7 +84,7 @@ pub(crate) fn refine_l2(
         let step = damped.cholesky().map(|c| c.solve(&(-gradient)));
         let candidate = step.map(|s| (point + s, s));
         let accepted = candidate.and_then(|(trial, s)| {
-            let trial_cost = reprojection_cost(views, &trial);
+            let trial_cost = residuals.cost(&trial);
             (trial_cost < cost).then_some((trial, trial_cost, s))
         });
         match accepted {

@@ -3,7 +3,8 @@
 //!
 //! Every method takes [`View`]s (a camera and the pixel observed in it) and returns an
 //! [`Estimate`]; [`triangulate_point`] adds the diagnostics ([`PointResult`]) and
-//! [`triangulate_tracks`] runs many tracks against one camera set in parallel.
+//! [`triangulate_tracks`] runs many tracks against one camera set in parallel;
+//! [`triangulate_tracks_through_lenses`] does so for cameras with lens distortion.
 
 mod angular_l1;
 mod angular_l2;
@@ -18,6 +19,7 @@ mod epipolar_pencil;
 mod error;
 mod irmp;
 mod l1;
+mod lens;
 mod l2;
 mod l2_n_view;
 mod l2_two_view;
@@ -47,6 +49,7 @@ pub use dlt::Dlt;
 pub use error::TriangulationError;
 pub use irmp::Irmp;
 pub use l1::L1;
+pub use lens::triangulate_tracks_through_lenses;
 pub use l2::L2;
 pub use lindstrom::Lindstrom;
 pub use method::{Method, MethodInfo, UnknownMethod, ViewCount};

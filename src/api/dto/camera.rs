@@ -8,7 +8,9 @@ use utoipa::ToSchema;
 
 use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
-use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
+use crate::geometry::{
+    Camera, CameraModel, CameraModelError, GeometryError, Intrinsics, LensCamera, Pose, rotation,
+};
 
 /// Pinhole intrinsics in pixels: `K = [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -56,10 +58,20 @@ impl From<Intrinsics> for IntrinsicsDto {
     }
 }
 
-/// A calibrated camera: `intrinsics`, the `cam_from_world` `rotation` (3x3, rows) and exactly
-/// one of `translation` (`x_cam = R X + t`) or `center` (`c = -R^T t`); or a 3x4
-/// `projection` matrix `P = K [R | t]` (any scale) instead of all of those.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+/// A calibrated camera: its lens, its `cam_from_world` pose, optional pose uncertainty.
+///
+/// - Lens: exactly one of `intrinsics` (pinhole `K`, optionally with OpenCV's
+///   `distortion`) or a COLMAP `model` with its `params`, `width` and `height`.
+/// - Rotation (`cam_from_world`): exactly one of `rotation` (3x3, rows), `quaternion`
+///   (`[w, x, y, z]`, Hamilton, COLMAP's `QW QX QY QZ`) or `rotation_vector` (radians,
+///   OpenCV's `rvec`).
+/// - Position: exactly one of `translation` (`x_cam = R X + t`; COLMAP's `T`, OpenCV's
+///   `tvec`) or `center` (`c = -R^T t`).
+/// - Or a 3x4 `projection` matrix `P = K [R | t]` (any scale) instead of all of those.
+///
+/// With lens distortion every method triangulates the undistorted rays and reprojection
+/// errors are those of the original, distorted image (docs/triangulation.md).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
     "id": "left",
@@ -73,9 +85,42 @@ pub struct CameraDto {
     pub id: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub intrinsics: Option<IntrinsicsDto>,
+    /// OpenCV's distortion coefficients with `intrinsics`, in OpenCV's order and model:
+    /// `[k1, k2, p1, p2[, k3[, k4, k5, k6[, s1, s2, s3, s4]]]]` (4, 5, 8 or 12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = json!([-0.28, 0.09, 0.0012, -0.0007]))]
+    pub distortion: Option<Vec<f64>>,
+    /// A COLMAP camera model by name, instead of `intrinsics`: SIMPLE_PINHOLE, PINHOLE,
+    /// SIMPLE_RADIAL, RADIAL, OPENCV, OPENCV_FISHEYE, FULL_OPENCV, SIMPLE_RADIAL_FISHEYE,
+    /// RADIAL_FISHEYE or THIN_PRISM_FISHEYE.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = "OPENCV")]
+    pub model: Option<String>,
+    /// The model's parameters in COLMAP's order (`src/colmap/sensor/models.h`), e.g.
+    /// OPENCV: `[fx, fy, cx, cy, k1, k2, p1, p2]`; pixel coordinates as in the
+    /// observations (COLMAP's own files put the centre of the top-left pixel at (0.5, 0.5)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = json!([800.0, 790.0, 320.0, 240.0, -0.28, 0.09, 0.0012, -0.0007]))]
+    pub params: Option<Vec<f64>>,
+    /// Image width in pixels, with `model`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub width: Option<u64>,
+    /// Image height in pixels, with `model`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub height: Option<u64>,
     /// `cam_from_world` rotation, row-major.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation: Option<[[f64; 3]; 3]>,
+    /// `cam_from_world` rotation as a unit quaternion `[w, x, y, z]` (Hamilton; COLMAP's
+    /// `QW QX QY QZ`); a norm off 1 by more than 1e-6 is rejected, not normalised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternion: Option<[f64; 4]>,
+    /// `cam_from_world` rotation as a rotation vector, axis times angle in radians
+    /// (OpenCV's `rvec`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_vector: Option<[f64; 3]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub translation: Option<[f64; 3]>,
     /// Camera centre in world coordinates.
@@ -105,36 +150,22 @@ pub struct CameraDto {
 }
 
 impl CameraDto {
-    /// The validated camera; errors point at `{base}/<field>`.
-    pub fn to_camera(&self, base: &str) -> Result<Camera, ApiError> {
+    /// The validated camera with its lens; errors point at `{base}/<field>`.
+    pub fn to_camera(&self, base: &str) -> Result<LensCamera, ApiError> {
         if let Some(projection) = &self.projection {
-            if self.intrinsics.is_some()
-                || self.rotation.is_some()
-                || self.translation.is_some()
-                || self.center.is_some()
-            {
+            if let Some(field) = self.pose_and_lens_fields().first() {
                 return Err(camera_error(
-                    format!("{base}/projection"),
-                    "give either a projection or intrinsics with a pose, not both",
+                    format!("{base}/{field}"),
+                    "give either a projection or a lens with a pose, not both",
                 ));
             }
             let p = Matrix3x4::from_fn(|r, c| projection[r][c]);
             return Camera::from_projection_matrix(&p)
+                .map(LensCamera::from_pinhole)
                 .map_err(|e| camera_error(format!("{base}/projection"), e));
         }
-        let intrinsics = self
-            .intrinsics
-            .ok_or_else(|| {
-                camera_error(
-                    format!("{base}/intrinsics"),
-                    "missing (or give a projection)",
-                )
-            })?
-            .to_intrinsics(&format!("{base}/intrinsics"))?;
-        let rotation = self.rotation.ok_or_else(|| {
-            camera_error(format!("{base}/rotation"), "missing (or give a projection)")
-        })?;
-        let rotation = Matrix3::from_fn(|r, c| rotation[r][c]);
+        let model = self.lens(base)?;
+        let rotation = self.rotation(base)?;
         let pose = match (self.translation, self.center) {
             (Some(t), None) => Pose::new(rotation, Vector3::from(t)),
             (None, Some(c)) => {
@@ -160,8 +191,155 @@ impl CameraDto {
             }
         };
         pose.validate()
-            .map_err(|e| geometry_error(e, base, "rotation"))?;
-        Camera::new(intrinsics, pose).map_err(|e| camera_error(base.to_owned(), e))
+            .map_err(|e| geometry_error(e, base, self.rotation_field()))?;
+        LensCamera::new(model, pose).map_err(|e| camera_error(base.to_owned(), e))
+    }
+
+    /// The fields a projection replaces, in declaration order, that are present.
+    fn pose_and_lens_fields(&self) -> Vec<&'static str> {
+        [
+            ("intrinsics", self.intrinsics.is_some()),
+            ("distortion", self.distortion.is_some()),
+            ("model", self.model.is_some()),
+            ("params", self.params.is_some()),
+            ("width", self.width.is_some()),
+            ("height", self.height.is_some()),
+            ("rotation", self.rotation.is_some()),
+            ("quaternion", self.quaternion.is_some()),
+            ("rotation_vector", self.rotation_vector.is_some()),
+            ("translation", self.translation.is_some()),
+            ("center", self.center.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(field, present)| present.then_some(field))
+        .collect()
+    }
+
+    /// The lens: `intrinsics` (with `distortion`) or a COLMAP `model`.
+    fn lens(&self, base: &str) -> Result<CameraModel, ApiError> {
+        let Some(name) = &self.model else {
+            let Some(intrinsics) = self.intrinsics else {
+                return Err(camera_error(
+                    format!("{base}/intrinsics"),
+                    "missing: give intrinsics, a model with params, or a projection",
+                ));
+            };
+            for (field, present) in [
+                ("params", self.params.is_some()),
+                ("width", self.width.is_some()),
+                ("height", self.height.is_some()),
+            ] {
+                if present {
+                    return Err(camera_error(
+                        format!("{base}/{field}"),
+                        "goes with a COLMAP model, not with intrinsics",
+                    ));
+                }
+            }
+            let intrinsics = intrinsics.to_intrinsics(&format!("{base}/intrinsics"))?;
+            let model = match &self.distortion {
+                None => CameraModel::from_intrinsics(intrinsics),
+                Some(distortion) => CameraModel::from_opencv(intrinsics, distortion),
+            };
+            return model.map_err(|e| lens_error(e, &format!("{base}/distortion")));
+        };
+        if self.intrinsics.is_some() {
+            return Err(camera_error(
+                format!("{base}/model"),
+                "give either intrinsics or a model, not both",
+            ));
+        }
+        if self.distortion.is_some() {
+            return Err(camera_error(
+                format!("{base}/distortion"),
+                "goes with intrinsics: a COLMAP model takes its coefficients in params",
+            ));
+        }
+        let params = self.params.as_deref().ok_or_else(|| {
+            camera_error(format!("{base}/params"), "missing: a model needs its params")
+        })?;
+        let (Some(width), Some(height)) = (self.width, self.height) else {
+            let field = if self.width.is_none() {
+                "width"
+            } else {
+                "height"
+            };
+            return Err(camera_error(
+                format!("{base}/{field}"),
+                "missing: a COLMAP model needs the image width and height",
+            ));
+        };
+        CameraModel::from_colmap(name, params, width, height).map_err(|e| match e {
+            CameraModelError::UnknownModel { .. } | CameraModelError::UnsupportedModel { .. } => {
+                camera_error(format!("{base}/model"), e)
+            }
+            CameraModelError::EmptyImage { width: 0, .. } => {
+                camera_error(format!("{base}/width"), e)
+            }
+            CameraModelError::EmptyImage { .. } => camera_error(format!("{base}/height"), e),
+            other => lens_error(other, &format!("{base}/params")),
+        })
+    }
+
+    /// The `cam_from_world` rotation from whichever one of its three forms is given.
+    fn rotation(&self, base: &str) -> Result<Matrix3<f64>, ApiError> {
+        let given: Vec<&str> = [
+            ("rotation", self.rotation.is_some()),
+            ("quaternion", self.quaternion.is_some()),
+            ("rotation_vector", self.rotation_vector.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(field, present)| present.then_some(field))
+        .collect();
+        if given.len() > 1 {
+            return Err(camera_error(
+                format!("{base}/{}", given[1]),
+                format!(
+                    "give exactly one of rotation, quaternion or rotation_vector, got {}",
+                    given.join(" and ")
+                ),
+            ));
+        }
+        let rotation = if let Some(q) = self.quaternion {
+            rotation::from_unit_quaternion(q)
+        } else if let Some(v) = self.rotation_vector {
+            rotation::from_rotation_vector(v)
+        } else if let Some(r) = self.rotation {
+            Ok(Matrix3::from_fn(|i, j| r[i][j]))
+        } else {
+            return Err(camera_error(
+                format!("{base}/rotation"),
+                "missing: give one of rotation, quaternion or rotation_vector (or a projection)",
+            ));
+        };
+        let at = format!("{base}/{}", self.rotation_field());
+        rotation.map_err(|e| match e {
+            GeometryError::NonFinite { .. } => camera_error(at, "not a finite number"),
+            other => camera_error(at, other),
+        })
+    }
+
+    /// The name of the rotation field given (`rotation` when none is).
+    fn rotation_field(&self) -> &'static str {
+        if self.quaternion.is_some() {
+            "quaternion"
+        } else if self.rotation_vector.is_some() {
+            "rotation_vector"
+        } else {
+            "rotation"
+        }
+    }
+}
+
+/// A lens model error pointed at `field` (`/params` or `/distortion`), or at the entry it
+/// names.
+fn lens_error(error: CameraModelError, field: &str) -> ApiError {
+    match &error {
+        CameraModelError::NonFiniteParam { index, .. }
+        | CameraModelError::NonPositiveFocal { index, .. } => {
+            camera_error(format!("{field}/{index}"), error)
+        }
+        _ => camera_error(field.to_owned(), error),
     }
 }
 
@@ -170,24 +348,19 @@ impl From<&Camera> for CameraDto {
         let r = camera.cam_from_world().rotation;
         let t = camera.cam_from_world().translation;
         Self {
-            id: None,
             intrinsics: Some((*camera.intrinsics()).into()),
             rotation: Some(std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]))),
             translation: Some([t.x, t.y, t.z]),
-            center: None,
-            projection: None,
-            pose_covariance: None,
-            position_sigma: None,
-            rotation_sigma_deg: None,
+            ..Self::default()
         }
     }
 }
 
-/// Validated cameras (in request order) and their ids.
+/// Validated cameras with their lenses (in request order) and their ids.
 pub fn convert_cameras(
     cameras: &[CameraDto],
     limits: &Limits,
-) -> Result<(Vec<Camera>, HashMap<String, usize>), ApiError> {
+) -> Result<(Vec<LensCamera>, HashMap<String, usize>), ApiError> {
     if cameras.len() > limits.max_views_per_point {
         return Err(ApiError::invalid(
             InvalidKind::Limit,
@@ -239,7 +412,6 @@ mod tests {
 
     fn camera(rotation: [[f64; 3]; 3]) -> CameraDto {
         CameraDto {
-            id: None,
             intrinsics: Some(IntrinsicsDto {
                 fx: 300.0,
                 fy: 300.0,
@@ -248,12 +420,8 @@ mod tests {
                 skew: 0.0,
             }),
             rotation: Some(rotation),
-            translation: None,
             center: Some([0.0, 0.0, -5.0]),
-            projection: None,
-            pose_covariance: None,
-            position_sigma: None,
-            rotation_sigma_deg: None,
+            ..CameraDto::default()
         }
     }
 
@@ -271,7 +439,7 @@ mod tests {
 
     #[test]
     fn projection_and_pose_forms_give_the_same_camera() {
-        let from_pose = camera(IDENTITY).to_camera("/cameras/0").unwrap();
+        let from_pose = *camera(IDENTITY).to_camera("/cameras/0").unwrap().pinhole();
         let p = from_pose.projection_matrix();
         let dto = CameraDto {
             projection: Some(std::array::from_fn(|r| std::array::from_fn(|c| p[(r, c)]))),
@@ -283,12 +451,12 @@ mod tests {
             translation: None,
             ..dto.clone()
         };
-        let back = projection_only.to_camera("/cameras/0").unwrap();
+        let back = *projection_only.to_camera("/cameras/0").unwrap().pinhole();
         assert!((back.center() - from_pose.center()).norm() < 1e-9);
         let both = dto.to_camera("/cameras/0").unwrap_err();
         assert!(
             both.to_string()
-                .starts_with("/cameras/0/projection: give either")
+                .starts_with("/cameras/0/intrinsics: give either a projection")
         );
     }
 
@@ -320,6 +488,137 @@ mod tests {
         assert!(
             error.starts_with("/cameras/0/intrinsics: focal lengths must be positive"),
             "{error}"
+        );
+    }
+
+    fn message(dto: &CameraDto) -> String {
+        dto.to_camera("/cameras/3").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn quaternion_and_rotation_vector_give_the_rotation_they_name() {
+        let angle: f64 = 0.3;
+        let about_z = [
+            [angle.cos(), -angle.sin(), 0.0],
+            [angle.sin(), angle.cos(), 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let reference = *camera(about_z).to_camera("/c").unwrap().pinhole();
+        let half = angle / 2.0;
+        let forms = [
+            CameraDto {
+                rotation: None,
+                quaternion: Some([half.cos(), 0.0, 0.0, half.sin()]),
+                ..camera(IDENTITY)
+            },
+            CameraDto {
+                rotation: None,
+                rotation_vector: Some([0.0, 0.0, angle]),
+                ..camera(IDENTITY)
+            },
+        ];
+        for dto in forms {
+            let back = *dto.to_camera("/c").unwrap().pinhole();
+            let error = (back.cam_from_world().rotation - reference.cam_from_world().rotation).norm();
+            assert!(error < 1e-15, "{dto:?}: {error}");
+        }
+    }
+
+    #[test]
+    fn two_rotation_forms_and_a_non_unit_quaternion_are_rejected_at_their_field() {
+        let both = CameraDto {
+            quaternion: Some([1.0, 0.0, 0.0, 0.0]),
+            ..camera(IDENTITY)
+        };
+        assert_eq!(
+            message(&both),
+            "/cameras/3/quaternion: give exactly one of rotation, quaternion or rotation_vector, got rotation and quaternion"
+        );
+        let long = CameraDto {
+            rotation: None,
+            quaternion: Some([1.0 + 2e-6, 0.0, 0.0, 0.0]),
+            ..camera(IDENTITY)
+        };
+        assert!(
+            message(&long).starts_with("/cameras/3/quaternion: quaternion [w, x, y, z] has norm 1.000002"),
+            "{}",
+            message(&long)
+        );
+    }
+
+    fn opencv(params: Vec<f64>) -> CameraDto {
+        CameraDto {
+            intrinsics: None,
+            model: Some("OPENCV".into()),
+            params: Some(params),
+            width: Some(640),
+            height: Some(480),
+            ..camera(IDENTITY)
+        }
+    }
+
+    #[test]
+    fn a_colmap_model_and_the_opencv_form_give_the_same_lens() {
+        let coefficients = [-0.28, 0.09, 0.0012, -0.0007];
+        let mut params = vec![300.0, 300.0, 320.0, 240.0];
+        params.extend(coefficients);
+        let colmap = opencv(params).to_camera("/c").unwrap();
+        let distortion = CameraDto {
+            distortion: Some(coefficients.to_vec()),
+            ..camera(IDENTITY)
+        }
+        .to_camera("/c")
+        .unwrap();
+        assert!(!colmap.is_pinhole() && !distortion.is_pinhole());
+        let point = nalgebra::Vector3::new(0.9, -0.6, 0.5);
+        let (a, b) = (colmap.project(&point).unwrap(), distortion.project(&point).unwrap());
+        assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+    }
+
+    #[test]
+    fn lens_errors_name_the_field_and_the_reason() {
+        assert_eq!(
+            message(&opencv(vec![300.0, 300.0, 320.0, 240.0, 0.1])),
+            "/cameras/3/params: OPENCV takes 8 params (fx, fy, cx, cy, k1, k2, p1, p2), got 5"
+        );
+        let unknown = CameraDto {
+            model: Some("KANNALA".into()),
+            ..opencv(vec![0.0; 8])
+        };
+        assert!(
+            message(&unknown).starts_with("/cameras/3/model: unknown camera model KANNALA (supported: SIMPLE_PINHOLE, "),
+            "{}",
+            message(&unknown)
+        );
+        let mut nan = vec![300.0, 300.0, 320.0, 240.0, 0.0, 0.0, 0.0, 0.0];
+        nan[5] = f64::NAN;
+        assert!(message(&opencv(nan)).starts_with("/cameras/3/params/5: "));
+        let both = CameraDto {
+            intrinsics: camera(IDENTITY).intrinsics,
+            ..opencv(vec![300.0, 300.0, 320.0, 240.0, 0.0, 0.0, 0.0, 0.0])
+        };
+        assert_eq!(
+            message(&both),
+            "/cameras/3/model: give either intrinsics or a model, not both"
+        );
+        let neither = CameraDto {
+            intrinsics: None,
+            ..camera(IDENTITY)
+        };
+        assert!(message(&neither).starts_with("/cameras/3/intrinsics: missing"));
+        let no_size = CameraDto {
+            height: None,
+            ..opencv(vec![300.0, 300.0, 320.0, 240.0, 0.0, 0.0, 0.0, 0.0])
+        };
+        assert!(message(&no_size).starts_with("/cameras/3/height: missing"));
+        let short = CameraDto {
+            distortion: Some(vec![0.1, 0.2, 0.3]),
+            ..camera(IDENTITY)
+        };
+        assert!(
+            message(&short).starts_with("/cameras/3/distortion: distortion takes 4, 5, 8 or 12"),
+            "{}",
+            message(&short)
         );
     }
 }

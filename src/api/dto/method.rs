@@ -121,6 +121,9 @@ pub enum StatusDto {
     Degenerate,
     /// An iterative method hit its iteration cap; the last iterate is reported.
     NotConverged,
+    /// A pixel could not be undistorted through its camera's lens model (no convergence,
+    /// a fold, a failed round trip, outside the model's valid field); no position.
+    UndistortionFailed,
 }
 
 impl From<Status> for StatusDto {
@@ -131,6 +134,7 @@ impl From<Status> for StatusDto {
             Status::LowParallax => StatusDto::LowParallax,
             Status::Degenerate => StatusDto::Degenerate,
             Status::NotConverged => StatusDto::NotConverged,
+            Status::UndistortionFailed => StatusDto::UndistortionFailed,
         }
     }
 }

@@ -192,7 +192,7 @@ impl From<&CameraError> for CameraErrorDto {
         "reprojection_errors_px": [0.31, 0.29], "angular_errors_deg": [0.035, 0.033],
         "depths": [2.1, 2.2], "parallax_deg": 26.4}],
         "summary": {"points": 1, "ok": 1, "behind_camera": 0, "low_parallax": 0,
-                    "degenerate": 0, "not_converged": 0,
+                    "degenerate": 0, "not_converged": 0, "undistortion_failed": 0,
                     "mean_reprojection_error_px": 0.3, "max_reprojection_error_px": 0.31},
         "evaluation": {"alignment": {"scale": 4.8,
                         "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],

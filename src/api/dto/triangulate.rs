@@ -79,6 +79,7 @@ pub struct SummaryDto {
     pub low_parallax: usize,
     pub degenerate: usize,
     pub not_converged: usize,
+    pub undistortion_failed: usize,
     /// Mean over every observation of a positioned point; null when there is none.
     pub mean_reprojection_error_px: Option<f64>,
     pub max_reprojection_error_px: Option<f64>,
@@ -99,7 +100,7 @@ pub struct MethodResultDto {
     "reprojection_errors_px": [0.0, 0.0], "angular_errors_deg": [0.0, 0.0],
     "depths": [5.0, 5.0], "parallax_deg": 11.31
 }], "summary": {"points": 1, "ok": 1, "behind_camera": 0, "low_parallax": 0,
-    "degenerate": 0, "not_converged": 0,
+    "degenerate": 0, "not_converged": 0, "undistortion_failed": 0,
     "mean_reprojection_error_px": 0.0, "max_reprojection_error_px": 0.0}}]}))]
 pub struct TriangulateResponse {
     pub results: Vec<MethodResultDto>,
@@ -153,6 +154,7 @@ impl SummaryDto {
             low_parallax: count(Status::LowParallax),
             degenerate: count(Status::Degenerate),
             not_converged: count(Status::NotConverged),
+            undistortion_failed: count(Status::UndistortionFailed),
             mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
             max_reprojection_error_px: max,
         }

@@ -109,6 +109,7 @@ mod tests {
                 low_parallax: 3,
                 degenerate: 4,
                 not_converged: 5,
+                undistortion_failed: 6,
                 mean_reprojection_error_px: Some(0.25),
                 max_reprojection_error_px: None,
             },

@@ -19,17 +19,21 @@ use crate::api::dto::triangulate::{
 };
 use crate::api::dto::uncertainty::Uncertainties;
 use crate::api::error::{ApiError, InvalidKind};
-use crate::geometry::Camera;
+use crate::geometry::{Camera, LensCamera};
 use crate::triangulation::{
     Method, PARALLEL_THRESHOLD, PointResult, Track, TriangulationError, TriangulationOptions,
-    triangulate_tracks_with_uncertainty,
+    triangulate_tracks_through_lenses, triangulate_tracks_with_uncertainty,
 };
 
 /// A request converted and checked, ready to triangulate.
 #[derive(Debug)]
 pub struct Prepared<'r> {
     request: &'r TriangulateRequest,
+    /// The cameras with their lenses, and their pinhole cameras (`K` and the pose).
+    lenses: Vec<LensCamera>,
     cameras: Vec<Camera>,
+    /// Some camera has lens distortion: triangulate through the lenses.
+    distorted: bool,
     tracks: Vec<Track>,
     uncertainties: Uncertainties,
     options: TriangulationOptions,
@@ -41,7 +45,9 @@ pub fn prepare<'r>(
     request: &'r TriangulateRequest,
     limits: &Limits,
 ) -> Result<Prepared<'r>, ApiError> {
-    let (cameras, ids) = convert_cameras(&request.cameras, limits)?;
+    let (lenses, ids) = convert_cameras(&request.cameras, limits)?;
+    let cameras: Vec<Camera> = lenses.iter().map(|lens| *lens.pinhole()).collect();
+    let distorted = lenses.iter().any(|lens| !lens.is_pinhole());
     let tracks = convert_points(&request.points, "/points", cameras.len(), &ids, limits)?;
     if request.methods.is_empty() {
         return Err(ApiError::invalid(
@@ -55,7 +61,9 @@ pub fn prepare<'r>(
     let options = request.options.to_options("/options")?;
     Ok(Prepared {
         request,
+        lenses,
         cameras,
+        distorted,
         tracks,
         uncertainties,
         options,
@@ -103,14 +111,26 @@ impl Prepared<'_> {
     ) -> Result<Vec<PointResultDto>, ApiError> {
         let first = range.start;
         let uncertainty = self.uncertainties.batch(first, range.len());
-        let results: Vec<PointResult> = triangulate_tracks_with_uncertainty(
-            &self.cameras,
-            &self.tracks[range.clone()],
-            &uncertainty,
-            method.0,
-            &self.options,
-        )
-        .into_iter()
+        let tracks = &self.tracks[range.clone()];
+        let results = if self.distorted {
+            triangulate_tracks_through_lenses(
+                &self.lenses,
+                tracks,
+                &uncertainty,
+                method.0,
+                &self.options,
+            )
+        } else {
+            triangulate_tracks_with_uncertainty(
+                &self.cameras,
+                tracks,
+                &uncertainty,
+                method.0,
+                &self.options,
+            )
+        };
+        let results: Vec<PointResult> = results
+            .into_iter()
         .enumerate()
         .map(|(k, result)| result.map_err(|e| point_error(first + k, e)))
         .collect::<Result<_, _>>()?;
