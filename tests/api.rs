@@ -17,6 +17,8 @@ mod datasets;
 mod errors;
 #[path = "api/jobs.rs"]
 mod jobs;
+#[path = "api/lenses.rs"]
+mod lenses;
 #[path = "api/openapi.rs"]
 mod openapi;
 #[path = "api/process.rs"]

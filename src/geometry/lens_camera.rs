@@ -94,9 +94,7 @@ mod tests {
     fn opencv_camera() -> LensCamera {
         let model = CameraModel::from_colmap(
             "OPENCV",
-            &[
-                800.0, 790.0, 320.0, 240.0, -0.28, 0.09, 0.0012, -0.0007,
-            ],
+            &[800.0, 790.0, 320.0, 240.0, -0.28, 0.09, 0.0012, -0.0007],
             640,
             480,
         )
@@ -115,7 +113,10 @@ mod tests {
         let distorted = camera.project(&point).unwrap();
         let undistorted = camera.undistort_pixel(&distorted).unwrap();
         let pinhole = camera.pinhole().project(&point).unwrap();
-        assert!((undistorted - pinhole).norm() < 1e-9, "{undistorted} vs {pinhole}");
+        assert!(
+            (undistorted - pinhole).norm() < 1e-9,
+            "{undistorted} vs {pinhole}"
+        );
     }
 
     #[test]

@@ -70,7 +70,11 @@ pub fn triangulate_tracks_through_lenses(
             carry_pixel_covariances(buffer);
         }
         let mut result = triangulate_point(method, &buffer.views, options)?;
-        if buffer.observed.iter().all(|(camera, _)| camera.is_pinhole()) {
+        if buffer
+            .observed
+            .iter()
+            .all(|(camera, _)| camera.is_pinhole())
+        {
             return Ok(result);
         }
         if method == Method::L2
@@ -103,10 +107,12 @@ fn collect<'c>(
         if !finite_pixel(&observation.pixel) {
             return Err(TriangulationError::NonFiniteInput { view });
         }
-        let pixel = camera.undistort_pixel(&observation.pixel).unwrap_or_else(|_| {
-            undistorted = false;
-            observation.pixel
-        });
+        let pixel = camera
+            .undistort_pixel(&observation.pixel)
+            .unwrap_or_else(|_| {
+                undistorted = false;
+                observation.pixel
+            });
         buffer.views.push(View::new(camera.pinhole(), pixel));
         buffer.observed.push((camera, observation.pixel));
     }
@@ -161,8 +167,10 @@ fn distorted_reprojection_errors(buffer: &Buffer<'_>, result: &mut PointResult) 
         return;
     };
     for (diagnostics, (camera, observed)) in result.views.iter_mut().zip(&buffer.observed) {
-        diagnostics.reprojection_error_px =
-            camera.project(&point).ok().map(|pixel| (pixel - observed).norm());
+        diagnostics.reprojection_error_px = camera
+            .project(&point)
+            .ok()
+            .map(|pixel| (pixel - observed).norm());
     }
 }
 

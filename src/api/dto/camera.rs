@@ -256,7 +256,10 @@ impl CameraDto {
             ));
         }
         let params = self.params.as_deref().ok_or_else(|| {
-            camera_error(format!("{base}/params"), "missing: a model needs its params")
+            camera_error(
+                format!("{base}/params"),
+                "missing: a model needs its params",
+            )
         })?;
         let (Some(width), Some(height)) = (self.width, self.height) else {
             let field = if self.width.is_none() {
@@ -519,7 +522,8 @@ mod tests {
         ];
         for dto in forms {
             let back = *dto.to_camera("/c").unwrap().pinhole();
-            let error = (back.cam_from_world().rotation - reference.cam_from_world().rotation).norm();
+            let error =
+                (back.cam_from_world().rotation - reference.cam_from_world().rotation).norm();
             assert!(error < 1e-15, "{dto:?}: {error}");
         }
     }
@@ -540,7 +544,8 @@ mod tests {
             ..camera(IDENTITY)
         };
         assert!(
-            message(&long).starts_with("/cameras/3/quaternion: quaternion [w, x, y, z] has norm 1.000002"),
+            message(&long)
+                .starts_with("/cameras/3/quaternion: quaternion [w, x, y, z] has norm 1.000002"),
             "{}",
             message(&long)
         );
@@ -571,7 +576,10 @@ mod tests {
         .unwrap();
         assert!(!colmap.is_pinhole() && !distortion.is_pinhole());
         let point = nalgebra::Vector3::new(0.9, -0.6, 0.5);
-        let (a, b) = (colmap.project(&point).unwrap(), distortion.project(&point).unwrap());
+        let (a, b) = (
+            colmap.project(&point).unwrap(),
+            distortion.project(&point).unwrap(),
+        );
         assert!((a - b).norm() < 1e-12, "{a} vs {b}");
     }
 
@@ -586,7 +594,9 @@ mod tests {
             ..opencv(vec![0.0; 8])
         };
         assert!(
-            message(&unknown).starts_with("/cameras/3/model: unknown camera model KANNALA (supported: SIMPLE_PINHOLE, "),
+            message(&unknown).starts_with(
+                "/cameras/3/model: unknown camera model KANNALA (supported: SIMPLE_PINHOLE, "
+            ),
             "{}",
             message(&unknown)
         );

@@ -131,9 +131,9 @@ impl Prepared<'_> {
         };
         let results: Vec<PointResult> = results
             .into_iter()
-        .enumerate()
-        .map(|(k, result)| result.map_err(|e| point_error(first + k, e)))
-        .collect::<Result<_, _>>()?;
+            .enumerate()
+            .map(|(k, result)| result.map_err(|e| point_error(first + k, e)))
+            .collect::<Result<_, _>>()?;
         let points = &self.request.points[range];
         let dto = |(result, point): (PointResult, &PointDto)| self.point_dto(point, result);
         Ok(if results.len() < PARALLEL_THRESHOLD {
