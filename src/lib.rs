@@ -22,6 +22,7 @@ pub mod datasets;
 pub mod experiments;
 pub mod features;
 pub mod geometry;
+pub mod io;
 #[cfg(feature = "service")]
 pub mod jobs;
 pub mod sfm;
