@@ -68,6 +68,7 @@ impl<'a> Reader<'a> {
             file: self.file.to_owned(),
             offset: self.pos,
             expected,
+            at_least: false,
             what,
         }
     }
@@ -109,16 +110,27 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 
-    /// A count of records of at least `record_bytes` each, checked against the bytes left.
+    /// A count of records of `record_bytes` each (at least, if `at_least`), checked
+    /// against the bytes left.
     fn count(
         &mut self,
         record_bytes: usize,
+        at_least: bool,
         what: &dyn Fn() -> String,
-        records: &dyn Fn() -> String,
+        records: &dyn Fn(u64) -> String,
     ) -> Result<usize, ColmapError> {
         let count = self.u64(what)?;
-        self.ensure(u128::from(count) * record_bytes as u128, records)?;
-        usize::try_from(count).map_err(|_| self.truncated(u128::from(count), records()))
+        let expected = u128::from(count) * record_bytes as u128;
+        match usize::try_from(count) {
+            Ok(count) if self.remaining() as u128 >= expected => Ok(count),
+            _ => Err(ColmapError::Truncated {
+                file: self.file.to_owned(),
+                offset: self.pos,
+                expected,
+                at_least,
+                what: records(count),
+            }),
+        }
     }
 
     /// A NUL-terminated UTF-8 string.
@@ -164,11 +176,9 @@ fn label(s: &'static str) -> impl Fn() -> String {
 /// after the last camera.
 pub fn read_cameras_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapCamera>, ColmapError> {
     let mut r = Reader::new(bytes, file);
-    let count = r.count(
-        MIN_CAMERA_BYTES,
-        &label("the camera count"),
-        &label("the cameras"),
-    )?;
+    let count = r.count(MIN_CAMERA_BYTES, true, &label("the camera count"), &|n| {
+        format!("{n} camera records")
+    })?;
     let mut cameras = Vec::with_capacity(count);
     for index in 0..count {
         let at = |field: &'static str| move || format!("the {field} of camera {index}");
@@ -204,11 +214,9 @@ pub fn read_cameras_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapCamera>
 /// A short file, a name without its NUL byte or not UTF-8, bytes after the last image.
 pub fn read_images_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapImage>, ColmapError> {
     let mut r = Reader::new(bytes, file);
-    let count = r.count(
-        MIN_IMAGE_BYTES,
-        &label("the image count"),
-        &label("the images"),
-    )?;
+    let count = r.count(MIN_IMAGE_BYTES, true, &label("the image count"), &|n| {
+        format!("{n} image records")
+    })?;
     let mut images = Vec::with_capacity(count);
     for index in 0..count {
         let image_id = r.u32(&|| format!("the id of image {index}"))?;
@@ -217,7 +225,9 @@ pub fn read_images_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapImage>, 
         let translation = r.f64s::<3>(&at("translation"))?;
         let camera_id = r.u32(&at("camera id"))?;
         let name = r.name(&at("name"))?;
-        let n = r.count(POINT2D_BYTES, &at("point2D count"), &at("points2D"))?;
+        let n = r.count(POINT2D_BYTES, false, &at("point2D count"), &|_| {
+            at("points2D")()
+        })?;
         let mut points2d = Vec::with_capacity(n);
         for _ in 0..n {
             let xy = r.f64s::<2>(&at("points2D"))?;
@@ -246,11 +256,9 @@ pub fn read_images_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapImage>, 
 /// A short file, bytes after the last point.
 pub fn read_points3d_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapPoint>, ColmapError> {
     let mut r = Reader::new(bytes, file);
-    let count = r.count(
-        MIN_POINT3D_BYTES,
-        &label("the point3D count"),
-        &label("the points3D"),
-    )?;
+    let count = r.count(MIN_POINT3D_BYTES, true, &label("the point3D count"), &|n| {
+        format!("{n} point3D records")
+    })?;
     let mut points = Vec::with_capacity(count);
     for index in 0..count {
         let point3d_id = r.u64(&|| format!("the id of point3D {index}"))?;
@@ -262,7 +270,9 @@ pub fn read_points3d_binary(bytes: &[u8], file: &str) -> Result<Vec<ColmapPoint>
             r.u8(&at("color"))?,
         ];
         let error = r.f64(&at("error"))?;
-        let n = r.count(TRACK_ELEMENT_BYTES, &at("track length"), &at("track"))?;
+        let n = r.count(TRACK_ELEMENT_BYTES, false, &at("track length"), &|_| {
+            at("track")()
+        })?;
         let mut track = Vec::with_capacity(n);
         for _ in 0..n {
             track.push(TrackElement {

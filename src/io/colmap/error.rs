@@ -11,12 +11,17 @@ pub enum ColmapError {
     Io { file: String, message: String },
     #[error("{dir}: no {stem}.bin or {stem}.txt")]
     MissingFile { dir: String, stem: &'static str },
-    /// A binary file ended inside a field; `offset` is where the field starts.
-    #[error("{file}: truncated at byte {offset}: expected {expected} bytes of {what}")]
+    /// A binary file ended inside a field; `offset` is where the field starts. A count of
+    /// records of varying size is checked against their smallest size (`at_least`).
+    #[error(
+        "{file}: truncated at byte {offset}: expected {}{expected} bytes of {what}",
+        if *.at_least { "at least " } else { "" }
+    )]
     Truncated {
         file: String,
         offset: usize,
         expected: u128,
+        at_least: bool,
         what: String,
     },
     #[error("{file}: at byte {offset}: {message}")]
