@@ -9,8 +9,10 @@
 //!   mapped to rotations by the exponential map.
 //!
 //! Dependencies point one way: `experiments, datasets -> sfm -> triangulation -> geometry`
-//! for the math; `jobs` depends on none of the work it runs (a job is a kind name, a JSON
-//! input and a runner); `api` serves the math and binds job kinds to it (`api::kinds`).
+//! for the math; `io` (file formats: COLMAP models, PLY, CSV) depends on `geometry` alone
+//! and knows nothing of HTTP; `jobs` depends on none of the work it runs (a job is a kind
+//! name, a JSON input and a runner); `api` serves the math and binds job kinds to it
+//! (`api::kinds`).
 //!
 //! Cargo feature `service` (default) adds `api` and `jobs` and the axum, tokio, sqlx and
 //! utoipa stack they need; `default-features = false` builds the math alone. The library

@@ -253,10 +253,13 @@ fn zip_holds_the_three_text_files() {
     assert_eq!(write_zip(&model).unwrap(), zip, "the zip is deterministic");
 }
 
+/// One of the per-file readers, its output dropped.
+type Reader = fn(&[u8], &str) -> Result<(), ColmapError>;
+
 #[test]
 fn every_cut_of_a_binary_file_is_a_truncation_naming_file_and_offset() {
     let files = binary_files();
-    let cases: [(&str, &[u8], fn(&[u8], &str) -> Result<(), ColmapError>); 3] = [
+    let cases: [(&str, &[u8], Reader); 3] = [
         ("cameras.bin", &files.cameras, |b, f| {
             read_cameras(b, f).map(drop)
         }),

@@ -179,7 +179,7 @@ fn read_points2d(text: &str, line: usize, file: &str) -> Result<Vec<Point2D>, Co
         line,
         message,
     };
-    if tokens.len() % 3 != 0 {
+    if !tokens.len().is_multiple_of(3) {
         return Err(error(format!(
             "POINTS2D[]: {} fields, not (X, Y, POINT3D_ID) triples",
             tokens.len()
@@ -228,7 +228,7 @@ pub fn read_points3d_text(text: &str, file: &str) -> Result<Vec<ColmapPoint>, Co
         }
         let error = f.f64(&"ERROR")?;
         let rest = f.rest();
-        if rest.len() % 2 != 0 {
+        if !rest.len().is_multiple_of(2) {
             return Err(f.error(format!(
                 "TRACK[]: {} fields, not (IMAGE_ID, POINT2D_IDX) pairs",
                 rest.len()
