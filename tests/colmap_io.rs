@@ -566,3 +566,69 @@ fn noisy_l2_reference_is_consistent_with_trilabs_projection() {
         }
     }
 }
+
+/// Seeded random byte changes in every file, binary and text: each read is a model or an
+/// error, never a panic (nor an allocation sized from a corrupted count).
+#[test]
+fn corrupted_bytes_never_panic() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let binary = binary_files();
+    let text = text_files();
+    let files: [(&str, Vec<u8>); 6] = [
+        ("cameras.bin", binary.cameras),
+        ("images.bin", binary.images),
+        ("points3D.bin", binary.points3d),
+        ("cameras.txt", text.cameras.into_bytes()),
+        ("images.txt", text.images.into_bytes()),
+        ("points3D.txt", text.points3d.into_bytes()),
+    ];
+    let mut errors = 0;
+    for (name, bytes) in &files {
+        for _ in 0..300 {
+            let mut corrupted = bytes.clone();
+            for _ in 0..rng.random_range(1..4) {
+                let at = rng.random_range(0..corrupted.len());
+                corrupted[at] = match rng.random_range(0..3) {
+                    0 => rng.random(),
+                    1 => 0xFF,
+                    _ => b"-9 .e#\n"[rng.random_range(0..7)],
+                };
+            }
+            let result = match *name {
+                n if n.starts_with("cameras") => read_cameras(&corrupted, name).map(drop),
+                n if n.starts_with("images") => read_images(&corrupted, name).map(drop),
+                _ => read_points3d(&corrupted, name).map(drop),
+            };
+            if let Err(e) = result {
+                assert!(e.to_string().starts_with(name), "{e}");
+                errors += 1;
+            }
+        }
+    }
+    // Most changes land in a coordinate and still read; some must be caught.
+    assert!(errors > 100, "{errors} errors");
+}
+
+#[test]
+fn every_cut_of_a_text_file_reads_or_names_the_file() {
+    let text = text_files();
+    let cases: [(&str, &str, Reader); 3] = [
+        ("cameras.txt", &text.cameras, |b, f| {
+            read_cameras(b, f).map(drop)
+        }),
+        ("images.txt", &text.images, |b, f| {
+            read_images(b, f).map(drop)
+        }),
+        ("points3D.txt", &text.points3d, |b, f| {
+            read_points3d(b, f).map(drop)
+        }),
+    ];
+    for (name, text, read) in cases {
+        for cut in (0..text.len()).step_by(7) {
+            if let Err(e) = read(&text.as_bytes()[..cut], name) {
+                assert!(e.to_string().starts_with(&format!("{name}: line ")), "{e}");
+            }
+        }
+    }
+}
