@@ -67,6 +67,26 @@ GROUPS = {
         "`POST /v1/triangulate` end to end on loopback (in-process server, reqwest client): "
         "100 000 two-view points with `midpoint`, and one point per request (latency).",
     ),
+    "camera_models": (
+        "benches/camera_models.rs",
+        "Undistortion (`cam_from_img`, iterative and round-trip checked) and projection "
+        "(`img_from_cam`) of 1000 pixels spread over the image, per model, one thread.",
+    ),
+    "lenses_two_view_opencv": (
+        "benches/lenses.rs",
+        "256 two-view points with diagnostics through two OPENCV cameras "
+        "(`triangulate_tracks_through_lenses`) beside the same points through pinhole cameras "
+        "of the same `K` and poses, `midpoint` and `l2`, one thread.",
+    ),
+    "colmap": (
+        "benches/io.rs",
+        "Reading a binary COLMAP model of 100 images and 100 000 points (400 000 keypoints) "
+        "with every cross-check.",
+    ),
+    "export": (
+        "benches/io.rs",
+        "Writing 1 000 000 points as binary PLY, ASCII PLY and CSV.",
+    ),
     "features": (
         "benches/features.rs",
         "SIFT on a 768 x 512 image and matching of the Fountain-P11 test pair.",

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Every test of trilab, as CI runs it (README, "The two commands"):
-#   1. the Python tools the tests drive (schemathesis, openapi-python-client; pinned in
-#      scripts/requirements-ci.txt) in .venv;
+#   1. the Python tools the tests drive (schemathesis, openapi-python-client, pycolmap,
+#      plyfile; pinned in scripts/requirements-ci.txt) in .venv;
 #   2. a throwaway PostgreSQL cluster (scripts/ci-postgres.sh: installs the server from
 #      Debian's packages when missing, which needs root) for the PostgreSQL store and
 #      replica tests, destroyed on exit;
 #   3. `cargo test --all-features --locked`: unit, integration, peer fixtures, the API suite
 #      on both stores, the replica tests, the figure replay through the HTTP API, the
 #      reproduction-report check; then `cargo test --no-default-features --locked`, the
-#      library without the service stack;
+#      library without the service stack; trilab's file writers read back by pycolmap,
+#      plyfile and Python's csv module (scripts/io-roundtrip.sh);
 #   4. the running server against its own spec: schemathesis (seeded, bounded) and a client
 #      generated from openapi/openapi.json driving it.
 set -euo pipefail
@@ -26,6 +27,9 @@ cargo test --all-features --locked
 # The library alone (`default-features = false`: no service stack), as a user depending on
 # it without the service builds it.
 cargo test --no-default-features --locked
+
+# trilab's COLMAP, PLY and CSV writers read back by pycolmap, plyfile and Python's csv.
+scripts/io-roundtrip.sh
 
 cargo build --all-features --locked --bin trilab
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
