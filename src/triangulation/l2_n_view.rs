@@ -46,6 +46,10 @@ pub(crate) fn refine_l2(
     levenberg_marquardt(&Pinhole(views), start, options)
 }
 
+/// Relative decrease of the cost below which a point is stationary to rounding: a few
+/// units in the last place of the cost.
+const STATIONARY: f64 = 8.0 * f64::EPSILON;
+
 /// Levenberg-Marquardt on a point's squared reprojection errors from `start`.
 ///
 /// Each step solves `(J^T J + lambda diag(J^T J)) delta = -J^T r` (Marquardt's scaling,
@@ -53,8 +57,9 @@ pub(crate) fn refine_l2(
 /// shrinks tenfold, otherwise `lambda` grows tenfold. The cost never rises above the
 /// start's; a start of infinite cost is returned as is, not converged.
 ///
-/// Converged: an accepted step shorter than `tolerance * max(|X|, 1)`, or no step lowering
-/// the cost for `lambda` up to 1e12 (the cost is stationary to rounding). Otherwise, after
+/// Converged: an accepted step shorter than `tolerance * max(|X|, 1)`, a step whose
+/// predicted decrease (undamped Gauss-Newton model) is below 8 ulp of the cost, or no step
+/// lowering the cost for `lambda` up to 1e12 (the cost is stationary to rounding). Otherwise, after
 /// `max_iterations` trial steps, the last accepted iterate is returned with
 /// `converged = false`.
 pub(crate) fn levenberg_marquardt(
@@ -71,8 +76,10 @@ pub(crate) fn levenberg_marquardt(
         };
     }
     let mut lambda = 1e-3;
+    // The normal equations change only when a step is accepted.
+    let mut equations = residuals.normal_equations(&point);
     for _ in 0..options.max_iterations {
-        let (hessian, gradient) = residuals.normal_equations(&point);
+        let (hessian, gradient) = equations;
         if gradient.iter().all(|&g| g == 0.0) {
             return Estimate::converged(point);
         }
@@ -82,6 +89,14 @@ pub(crate) fn levenberg_marquardt(
             damped[(i, i)] += lambda * hessian[(i, i)].max(floor);
         }
         let step = damped.cholesky().map(|c| c.solve(&(-gradient)));
+        // The decrease the undamped quadratic model predicts for the step: below the
+        // rounding of the cost itself, no step can lower it measurably.
+        if let Some(s) = step {
+            let predicted = -gradient.dot(&s) - 0.5 * s.dot(&(hessian * s));
+            if predicted <= STATIONARY * cost {
+                return Estimate::converged(point);
+            }
+        }
         let candidate = step.map(|s| (point + s, s));
         let accepted = candidate.and_then(|(trial, s)| {
             let trial_cost = residuals.cost(&trial);
@@ -95,6 +110,7 @@ pub(crate) fn levenberg_marquardt(
                 if s.norm() <= options.tolerance * point.norm().max(1.0) {
                     return Estimate::converged(point);
                 }
+                equations = residuals.normal_equations(&point);
             }
             None => {
                 lambda *= 10.0;
