@@ -22,7 +22,9 @@ use super::kinds::reconstruction::ReconstructionJob;
 use super::kinds::triangulation::TriangulationJob;
 use super::metrics::{self, Metrics};
 use super::openapi::{ApiDoc, name_experiment_variants};
-use super::routes::{datasets, experiments, jobs, methods, reconstructions, system, triangulate};
+use super::routes::{
+    datasets, experiments, imports, jobs, methods, reconstructions, system, triangulate,
+};
 use super::state::AppState;
 use crate::jobs::{
     FileStore, JobKind, JobQueue, JobService, JobStore, PgStore, SharedQueue, SharedQueueConfig,
@@ -59,6 +61,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(methods::list_methods))
         .routes(routes!(triangulate::triangulate))
         .routes(routes!(triangulate::submit_triangulation))
+        .routes(routes!(imports::import_colmap))
         .routes(routes!(reconstructions::submit_reconstruction))
         .routes(routes!(experiments::submit_experiment))
         .routes(routes!(experiments::list_presets))

@@ -46,6 +46,13 @@ pub enum ApiError {
         pointer: String,
         reason: String,
     },
+    /// A `multipart/form-data` body that does not parse.
+    #[error("malformed multipart body: {0}")]
+    MalformedMultipart(String),
+    /// An uploaded COLMAP model that cannot be read; the message names the file and the
+    /// byte offset or line.
+    #[error("{0}")]
+    InvalidColmapModel(String),
     /// The query string does not parse.
     #[error("invalid query: {0}")]
     InvalidQuery(String),
@@ -61,6 +68,8 @@ pub enum ApiError {
     PayloadTooLarge { limit: usize },
     #[error("content type must be application/json")]
     UnsupportedMediaType,
+    #[error("content type must be multipart/form-data")]
+    NotMultipart,
     #[error("the job queue is full ({queued} jobs waiting), retry in {retry_after_s} s")]
     QueueFull { queued: usize, retry_after_s: u64 },
     /// A bug or an I/O failure; the cause is logged, never shown.
@@ -108,14 +117,20 @@ impl ApiError {
 
     pub fn status(&self) -> StatusCode {
         match self {
-            ApiError::MalformedJson(_) | ApiError::InvalidQuery(_) => StatusCode::BAD_REQUEST,
-            ApiError::Invalid { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::MalformedJson(_)
+            | ApiError::MalformedMultipart(_)
+            | ApiError::InvalidQuery(_) => StatusCode::BAD_REQUEST,
+            ApiError::Invalid { .. } | ApiError::InvalidColmapModel(_) => {
+                StatusCode::UNPROCESSABLE_ENTITY
+            }
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed(_) => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
-            ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::UnsupportedMediaType | ApiError::NotMultipart => {
+                StatusCode::UNSUPPORTED_MEDIA_TYPE
+            }
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
             ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
@@ -126,14 +141,18 @@ impl ApiError {
     pub fn problem(&self) -> Problem {
         let (slug, title) = match self {
             ApiError::MalformedJson(_) => ("malformed-json", "malformed json"),
+            ApiError::MalformedMultipart(_) => ("malformed-multipart", "malformed multipart body"),
             ApiError::Invalid { kind, .. } => kind.slug(),
+            ApiError::InvalidColmapModel(_) => ("invalid-colmap-model", "invalid colmap model"),
             ApiError::InvalidQuery(_) => ("invalid-query", "invalid query"),
             ApiError::Unauthorized => ("unauthorized", "unauthorized"),
             ApiError::NotFound(_) => ("not-found", "not found"),
             ApiError::MethodNotAllowed(_) => ("method-not-allowed", "method not allowed"),
             ApiError::Conflict(_) => ("conflict", "conflict"),
             ApiError::PayloadTooLarge { .. } => ("payload-too-large", "payload too large"),
-            ApiError::UnsupportedMediaType => ("unsupported-media-type", "unsupported media type"),
+            ApiError::UnsupportedMediaType | ApiError::NotMultipart => {
+                ("unsupported-media-type", "unsupported media type")
+            }
             ApiError::QueueFull { .. } => ("queue-full", "too many requests"),
             ApiError::Internal => ("internal", "internal server error"),
             ApiError::Unavailable(_) => ("unavailable", "service unavailable"),

@@ -10,6 +10,7 @@ pub mod error;
 pub mod extract;
 pub mod kinds;
 mod metrics;
+mod multipart;
 mod openapi;
 mod problems;
 pub mod routes;

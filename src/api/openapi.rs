@@ -30,6 +30,7 @@ problem document (`application/problem+json`).",
         (name = "reconstruction", description = "calibrated structure from motion, as jobs"),
         (name = "experiments", description = "the paper's sweeps and custom ones, as jobs"),
         (name = "datasets", description = "the bundled real datasets"),
+        (name = "imports", description = "models of other tools as trilab requests"),
         (name = "jobs", description = "asynchronous jobs: status, results, figures, events"),
     ),
     modifiers(&BearerScheme)

@@ -98,6 +98,50 @@ impl IntoResponses for RejectedBody {
     }
 }
 
+/// 400, 413 and 415: a `multipart/form-data` body rejected before its parts are read.
+#[derive(Debug)]
+pub struct RejectedMultipart;
+
+impl IntoResponses for RejectedMultipart {
+    fn responses() -> Responses {
+        let malformed =
+            ApiError::MalformedMultipart("error parsing `multipart/form-data` request".to_owned());
+        let too_large = ApiError::PayloadTooLarge {
+            limit: Limits::default().max_body_bytes,
+        };
+        let mut responses = problem("the body is not multipart", &malformed, Vec::new());
+        responses.extend(problem(
+            "the body exceeds the size limit",
+            &too_large,
+            Vec::new(),
+        ));
+        responses.extend(problem(
+            "the content type is not multipart/form-data",
+            &ApiError::NotMultipart,
+            Vec::new(),
+        ));
+        responses
+    }
+}
+
+/// 422 of a COLMAP upload: a part missing or unknown (`/problems/invalid-body`, `pointer`
+/// names the part) or a file that cannot be read (`/problems/invalid-colmap-model`).
+#[derive(Debug)]
+pub struct InvalidColmapUpload;
+
+impl IntoResponses for InvalidColmapUpload {
+    fn responses() -> Responses {
+        problem(
+            "a part is missing or unknown, or a file cannot be read (the detail names it and \
+             the byte offset or line)",
+            &ApiError::InvalidColmapModel(
+                "images.bin: truncated at byte 1032: expected 8 bytes of image 3 tx".to_owned(),
+            ),
+            Vec::new(),
+        )
+    }
+}
+
 /// The 422 of a body whose field is invalid, with `error` as the example.
 fn invalid(error: &ApiError) -> Responses {
     problem("a field is invalid; `pointer` names it", error, Vec::new())

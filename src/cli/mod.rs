@@ -2,6 +2,7 @@
 
 mod dataset;
 mod healthcheck;
+mod import;
 mod methods;
 mod openapi;
 mod output;
@@ -36,6 +37,8 @@ enum Command {
     Run(run::Args),
     /// Regenerate (or --check) the reproduction report's figures and tables.
     Report(report::Args),
+    /// Convert a model of another tool (COLMAP) into a triangulation request.
+    Import(import::Args),
     /// Serve the HTTP/JSON API.
     Serve(serve::Args),
     /// Print the OpenAPI document.
@@ -50,6 +53,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Presets(args) => presets::run(args),
         Command::Run(args) => run::run(args),
         Command::Report(args) => report::run(args),
+        Command::Import(args) => import::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Openapi(args) => openapi::run(args),
     }

@@ -2,6 +2,7 @@
 
 pub mod datasets;
 pub mod experiments;
+pub mod imports;
 pub mod jobs;
 pub mod methods;
 pub mod reconstructions;

@@ -1,3 +1,4 @@
 //! What the service does, each use case once, for the handlers and the job kinds to share.
 
+pub mod import;
 pub mod triangulate;

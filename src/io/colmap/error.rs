@@ -116,6 +116,15 @@ pub enum ColmapError {
         images: String,
         owner: Option<u64>,
     },
+    /// Two images with one name, where the name must identify the image (an import into a
+    /// triangulation request uses it as the camera id; COLMAP's database keeps it unique).
+    #[error("{file}: images {first} and {second} share the name '{name}'")]
+    DuplicateName {
+        file: String,
+        name: String,
+        first: u32,
+        second: u32,
+    },
     #[error("colmap.zip: {message}")]
     Zip { message: String },
 }

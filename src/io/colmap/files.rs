@@ -30,6 +30,12 @@ fn detect<'a>(bytes: &'a [u8], file: &str) -> Format<'a> {
     }
 }
 
+/// True when `bytes` would be read as text (see [`detect`]): the extension to guess for a
+/// file of unknown name is `.txt`, else `.bin`.
+pub fn looks_like_text(bytes: &[u8]) -> bool {
+    matches!(detect(bytes, ""), Format::Text(_))
+}
+
 /// The cameras of a cameras.txt or cameras.bin; `file` names it in errors.
 ///
 /// # Errors
@@ -117,15 +123,32 @@ pub fn read_model_dir(dir: &Path) -> Result<ColmapModel, ColmapError> {
     let (cameras_name, cameras) = read("cameras")?;
     let (images_name, images) = read("images")?;
     let (points_name, points) = read("points3D")?;
+    read_model_files(
+        (&cameras_name, &cameras),
+        (&images_name, &images),
+        (&points_name, &points),
+    )
+}
+
+/// The cross-checked model of three files given as `(name, bytes)`, each text or binary
+/// (told from its bytes); errors name the files by the names given.
+///
+/// # Errors
+/// A malformed file, or as [`ColmapModel::from_parts`].
+pub fn read_model_files(
+    cameras: (&str, &[u8]),
+    images: (&str, &[u8]),
+    points3d: (&str, &[u8]),
+) -> Result<ColmapModel, ColmapError> {
     let names = FileNames {
-        cameras: cameras_name,
-        images: images_name,
-        points3d: points_name,
+        cameras: cameras.0.to_owned(),
+        images: images.0.to_owned(),
+        points3d: points3d.0.to_owned(),
     };
     ColmapModel::from_named_parts(
-        read_cameras(&cameras, &names.cameras)?,
-        read_images(&images, &names.images)?,
-        read_points3d(&points, &names.points3d)?,
+        read_cameras(cameras.1, cameras.0)?,
+        read_images(images.1, images.0)?,
+        read_points3d(points3d.1, points3d.0)?,
         &names,
     )
 }

@@ -18,7 +18,10 @@ pub use binary::{
     ColmapBinaryFiles, read_cameras_binary, read_images_binary, read_points3d_binary, write_binary,
 };
 pub use error::ColmapError;
-pub use files::{read_binary, read_cameras, read_images, read_model_dir, read_points3d, read_text};
+pub use files::{
+    looks_like_text, read_binary, read_cameras, read_images, read_model_dir, read_model_files,
+    read_points3d, read_text,
+};
 pub use model::{ColmapCamera, ColmapImage, ColmapModel, ColmapPoint, Point2D, TrackElement};
 pub use text::{
     ColmapTextFiles, read_cameras_text, read_images_text, read_points3d_text, write_text,
