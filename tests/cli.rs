@@ -44,3 +44,110 @@ fn output_larger_than_a_pipe_buffer_to_a_closed_reader_exits_cleanly() {
         assert!(!stderr.contains("panicked"), "trilab {args:?}: {stderr}");
     }
 }
+
+/// Runs `trilab args` to completion: exit status, standard output, standard error.
+fn run(args: &[&str]) -> (std::process::ExitStatus, String, String) {
+    let output = Command::new(env!("CARGO_BIN_EXE_trilab"))
+        .args(args)
+        .output()
+        .expect("trilab runs");
+    (
+        output.status,
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+const COLMAP_TEXT: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/fixtures/colmap/synthetic/text"
+);
+
+/// The answer of `POST /v1/imports/colmap` to the text fixture's three files.
+async fn http_import(dir: &str) -> serde_json::Value {
+    let temp = tempfile::tempdir().unwrap();
+    let mut config = trilab::api::Config::new("127.0.0.1:0".parse().unwrap(), temp.path());
+    config.workers = 0;
+    let app = trilab::api::App::build(config).await.expect("app builds");
+    let url = format!("http://127.0.0.1:{}/v1/imports/colmap", app.port());
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(app.run_until(async move {
+        let _ = stopped.await;
+    }));
+    let boundary = "trilab-cli-test";
+    let mut body = Vec::new();
+    for part in ["cameras", "images", "points3D"] {
+        let file = format!("{part}.txt");
+        body.extend(
+            format!(
+                "--{boundary}\r\nContent-Disposition: form-data; name=\"{part}\"; \
+                 filename=\"{file}\"\r\n\r\n"
+            )
+            .bytes(),
+        );
+        body.extend(std::fs::read(format!("{dir}/{file}")).unwrap());
+        body.extend(b"\r\n");
+    }
+    body.extend(format!("--{boundary}--\r\n").bytes());
+    let response = reqwest::Client::new()
+        .post(url)
+        .header(
+            "content-type",
+            format!("multipart/form-data; boundary={boundary}"),
+        )
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), 200);
+    let answer = response.json().await.unwrap();
+    let _ = stop.send(());
+    server.await.unwrap().unwrap();
+    answer
+}
+
+#[tokio::test]
+async fn import_colmap_prints_the_http_answer() {
+    let (status, stdout, stderr) = run(&["import", "colmap", COLMAP_TEXT]);
+    assert!(status.success(), "{stderr}");
+    let printed: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(printed, http_import(COLMAP_TEXT).await);
+
+    let out = tempfile::tempdir().unwrap();
+    let path = out.path().join("request.json");
+    let (status, stdout, stderr) = run(&[
+        "import",
+        "colmap",
+        COLMAP_TEXT,
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(status.success() && stdout.is_empty(), "{stderr}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(written, printed);
+}
+
+#[test]
+fn import_colmap_names_a_missing_directory_and_a_broken_file() {
+    let (status, stdout, stderr) = run(&["import", "colmap", "no/such/model"]);
+    assert!(!status.success() && stdout.is_empty());
+    assert!(
+        stderr.contains("no/such/model: no cameras.bin or cameras.txt"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+
+    let dir = tempfile::tempdir().unwrap();
+    for file in ["cameras.txt", "images.txt", "points3D.txt"] {
+        std::fs::copy(format!("{COLMAP_TEXT}/{file}"), dir.path().join(file)).unwrap();
+    }
+    let images = dir.path().join("images.txt");
+    let mut text = std::fs::read_to_string(&images).unwrap();
+    text.push_str("99 1 0 0 0 0 0 0 1\n");
+    std::fs::write(&images, text).unwrap();
+    let (status, _, stderr) = run(&["import", "colmap", dir.path().to_str().unwrap()]);
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let want = format!("{}: images.txt: line ", dir.path().display());
+    assert!(stderr.contains(&want), "{stderr}");
+}
