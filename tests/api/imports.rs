@@ -18,6 +18,7 @@ crate::on_each_store!(
     imports_name_the_file_and_offset_of_a_truncated_part,
     imports_name_a_missing_or_unknown_part,
     imports_reject_bodies_over_the_limit,
+    imports_require_the_token_when_one_is_configured,
 );
 
 /// Relative error of the noise-free fixture's points after triangulation.
@@ -262,4 +263,18 @@ async fn imports_reject_bodies_over_the_limit(store: Store) {
         body["detail"],
         "request body exceeds the limit of 4096 bytes"
     );
+}
+
+async fn imports_require_the_token_when_one_is_configured(store: Store) {
+    let app = TestApp::spawn_with(store, |config| config.api_token = Some("s3cret".into())).await;
+    let content_type = format!("multipart/form-data; boundary={BOUNDARY}");
+    let anonymous = reqwest::Client::new()
+        .post(format!("{}/v1/imports/colmap", app.address))
+        .header("content-type", content_type)
+        .body(multipart(&parts("text")))
+        .send()
+        .await
+        .unwrap();
+    problem(anonymous, 401).await;
+    assert_eq!(post_import(&app, &parts("text")).await.status(), 200);
 }
