@@ -4,23 +4,58 @@ use super::{Estimate, TriangulationOptions, View};
 
 /// The squared reprojection errors of one point, as Levenberg-Marquardt needs them.
 pub(crate) trait Reprojection {
-    /// Sum of squared pixel reprojection errors; infinite where a residual does not exist.
-    fn cost(&self, point: &Vector3<f64>) -> f64;
+    /// The sum of squared pixel reprojection errors and `(J^T J, J^T r)` of the stacked
+    /// residuals, in one pass; the cost is infinite where a residual does not exist.
+    fn linearize(&self, point: &Vector3<f64>) -> Linearized;
+}
 
-    /// `(J^T J, J^T r)` of the stacked residuals at a point of finite cost.
-    fn normal_equations(&self, point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>);
+/// A cost with its Gauss-Newton normal equations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Linearized {
+    pub cost: f64,
+    pub hessian: Matrix3<f64>,
+    pub gradient: Vector3<f64>,
+}
+
+impl Linearized {
+    pub const INFINITE: Self = Self {
+        cost: f64::INFINITY,
+        hessian: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        gradient: Vector3::new(0.0, 0.0, 0.0),
+    };
 }
 
 /// The pinhole residuals `pi(K_i (R_i X + t_i)) - u_i` of a point's views.
 struct Pinhole<'v, 'c>(&'v [View<'c>]);
 
 impl Reprojection for Pinhole<'_, '_> {
-    fn cost(&self, point: &Vector3<f64>) -> f64 {
-        reprojection_cost(self.0, point)
-    }
-
-    fn normal_equations(&self, point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-        normal_equations(self.0, point)
+    fn linearize(&self, point: &Vector3<f64>) -> Linearized {
+        let mut linearized = Linearized {
+            cost: 0.0,
+            ..Linearized::INFINITE
+        };
+        for view in self.0 {
+            let k = view.camera.intrinsics();
+            let point_in_cam = view.camera.point_in_cam(point);
+            let (x, y, z) = (point_in_cam.x, point_in_cam.y, point_in_cam.z);
+            if z == 0.0 {
+                return Linearized::INFINITE;
+            }
+            let residual: Vector2<f64> = k.project(&point_in_cam) - view.pixel;
+            let projection = Matrix2x3::new(
+                k.fx / z,
+                k.skew / z,
+                -(k.fx * x + k.skew * y) / (z * z),
+                0.0,
+                k.fy / z,
+                -k.fy * y / (z * z),
+            );
+            let jacobian = projection * view.camera.cam_from_world().rotation;
+            linearized.cost += residual.norm_squared();
+            linearized.hessian += jacobian.transpose() * jacobian;
+            linearized.gradient += jacobian.transpose() * residual;
+        }
+        linearized
     }
 }
 
@@ -68,18 +103,20 @@ pub(crate) fn levenberg_marquardt(
     options: &TriangulationOptions,
 ) -> Estimate {
     let mut point = start;
-    let mut cost = residuals.cost(&point);
-    if !cost.is_finite() {
+    let mut current = residuals.linearize(&point);
+    if !current.cost.is_finite() {
         return Estimate {
             point,
             converged: false,
         };
     }
     let mut lambda = 1e-3;
-    // The normal equations change only when a step is accepted.
-    let mut equations = residuals.normal_equations(&point);
     for _ in 0..options.max_iterations {
-        let (hessian, gradient) = equations;
+        let Linearized {
+            cost,
+            hessian,
+            gradient,
+        } = current;
         if gradient.iter().all(|&g| g == 0.0) {
             return Estimate::converged(point);
         }
@@ -97,20 +134,19 @@ pub(crate) fn levenberg_marquardt(
                 return Estimate::converged(point);
             }
         }
-        let candidate = step.map(|s| (point + s, s));
-        let accepted = candidate.and_then(|(trial, s)| {
-            let trial_cost = residuals.cost(&trial);
-            (trial_cost < cost).then_some((trial, trial_cost, s))
+        let accepted = step.and_then(|s| {
+            let trial = point + s;
+            let linearized = residuals.linearize(&trial);
+            (linearized.cost < cost).then_some((trial, linearized, s))
         });
         match accepted {
-            Some((trial, trial_cost, s)) => {
+            Some((trial, linearized, s)) => {
                 point = trial;
-                cost = trial_cost;
+                current = linearized;
                 lambda = (lambda * 0.1).max(1e-15);
                 if s.norm() <= options.tolerance * point.norm().max(1.0) {
                     return Estimate::converged(point);
                 }
-                equations = residuals.normal_equations(&point);
             }
             None => {
                 lambda *= 10.0;
@@ -139,30 +175,6 @@ pub(crate) fn reprojection_cost(views: &[View<'_>], point: &Vector3<f64>) -> f64
             }
         })
         .sum()
-}
-
-/// `(J^T J, J^T r)` of the stacked reprojection residuals at `point`.
-fn normal_equations(views: &[View<'_>], point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-    let mut hessian = Matrix3::zeros();
-    let mut gradient = Vector3::zeros();
-    for view in views {
-        let k = view.camera.intrinsics();
-        let point_in_cam = view.camera.point_in_cam(point);
-        let (x, y, z) = (point_in_cam.x, point_in_cam.y, point_in_cam.z);
-        let residual: Vector2<f64> = k.project(&point_in_cam) - view.pixel;
-        let projection = Matrix2x3::new(
-            k.fx / z,
-            k.skew / z,
-            -(k.fx * x + k.skew * y) / (z * z),
-            0.0,
-            k.fy / z,
-            -k.fy * y / (z * z),
-        );
-        let jacobian = projection * view.camera.cam_from_world().rotation;
-        hessian += jacobian.transpose() * jacobian;
-        gradient += jacobian.transpose() * residual;
-    }
-    (hessian, gradient)
 }
 
 #[cfg(test)]

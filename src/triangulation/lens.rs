@@ -1,11 +1,11 @@
 //! Triangulation through lens models: every method triangulates the undistorted rays, the
 //! diagnostics are those of the distorted image, and `l2` is refined on the true model.
 
-use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::batch::{BatchUncertainty, Track, attach_uncertainty, map_each};
 use super::covariance::optional_point_covariance;
-use super::l2_n_view::{Reprojection, levenberg_marquardt};
+use super::l2_n_view::{Linearized, Reprojection, levenberg_marquardt};
 use super::noise::DEFAULT_PIXEL_SIGMA;
 use super::triangulator::finite_pixel;
 use super::{
@@ -69,19 +69,15 @@ pub fn triangulate_tracks_through_lenses(
         if covariances_needed {
             carry_pixel_covariances(buffer);
         }
-        let mut result = triangulate_point(method, &buffer.views, options)?;
-        if buffer
-            .observed
-            .iter()
-            .all(|(camera, _)| camera.is_pinhole())
-        {
-            return Ok(result);
-        }
         if method == Method::L2
-            && let Some(start) = result.position
+            && buffer
+                .observed
+                .iter()
+                .any(|(camera, _)| !camera.is_pinhole())
         {
-            result = refine_on_the_lens(method, buffer, start, result, options)?;
+            return l2_on_the_lens(buffer, options);
         }
+        let mut result = triangulate_point(method, &buffer.views, options)?;
         distorted_reprojection_errors(buffer, &mut result);
         Ok(result)
     })
@@ -134,29 +130,35 @@ fn carry_pixel_covariances(buffer: &mut Buffer<'_>) {
     }
 }
 
-/// The `l2` result moved to the least squared reprojection error in the distorted image,
-/// with its diagnostics (and covariance) recomputed there; the pinhole result when its
-/// point has no pixel in some view.
-fn refine_on_the_lens(
-    method: Method,
+/// `l2` through lenses: the pinhole optimum of the undistorted views, moved to the least
+/// squared reprojection error in the distorted images, with its diagnostics (and
+/// covariance) there. Failures of the pinhole start, and a start without a pixel in some
+/// view, give the pinhole result.
+fn l2_on_the_lens(
     buffer: &Buffer<'_>,
-    start: Vector3<f64>,
-    pinhole: PointResult,
     options: &TriangulationOptions,
 ) -> Result<PointResult, TriangulationError> {
+    let method = Method::L2;
     let residuals = Distorted(&buffer.observed);
-    if !residuals.cost(&start).is_finite() {
-        return Ok(pinhole);
-    }
-    let estimate = levenberg_marquardt(&residuals, start, options);
+    let start = match method.triangulate(&buffer.views, options) {
+        Ok(start) if residuals.linearize(&start.point).cost.is_finite() => start,
+        Ok(_) | Err(TriangulationError::ParallelRays | TriangulationError::Degenerate { .. }) => {
+            let mut result = triangulate_point(method, &buffer.views, options)?;
+            distorted_reprojection_errors(buffer, &mut result);
+            return Ok(result);
+        }
+        Err(error) => return Err(error),
+    };
+    let estimate = levenberg_marquardt(&residuals, start.point, options);
     let mut result = diagnose(&buffer.views, &estimate.point, options);
-    if !estimate.converged || pinhole.status == Status::NotConverged {
+    if !(estimate.converged && start.converged) {
         result.status = Status::NotConverged;
     }
     if options.covariance {
         result.covariance =
             optional_point_covariance(method, &buffer.views, options, &estimate.point)?;
     }
+    distorted_reprojection_errors(buffer, &mut result);
     Ok(result)
 }
 
@@ -178,31 +180,25 @@ fn distorted_reprojection_errors(buffer: &Buffer<'_>, result: &mut PointResult) 
 struct Distorted<'b, 'c>(&'b [(&'c LensCamera, Vector2<f64>)]);
 
 impl Reprojection for Distorted<'_, '_> {
-    fn cost(&self, point: &Vector3<f64>) -> f64 {
-        self.0
-            .iter()
-            .map(|(camera, observed)| match camera.project(point) {
-                Ok(pixel) => (pixel - observed).norm_squared(),
-                Err(_) => f64::INFINITY,
-            })
-            .sum()
-    }
-
-    fn normal_equations(&self, point: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-        let mut hessian = Matrix3::zeros();
-        let mut gradient = Vector3::zeros();
+    fn linearize(&self, point: &Vector3<f64>) -> Linearized {
+        let mut linearized = Linearized {
+            cost: 0.0,
+            ..Linearized::INFINITE
+        };
         for (camera, observed) in self.0 {
             let pinhole = camera.pinhole();
             let Ok((pixel, jacobian)) = camera
                 .model()
                 .img_from_cam_with_jacobian(&pinhole.point_in_cam(point))
             else {
-                continue;
+                return Linearized::INFINITE;
             };
+            let residual = pixel - observed;
             let jacobian = jacobian * pinhole.cam_from_world().rotation;
-            hessian += jacobian.transpose() * jacobian;
-            gradient += jacobian.transpose() * (pixel - observed);
+            linearized.cost += residual.norm_squared();
+            linearized.hessian += jacobian.transpose() * jacobian;
+            linearized.gradient += jacobian.transpose() * residual;
         }
-        (hessian, gradient)
+        linearized
     }
 }
