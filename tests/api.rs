@@ -15,6 +15,8 @@ mod common;
 mod datasets;
 #[path = "api/errors.rs"]
 mod errors;
+#[path = "api/formats.rs"]
+mod formats;
 #[path = "api/jobs.rs"]
 mod jobs;
 #[path = "api/lenses.rs"]

@@ -210,6 +210,33 @@ pub fn json_bytes(status: axum::http::StatusCode, bytes: Vec<u8>) -> axum::respo
     (status, [(header::CONTENT_TYPE, "application/json")], bytes).into_response()
 }
 
+/// A download: `export`'s bytes with its content type and
+/// `Content-Disposition: attachment; filename="..."`.
+pub fn download(export: crate::api::usecase::export::Export) -> axum::response::Response {
+    use axum::response::IntoResponse;
+    let name: String = export
+        .filename
+        .chars()
+        .map(|c| {
+            if c.is_ascii_graphic() && c != '"' && c != '\\' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let disposition = format!("attachment; filename=\"{name}\"");
+    (
+        axum::http::StatusCode::OK,
+        [
+            (header::CONTENT_TYPE, export.content_type.to_owned()),
+            (header::CONTENT_DISPOSITION, disposition),
+        ],
+        export.bytes,
+    )
+        .into_response()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -240,3 +240,76 @@ impl IntoResponses for Unavailable {
         problem("the store cannot be written", &error, Vec::new())
     }
 }
+
+/// `responses` with those of `more`; where both have a status, `more`'s document becomes a
+/// further example of it and its description is appended.
+fn merged(mut responses: Responses, more: Responses) -> Responses {
+    for (status, response) in more {
+        let (Some(RefOr::T(existing)), RefOr::T(response)) =
+            (responses.get_mut(&status), &response)
+        else {
+            responses.insert(status, response);
+            continue;
+        };
+        existing.description = format!("{}; or {}", existing.description, response.description);
+        for (media, content) in &response.content {
+            let (Some(RefOr::T(into)), RefOr::T(content)) =
+                (existing.content.get_mut(media), content)
+            else {
+                continue;
+            };
+            if let Some(first) = into.example.take() {
+                into.examples.insert("0".to_owned(), example(first));
+            }
+            let next = into.examples.len().to_string();
+            if let Some(value) = content.example.clone() {
+                into.examples.insert(next, example(value));
+            }
+        }
+    }
+    responses
+}
+
+fn example(value: serde_json::Value) -> RefOr<utoipa::openapi::example::Example> {
+    RefOr::T(
+        utoipa::openapi::example::ExampleBuilder::new()
+            .value(Some(value))
+            .build(),
+    )
+}
+
+/// 400 and 422 of a download query: an unknown `format`, a missing or unknown `method`.
+#[derive(Debug)]
+pub struct InvalidDownload;
+
+impl IntoResponses for InvalidDownload {
+    fn responses() -> Responses {
+        let format = ApiError::InvalidQuery(
+            "format: unknown format 'xyz': give one of json, csv, ply, ply-ascii, colmap".into(),
+        );
+        let method = ApiError::invalid(
+            InvalidKind::Method,
+            "/methods",
+            "give method=ID for format csv: one of midpoint, l2",
+        );
+        let mut responses = problem("`format` is not a format", &format, Vec::new());
+        responses.extend(problem(
+            "the format needs one method and `method` names none of the result's, or the \
+             cameras cannot be written in it",
+            &method,
+            Vec::new(),
+        ));
+        responses
+    }
+}
+
+/// 400, 413, 415 and 422 of `POST /v1/triangulate` with its download query.
+#[derive(Debug)]
+pub struct RejectedTriangulation;
+
+impl IntoResponses for RejectedTriangulation {
+    fn responses() -> Responses {
+        let body = merged(RejectedBody::responses(), InvalidTriangulation::responses());
+        merged(body, InvalidDownload::responses())
+    }
+}

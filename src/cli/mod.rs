@@ -9,6 +9,7 @@ mod presets;
 mod report;
 mod run;
 mod serve;
+mod triangulate;
 
 use clap::{Parser, Subcommand};
 
@@ -40,6 +41,8 @@ enum Command {
     Serve(serve::Args),
     /// Print the OpenAPI document.
     Openapi(openapi::Args),
+    /// Triangulate a request file in-process, as JSON, CSV, PLY or a COLMAP model.
+    Triangulate(triangulate::Args),
 }
 
 pub fn run(cli: Cli) -> Result<(), CliError> {
@@ -52,5 +55,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Report(args) => report::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Openapi(args) => openapi::run(args),
+        Command::Triangulate(args) => triangulate::run(args),
     }
 }

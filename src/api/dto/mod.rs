@@ -2,6 +2,7 @@
 
 pub mod camera;
 pub mod dataset;
+pub mod export;
 pub mod job;
 pub mod method;
 pub mod point;

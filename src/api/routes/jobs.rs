@@ -10,11 +10,15 @@ use axum::response::{IntoResponse, Response};
 use futures::Stream;
 use futures::StreamExt;
 
+use crate::api::dto::export::ExportQuery;
 use crate::api::dto::job::{DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE};
+use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
-use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, json_bytes};
+use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes};
+use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::api::usecase::export::{Format, export};
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
 
 /// Maps queue errors to problems (store failures are logged and hidden).
@@ -125,16 +129,25 @@ pub async fn get_job(
     Ok(ApiJsonResponse(JobDto::from(&record(&state, id).await?)))
 }
 
-/// The stored result document of a succeeded job (its schema depends on the job kind).
+/// The stored result document of a succeeded job (its schema depends on the job kind); a
+/// triangulation job's also as one method's points in another `format` (docs/api.md,
+/// Output formats).
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
-    params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 200, description = "the result JSON as stored",
-               body = serde_json::Value, example = json!({"results": []})),
-        problems::JobNotFound, problems::JobConflict, problems::Internal))]
+    params(("id" = String, Path, description = "job id (UUID)"), ExportQuery),
+    responses((status = 200, description = "the result JSON as stored, or a triangulation's \
+               points as a download with `Content-Disposition: attachment`",
+               content((serde_json::Value = "application/json", example = json!({"results": []})),
+                       (String = "text/csv; charset=utf-8"),
+                       (Vec<u8> = "application/x-ply"),
+                       (Vec<u8> = "application/zip"))),
+        problems::InvalidDownload, problems::JobNotFound, problems::JobConflict,
+        problems::Internal))]
 pub async fn get_result(
     State(state): State<AppState>,
     JobId(id): JobId,
+    ApiQuery(query): ApiQuery<ExportQuery>,
 ) -> Result<Response, ApiError> {
+    let format = query.format()?;
     let job = record(&state, id).await?;
     if job.status != JobStatus::Succeeded {
         let why = match (&job.status, &job.error) {
@@ -146,14 +159,37 @@ pub async fn get_result(
             job.status
         )));
     }
-    let bytes = state
-        .jobs
-        .store()
+    if format != Format::Json && job.kind != TriangulationJob::NAME {
+        return Err(ApiError::InvalidQuery(format!(
+            "format: {} is for triangulation jobs, job {id} is a {} job: give format=json",
+            format.id(),
+            job.kind
+        )));
+    }
+    let store = state.jobs.store();
+    let bytes = store
         .result(id)
         .await
         .map_err(store_error)?
         .ok_or_else(|| internal("reading a result", format!("job {id} has no result file")))?;
-    Ok(json_bytes(StatusCode::OK, bytes))
+    if format == Format::Json {
+        return Ok(json_bytes(StatusCode::OK, bytes));
+    }
+    let input = store.input(id).await.map_err(store_error)?;
+    let limits = state.limits;
+    tokio::task::spawn_blocking(move || {
+        let request: TriangulateRequest =
+            serde_json::from_value(input).map_err(|e| internal("reading a job's input", e))?;
+        let response: TriangulateResponse =
+            serde_json::from_slice(&bytes).map_err(|e| internal("reading a job's result", e))?;
+        let method = query.method.as_deref();
+        let stem = format!("triangulation-{id}");
+        Ok(download(export(
+            &request, &response, format, method, &limits, &stem,
+        )?))
+    })
+    .await
+    .map_err(|e| internal("exporting a result", e))?
 }
 
 /// The figures of a job (empty until it succeeds).

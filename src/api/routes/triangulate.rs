@@ -4,48 +4,71 @@ use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::Response;
 
+use crate::api::dto::export::ExportQuery;
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, internal};
-use crate::api::extract::{ApiJson, json_bytes};
+use crate::api::extract::{ApiJson, ApiQuery, download, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
+use crate::api::usecase::export::{Format, export};
 use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Triangulates every point with every requested method and reports per-view diagnostics.
 ///
-/// Large requests are computed and serialised on the blocking pool (rayon inside), so the
-/// runtime keeps answering other requests meanwhile.
+/// `format` gives the result as JSON (default), or one method's points as CSV, PLY or a
+/// COLMAP model (docs/api.md, Output formats). Large requests are computed and serialised
+/// on the blocking pool (rayon inside), so the runtime keeps answering other requests
+/// meanwhile.
 #[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
-    request_body = TriangulateRequest,
-    responses((status = 200, description = "one result per method", body = TriangulateResponse),
-        problems::RejectedBody, problems::InvalidTriangulation, problems::Unauthorized,
-        problems::Internal),
+    request_body = TriangulateRequest, params(ExportQuery),
+    responses((status = 200, description = "one result per method (json), or one method's \
+               points as a download with `Content-Disposition: attachment`",
+               content((TriangulateResponse = "application/json"),
+                       (String = "text/csv; charset=utf-8"),
+                       (Vec<u8> = "application/x-ply"),
+                       (Vec<u8> = "application/zip"))),
+        problems::RejectedTriangulation, problems::Unauthorized, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn triangulate(
     State(state): State<AppState>,
+    ApiQuery(query): ApiQuery<ExportQuery>,
     ApiJson(request): ApiJson<TriangulateRequest>,
 ) -> Result<Response, ApiError> {
+    let format = query.format()?;
     let limits = state.limits;
     let respond =
-        move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Vec<u8>), ApiError> {
+        move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Response), ApiError> {
             let response = run(request, &limits)?;
-            let bytes = to_json(&response).map_err(|e| internal("serialising", e))?;
-            Ok((response, bytes))
+            let reply = if format == Format::Json {
+                let bytes = to_json(&response).map_err(|e| internal("serialising", e))?;
+                json_bytes(StatusCode::OK, bytes)
+            } else {
+                let method = query.method.as_deref();
+                download(export(
+                    request,
+                    &response,
+                    format,
+                    method,
+                    &limits,
+                    "triangulation",
+                )?)
+            };
+            Ok((response, reply))
         };
     let work = request.points.len() * request.methods.len().max(1);
     if work < PARALLEL_THRESHOLD {
-        let (_, bytes) = respond(&request)?;
-        return Ok(json_bytes(StatusCode::OK, bytes));
+        let (_, reply) = respond(&request)?;
+        return Ok(reply);
     }
     tokio::task::spawn_blocking(move || {
-        let (response, bytes) = respond(&request)?;
+        let (response, reply) = respond(&request)?;
         // Freeing a large request and response takes a while: not on the response's path.
         rayon::spawn(move || drop((request, response)));
-        Ok(json_bytes(StatusCode::OK, bytes))
+        Ok(reply)
     })
     .await
     .map_err(|e| internal("triangulating a request", e))?

@@ -1,3 +1,5 @@
 //! What the service does, each use case once, for the handlers and the job kinds to share.
 
+pub mod export;
+pub mod export_colmap;
 pub mod triangulate;
