@@ -44,3 +44,124 @@ fn output_larger_than_a_pipe_buffer_to_a_closed_reader_exits_cleanly() {
         assert!(!stderr.contains("panicked"), "trilab {args:?}: {stderr}");
     }
 }
+
+/// A small two-view request (`ok` points, camera 1 named `right`).
+fn small_request() -> serde_json::Value {
+    let camera = |id: &str, x: f64| {
+        serde_json::json!({"id": id, "intrinsics": {"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0},
+            "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "center": [x, 0.0, -5.0]})
+    };
+    let points: Vec<serde_json::Value> = (0..4)
+        .map(|i| {
+            let (x, y, z) = (0.1 * i as f64, -0.2, 0.3 * i as f64 + 5.0);
+            let pixel = |c: f64| [300.0 * (x - c) / z + 320.0, 300.0 * y / z + 240.0];
+            serde_json::json!({"id": format!("p{i}"), "observations": [
+                {"camera": 0, "pixel": pixel(0.0)}, {"camera": "right", "pixel": pixel(1.0)}]})
+        })
+        .collect();
+    serde_json::json!({"cameras": [camera("left", 0.0), camera("right", 1.0)], "points": points,
+        "methods": ["midpoint", "l2"]})
+}
+
+fn trilab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_trilab"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("trilab runs")
+}
+
+#[tokio::test]
+async fn triangulate_gives_the_json_of_the_http_endpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("request.json");
+    let request = small_request();
+    std::fs::write(&path, request.to_string()).unwrap();
+    let mut config = trilab::api::Config::new("127.0.0.1:0".parse().unwrap(), dir.path());
+    config.workers = 1;
+    let app = trilab::api::App::build(config).await.expect("app builds");
+    let url = format!("http://127.0.0.1:{}/v1/triangulate", app.port());
+    let server = tokio::spawn(app.run_until(std::future::pending::<()>()));
+    let expected: serde_json::Value = reqwest::Client::new()
+        .post(url)
+        .json(&request)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    server.abort();
+    let output = trilab(&["triangulate", path.to_str().unwrap()]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(got, expected);
+    let only_l2 = trilab(&["triangulate", path.to_str().unwrap(), "--methods", "l2"]);
+    let got: serde_json::Value = serde_json::from_slice(&only_l2.stdout).unwrap();
+    assert_eq!(got["results"].as_array().unwrap().len(), 1);
+    assert_eq!(got["results"][0], expected["results"][1]);
+}
+
+#[test]
+fn triangulate_writes_a_ply_file_with_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("request.json");
+    std::fs::write(&path, small_request().to_string()).unwrap();
+    let out = dir.path().join("points.ply");
+    let args = [
+        "triangulate",
+        path.to_str().unwrap(),
+        "--format",
+        "ply",
+        "--method",
+        "l2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let output = trilab(&args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let ply = std::fs::read(&out).unwrap();
+    assert!(ply.starts_with(b"ply\nformat binary_little_endian 1.0\n"));
+    let text = String::from_utf8_lossy(&ply);
+    assert!(text.contains("element vertex 4\n"), "{text}");
+    // two methods and no --method: the error names the flag and the methods
+    let no_method = trilab(&[args[0], args[1], args[2], args[3], args[6], args[7]]);
+    let stderr = String::from_utf8_lossy(&no_method.stderr);
+    assert_eq!(no_method.status.code(), Some(1));
+    assert!(stderr.contains("one of midpoint, l2"), "{stderr}");
+}
+
+#[test]
+fn triangulate_errors_name_the_file_and_the_pointer() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("request.json");
+    let mut request = small_request();
+    request["cameras"][1] = serde_json::json!({"model": "OPENCV", "params": [300.0, 300.0, 320.0, 240.0, 0.1],
+        "width": 640, "height": 480, "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        "center": [1.0, 0.0, -5.0]});
+    std::fs::write(&path, request.to_string()).unwrap();
+    let file = path.to_str().unwrap();
+    let output = trilab(&["triangulate", file]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr.contains(&format!("{file}: /cameras/1/params: OPENCV takes 8 params")),
+        "{stderr}"
+    );
+    std::fs::write(&path, "{\"cameras\": [\n  {\"rotation\": 3}]}").unwrap();
+    let output = trilab(&["triangulate", file]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!("{file}: /cameras/0/rotation: invalid type"))
+            && stderr.contains("line 2 column"),
+        "{stderr}"
+    );
+}
