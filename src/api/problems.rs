@@ -241,41 +241,21 @@ impl IntoResponses for Unavailable {
     }
 }
 
-/// `responses` with those of `more`; where both have a status, `more`'s document becomes a
-/// further example of it and its description is appended.
+/// `responses` with those of `more`; where both have a status, the first example stays and
+/// the descriptions are joined.
 fn merged(mut responses: Responses, more: Responses) -> Responses {
     for (status, response) in more {
-        let (Some(RefOr::T(existing)), RefOr::T(response)) =
-            (responses.get_mut(&status), &response)
-        else {
-            responses.insert(status, response);
-            continue;
-        };
-        existing.description = format!("{}; or {}", existing.description, response.description);
-        for (media, content) in &response.content {
-            let (Some(RefOr::T(into)), RefOr::T(content)) =
-                (existing.content.get_mut(media), content)
-            else {
-                continue;
-            };
-            if let Some(first) = into.example.take() {
-                into.examples.insert("0".to_owned(), example(first));
+        match (responses.get_mut(&status), response) {
+            (Some(RefOr::T(existing)), RefOr::T(response)) => {
+                existing.description =
+                    format!("{}; or {}", existing.description, response.description);
             }
-            let next = into.examples.len().to_string();
-            if let Some(value) = content.example.clone() {
-                into.examples.insert(next, example(value));
+            (_, response) => {
+                responses.insert(status, response);
             }
         }
     }
     responses
-}
-
-fn example(value: serde_json::Value) -> RefOr<utoipa::openapi::example::Example> {
-    RefOr::T(
-        utoipa::openapi::example::ExampleBuilder::new()
-            .value(Some(value))
-            .build(),
-    )
 }
 
 /// 400 and 422 of a download query: an unknown `format`, a missing or unknown `method`.

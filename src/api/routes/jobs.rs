@@ -17,6 +17,7 @@ use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
+use crate::api::routes::triangulate::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::usecase::export::{Format, export};
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
@@ -137,9 +138,9 @@ pub async fn get_job(
     responses((status = 200, description = "the result JSON as stored, or a triangulation's \
                points as a download with `Content-Disposition: attachment`",
                content((serde_json::Value = "application/json", example = json!({"results": []})),
-                       (String = "text/csv; charset=utf-8"),
-                       (Vec<u8> = "application/x-ply"),
-                       (Vec<u8> = "application/zip"))),
+                       (String = "text/csv; charset=utf-8", example = csv_example),
+                       (String = "application/x-ply", example = ply_example),
+                       (String = "application/zip", example = zip_example))),
         problems::InvalidDownload, problems::JobNotFound, problems::JobConflict,
         problems::Internal))]
 pub async fn get_result(

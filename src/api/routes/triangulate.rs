@@ -17,6 +17,25 @@ use crate::api::usecase::export::{Format, export};
 use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
+/// Examples of the downloads in the spec.
+pub fn csv_example() -> serde_json::Value {
+    "id,method,x,y,z,status,parallax_deg,mean_reprojection_error_px\n\
+     p0,midpoint,0.0,0.0,0.0,ok,11.31,0.0\n"
+        .into()
+}
+
+pub fn ply_example() -> serde_json::Value {
+    "ply\nformat binary_little_endian 1.0\n\
+     comment trilab: 0 points excluded (status other than ok)\n\
+     comment error: mean reprojection error in px\nelement vertex 1\nproperty double x\n\
+     property double y\nproperty double z\nproperty double error\nend_header\n<32 bytes>"
+        .into()
+}
+
+pub fn zip_example() -> serde_json::Value {
+    "<zip of cameras.txt, images.txt and points3D.txt>".into()
+}
+
 /// Triangulates every point with every requested method and reports per-view diagnostics.
 ///
 /// `format` gives the result as JSON (default), or one method's points as CSV, PLY or a
@@ -28,9 +47,9 @@ use crate::triangulation::PARALLEL_THRESHOLD;
     responses((status = 200, description = "one result per method (json), or one method's \
                points as a download with `Content-Disposition: attachment`",
                content((TriangulateResponse = "application/json"),
-                       (String = "text/csv; charset=utf-8"),
-                       (Vec<u8> = "application/x-ply"),
-                       (Vec<u8> = "application/zip"))),
+                       (String = "text/csv; charset=utf-8", example = csv_example),
+                       (String = "application/x-ply", example = ply_example),
+                       (String = "application/zip", example = zip_example))),
         problems::RejectedTriangulation, problems::Unauthorized, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn triangulate(
