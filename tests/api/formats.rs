@@ -161,6 +161,9 @@ async fn ply_excludes_a_point_that_is_not_ok_and_counts_it(store: Store) {
     assert_eq!(after.lines().count(), 2);
 }
 
+/// A camera's model name, params and image size.
+type Lens<'a> = (&'a str, Vec<f64>, Option<(u64, u64)>);
+
 fn unzip(bytes: &[u8]) -> ColmapTextFiles {
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
     let mut file = |name: &str| {
@@ -204,7 +207,7 @@ async fn colmap_zip_reads_back_to_the_cameras_poses_points_and_ids(store: Store)
     )
     .await;
     let model = read_text(&unzip(&bytes)).unwrap();
-    let models: Vec<(&str, Vec<f64>, Option<(u64, u64)>)> = model
+    let models: Vec<Lens> = model
         .cameras
         .iter()
         .map(|c| {
