@@ -284,3 +284,56 @@ impl IntoResponses for Unavailable {
         problem("the store cannot be written", &error, Vec::new())
     }
 }
+
+/// `responses` with those of `more`; where both have a status, the first example stays and
+/// the descriptions are joined.
+fn merged(mut responses: Responses, more: Responses) -> Responses {
+    for (status, response) in more {
+        match (responses.get_mut(&status), response) {
+            (Some(RefOr::T(existing)), RefOr::T(response)) => {
+                existing.description =
+                    format!("{}; or {}", existing.description, response.description);
+            }
+            (_, response) => {
+                responses.insert(status, response);
+            }
+        }
+    }
+    responses
+}
+
+/// 400 and 422 of a download query: an unknown `format`, a missing or unknown `method`.
+#[derive(Debug)]
+pub struct InvalidDownload;
+
+impl IntoResponses for InvalidDownload {
+    fn responses() -> Responses {
+        let format = ApiError::InvalidQuery(
+            "format: unknown format 'xyz': give one of json, csv, ply, ply-ascii, colmap".into(),
+        );
+        let method = ApiError::invalid(
+            InvalidKind::Method,
+            "/methods",
+            "give method=ID for format csv: one of midpoint, l2",
+        );
+        let mut responses = problem("`format` is not a format", &format, Vec::new());
+        responses.extend(problem(
+            "the format needs one method and `method` names none of the result's, or the \
+             cameras cannot be written in it",
+            &method,
+            Vec::new(),
+        ));
+        responses
+    }
+}
+
+/// 400, 413, 415 and 422 of `POST /v1/triangulate` with its download query.
+#[derive(Debug)]
+pub struct RejectedTriangulation;
+
+impl IntoResponses for RejectedTriangulation {
+    fn responses() -> Responses {
+        let body = merged(RejectedBody::responses(), InvalidTriangulation::responses());
+        merged(body, InvalidDownload::responses())
+    }
+}
