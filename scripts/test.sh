@@ -28,9 +28,9 @@ cargo test --all-features --locked
 # it without the service builds it.
 cargo test --no-default-features --locked
 
-# trilab's COLMAP, PLY and CSV writers read back by pycolmap, plyfile and Python's csv.
-scripts/io-roundtrip.sh
-
 cargo build --all-features --locked --bin trilab
+# trilab's COLMAP, PLY and CSV writers, and the CLI's import and export, read back by
+# pycolmap, plyfile and Python's csv.
+TRILAB_BIN=target/debug/trilab scripts/io-roundtrip.sh
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
 TRILAB_BIN=target/debug/trilab scripts/openapi-client-test.sh
