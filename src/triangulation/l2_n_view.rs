@@ -13,6 +13,9 @@ pub(crate) trait Reprojection {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Linearized {
     pub cost: f64,
+    /// `sum |r_i| |u_i|` over the views: a residual `r_i = pixel - u_i` is computed to
+    /// about `eps |u_i|`, so the cost is known to about `2 eps` times this.
+    pub residual_scale: f64,
     pub hessian: Matrix3<f64>,
     pub gradient: Vector3<f64>,
 }
@@ -20,6 +23,7 @@ pub(crate) struct Linearized {
 impl Linearized {
     pub const INFINITE: Self = Self {
         cost: f64::INFINITY,
+        residual_scale: 0.0,
         hessian: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         gradient: Vector3::new(0.0, 0.0, 0.0),
     };
@@ -52,6 +56,7 @@ impl Reprojection for Pinhole<'_, '_> {
             );
             let jacobian = projection * view.camera.cam_from_world().rotation;
             linearized.cost += residual.norm_squared();
+            linearized.residual_scale += residual.norm() * view.pixel.norm();
             linearized.hessian += jacobian.transpose() * jacobian;
             linearized.gradient += jacobian.transpose() * residual;
         }
@@ -81,8 +86,8 @@ pub(crate) fn refine_l2(
     levenberg_marquardt(&Pinhole(views), start, options)
 }
 
-/// Relative decrease of the cost below which a point is stationary to rounding: a few
-/// units in the last place of the cost.
+/// Decrease of the cost, in units of its rounding (`eps` times the cost and times
+/// [`Linearized::residual_scale`]), below which a point is stationary.
 const STATIONARY: f64 = 8.0 * f64::EPSILON;
 
 /// Levenberg-Marquardt on a point's squared reprojection errors from `start`.
@@ -93,7 +98,8 @@ const STATIONARY: f64 = 8.0 * f64::EPSILON;
 /// start's; a start of infinite cost is returned as is, not converged.
 ///
 /// Converged: an accepted step shorter than `tolerance * max(|X|, 1)`, a step whose
-/// predicted decrease (undamped Gauss-Newton model) is below 8 ulp of the cost, or no step
+/// predicted decrease (undamped Gauss-Newton model) is below the rounding of the cost
+/// (8 eps times the cost plus `sum |r_i| |u_i|`), or no step
 /// lowering the cost for `lambda` up to 1e12 (the cost is stationary to rounding). Otherwise, after
 /// `max_iterations` trial steps, the last accepted iterate is returned with
 /// `converged = false`.
@@ -102,8 +108,18 @@ pub(crate) fn levenberg_marquardt(
     start: Vector3<f64>,
     options: &TriangulationOptions,
 ) -> Estimate {
+    levenberg_marquardt_from(residuals, start, residuals.linearize(&start), options)
+}
+
+/// [`levenberg_marquardt`] with the start's linearization already computed.
+pub(crate) fn levenberg_marquardt_from(
+    residuals: &impl Reprojection,
+    start: Vector3<f64>,
+    linearized_start: Linearized,
+    options: &TriangulationOptions,
+) -> Estimate {
     let mut point = start;
-    let mut current = residuals.linearize(&point);
+    let mut current = linearized_start;
     if !current.cost.is_finite() {
         return Estimate {
             point,
@@ -114,6 +130,7 @@ pub(crate) fn levenberg_marquardt(
     for _ in 0..options.max_iterations {
         let Linearized {
             cost,
+            residual_scale,
             hessian,
             gradient,
         } = current;
@@ -130,7 +147,7 @@ pub(crate) fn levenberg_marquardt(
         // rounding of the cost itself, no step can lower it measurably.
         if let Some(s) = step {
             let predicted = -gradient.dot(&s) - 0.5 * s.dot(&(hessian * s));
-            if predicted <= STATIONARY * cost {
+            if predicted <= STATIONARY * (cost + residual_scale) {
                 return Estimate::converged(point);
             }
         }

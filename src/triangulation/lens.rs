@@ -5,7 +5,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::batch::{BatchUncertainty, Track, attach_uncertainty, map_each};
 use super::covariance::optional_point_covariance;
-use super::l2_n_view::{Linearized, Reprojection, levenberg_marquardt};
+use super::l2_n_view::{Linearized, Reprojection, levenberg_marquardt_from};
 use super::noise::DEFAULT_PIXEL_SIGMA;
 use super::triangulator::finite_pixel;
 use super::{
@@ -141,15 +141,16 @@ fn l2_on_the_lens(
     let method = Method::L2;
     let residuals = Distorted(&buffer.observed);
     let start = match method.triangulate(&buffer.views, options) {
-        Ok(start) if residuals.linearize(&start.point).cost.is_finite() => start,
-        Ok(_) | Err(TriangulationError::ParallelRays | TriangulationError::Degenerate { .. }) => {
-            let mut result = triangulate_point(method, &buffer.views, options)?;
-            distorted_reprojection_errors(buffer, &mut result);
-            return Ok(result);
-        }
+        Ok(start) => Some(start).zip(Some(residuals.linearize(&start.point))),
+        Err(TriangulationError::ParallelRays | TriangulationError::Degenerate { .. }) => None,
         Err(error) => return Err(error),
     };
-    let estimate = levenberg_marquardt(&residuals, start.point, options);
+    let Some((start, linearized)) = start.filter(|(_, l)| l.cost.is_finite()) else {
+        let mut result = triangulate_point(method, &buffer.views, options)?;
+        distorted_reprojection_errors(buffer, &mut result);
+        return Ok(result);
+    };
+    let estimate = levenberg_marquardt_from(&residuals, start.point, linearized, options);
     let mut result = diagnose(&buffer.views, &estimate.point, options);
     if !(estimate.converged && start.converged) {
         result.status = Status::NotConverged;
@@ -196,6 +197,7 @@ impl Reprojection for Distorted<'_, '_> {
             let residual = pixel - observed;
             let jacobian = jacobian * pinhole.cam_from_world().rotation;
             linearized.cost += residual.norm_squared();
+            linearized.residual_scale += residual.norm() * observed.norm();
             linearized.hessian += jacobian.transpose() * jacobian;
             linearized.gradient += jacobian.transpose() * residual;
         }
