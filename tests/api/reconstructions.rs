@@ -4,6 +4,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
+use trilab::geometry::{Camera, CameraModel, LensCamera};
+use trilab::triangulation::{Observation, Track};
 
 use crate::common::app::{Store, TestApp, problem};
 use crate::common::sfm_scenes::{Scene, scene};
@@ -16,6 +18,8 @@ crate::on_each_store!(
     the_default_method_is_midpoint_and_points_alone_may_be_the_truth,
     invalid_requests_are_422_with_the_field_pointer,
     limits_size_and_content_type_are_enforced,
+    a_scene_seen_through_lenses_is_recovered_as_through_their_pinhole_cameras,
+    lens_errors_and_unusable_observations_are_422_at_their_field,
 );
 
 /// The request body of a scene: camera `i` named `c{i}`, track `t` named `t{t}`, observed
@@ -485,4 +489,238 @@ async fn limits_size_and_content_type_are_enforced(store: Store) {
         )
         .await;
     problem(malformed, 400).await;
+}
+
+/// The lens of camera `i` of a scene: OPENCV (even `i`) or SIMPLE_RADIAL (odd) around the
+/// camera's focal length and principal point, as its COLMAP model name and params.
+fn scene_lens(camera: &Camera, i: usize) -> (&'static str, Vec<f64>) {
+    let k = camera.intrinsics();
+    if i.is_multiple_of(2) {
+        let params = vec![k.fx, k.fy, k.cx, k.cy, -0.12, 0.03, 0.0004, -0.0003];
+        ("OPENCV", params)
+    } else {
+        ("SIMPLE_RADIAL", vec![k.fx, k.cx, k.cy, -0.05])
+    }
+}
+
+/// Two requests for the same noise-free scene: one whose cameras carry the lenses of
+/// [`scene_lens`] (camera 0 in OpenCV's `intrinsics` + `distortion` form, the others as
+/// COLMAP models) with the exact distorted pixels, and one with the lenses' pinhole cameras
+/// (the models' `K`, same poses) and the exact undistorted pixels.
+fn lens_and_pinhole_requests(seed: u64, cameras: usize, points: usize) -> (Value, Value) {
+    let scene = seeded_scene(seed, cameras, points, 0.0);
+    let lenses: Vec<(&str, Vec<f64>)> = scene
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| scene_lens(c, i))
+        .collect();
+    let models: Vec<CameraModel> = lenses
+        .iter()
+        .map(|(name, params)| CameraModel::from_colmap(name, params, 640, 480).unwrap())
+        .collect();
+    let pinholes: Vec<Camera> = scene
+        .cameras
+        .iter()
+        .zip(&models)
+        .map(|(c, m)| Camera::new(*m.intrinsics(), *c.cam_from_world()).unwrap())
+        .collect();
+    let exact = |project: &dyn Fn(usize, &nalgebra::Vector3<f64>) -> nalgebra::Vector2<f64>| {
+        scene
+            .points
+            .iter()
+            .map(|p| Track {
+                observations: (0..cameras)
+                    .map(|camera| Observation {
+                        camera,
+                        pixel: project(camera, p),
+                    })
+                    .collect(),
+            })
+            .collect::<Vec<_>>()
+    };
+    let pinhole_scene = Scene {
+        tracks: exact(&|i, p| pinholes[i].project(p).unwrap()),
+        cameras: pinholes,
+        points: scene.points.clone(),
+    };
+    let pinhole = body(&pinhole_scene, &["midpoint", "l2"], json!({"seed": 3}));
+    let distorted = exact(&|i, p| {
+        LensCamera::new(models[i], *scene.cameras[i].cam_from_world())
+            .unwrap()
+            .project(p)
+            .unwrap()
+    });
+    let mut lens = pinhole.clone();
+    for (i, (name, params)) in lenses.iter().enumerate() {
+        let camera = &mut lens["cameras"][i];
+        if i == 0 {
+            camera["distortion"] = json!(params[4..]);
+        } else {
+            let object = camera.as_object_mut().unwrap();
+            object.remove("intrinsics");
+            object.insert("model".into(), json!(name));
+            object.insert("params".into(), json!(params));
+            object.insert("width".into(), json!(640));
+            object.insert("height".into(), json!(480));
+        }
+    }
+    for (t, track) in distorted.iter().enumerate() {
+        for (j, o) in track.observations.iter().enumerate() {
+            lens["tracks"][t]["observations"][j]["pixel"] = json!([o.pixel.x, o.pixel.y]);
+        }
+    }
+    (lens, pinhole)
+}
+
+fn vector(value: &Value) -> Vec<f64> {
+    value
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|x| match x.as_array() {
+            Some(row) => row.iter().map(|y| y.as_f64().unwrap()).collect(),
+            None => vec![x.as_f64().unwrap()],
+        })
+        .collect()
+}
+
+fn max_difference(a: &Value, b: &Value) -> f64 {
+    vector(a)
+        .iter()
+        .zip(vector(b))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+async fn a_scene_seen_through_lenses_is_recovered_as_through_their_pinhole_cameras(store: Store) {
+    let app = TestApp::spawn(store).await;
+    let (lens, pinhole) = lens_and_pinhole_requests(7, 4, 50);
+    assert_ne!(lens["tracks"], pinhole["tracks"], "the lenses distort");
+    let (job, through_lenses) = run(&app, &lens).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let (job, through_pinholes) = run(&app, &pinhole).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+
+    // The same cameras (gauge: camera 0 at [I | 0], unit baseline), with the models' K.
+    for (i, (a, b)) in through_lenses["cameras"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(through_pinholes["cameras"].as_array().unwrap())
+        .enumerate()
+    {
+        for k in ["fx", "fy", "cx", "cy"] {
+            assert_eq!(
+                a["intrinsics"][k], pinhole["cameras"][i]["intrinsics"][k],
+                "{i}"
+            );
+        }
+        for field in ["rotation", "center"] {
+            let d = max_difference(&a[field], &b[field]);
+            assert!(d < 1e-9, "camera {i} {field}: {d}");
+        }
+    }
+    let (rotation, direction) = max_camera_errors(&through_lenses);
+    assert!(
+        rotation < 1e-6 && direction < 1e-6,
+        "{rotation} {direction}"
+    );
+    for (a, b) in through_lenses["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(through_pinholes["results"].as_array().unwrap())
+    {
+        let method = &a["method"];
+        assert_eq!(a["summary"]["ok"], 50, "{method}");
+        let points = |r: &Value| -> Vec<Value> {
+            r["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p["position"].clone())
+                .collect()
+        };
+        // Points lie within about 1.7 units of the origin, at a scale near 1.
+        let d = max_difference(&Value::from(points(a)), &Value::from(points(b)));
+        assert!(d < 1e-9, "{method}: points differ by {d}");
+        let (ea, eb) = (
+            a["evaluation"]["stats"]["max"].as_f64().unwrap(),
+            b["evaluation"]["stats"]["max"].as_f64().unwrap(),
+        );
+        assert!(
+            ea < 1e-6 && (ea - eb).abs() < 1e-9,
+            "{method}: {ea} vs {eb}"
+        );
+        // Reprojection errors are those of the undistorted image: zero for exact pixels.
+        let reprojection = a["summary"]["mean_reprojection_error_px"].as_f64().unwrap();
+        assert!(reprojection < 1e-6, "{method}: {reprojection}");
+    }
+}
+
+async fn lens_errors_and_unusable_observations_are_422_at_their_field(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
+    let (good, _) = lens_and_pinhole_requests(8, 3, 12);
+    let intrinsics = json!({"fx": 500.0, "fy": 500.0, "cx": 320.0, "cy": 240.0});
+    let mut both = good.clone();
+    both["cameras"][1]["intrinsics"] = intrinsics;
+    let mut neither = good.clone();
+    neither["cameras"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("intrinsics");
+    let cases: Vec<(Value, &str, &str)> = vec![
+        (
+            // Camera 1 is SIMPLE_RADIAL with k = -0.05: distorted radii beyond about 1.72
+            // (normalised) are the image of no ray.
+            with(
+                &good,
+                "/tracks/2/observations/1/pixel",
+                json!([1.0e5, 1.0e5]),
+            ),
+            "/tracks/2/observations/1/pixel",
+            "cannot be undistorted: pixel lies outside the image of the lens's valid field",
+        ),
+        (
+            both,
+            "/cameras/1/model",
+            "give either intrinsics or a model, not both",
+        ),
+        (
+            neither,
+            "/cameras/0/intrinsics",
+            "missing: give intrinsics or a model with params",
+        ),
+        (
+            with(&good, "/cameras/0/distortion", json!([0.1, 0.2, 0.3])),
+            "/cameras/0/distortion",
+            "distortion takes 4, 5, 8 or 12",
+        ),
+        (
+            with(&good, "/cameras/1/params", json!([500.0, 320.0, 240.0])),
+            "/cameras/1/params",
+            "SIMPLE_RADIAL takes 4 params",
+        ),
+        (
+            with(&good, "/cameras/2/model", json!("KANNALA")),
+            "/cameras/2/model",
+            "unknown camera model KANNALA",
+        ),
+        (
+            with(&good, "/cameras/2/height", json!(0)),
+            "/cameras/2/height",
+            "image width and height must be positive, got 640 x 0",
+        ),
+    ];
+    for (request, pointer, detail) in cases {
+        let body = problem(app.post_reconstructions(&request).await, 422).await;
+        assert_eq!(body["pointer"], pointer, "{body}");
+        assert!(
+            body["detail"].as_str().unwrap().contains(detail),
+            "{pointer}: {body}"
+        );
+    }
+    let jobs: Value = app.get_jobs("").await.json().await.unwrap();
+    assert_eq!(jobs["total"], 0, "no invalid request became a job");
 }

@@ -217,71 +217,21 @@ impl CameraDto {
 
     /// The lens: `intrinsics` (with `distortion`) or a COLMAP `model`.
     fn lens(&self, base: &str) -> Result<CameraModel, ApiError> {
-        let Some(name) = &self.model else {
-            let Some(intrinsics) = self.intrinsics else {
-                return Err(camera_error(
-                    format!("{base}/intrinsics"),
-                    "missing: give intrinsics, a model with params, or a projection",
-                ));
-            };
-            for (field, present) in [
-                ("params", self.params.is_some()),
-                ("width", self.width.is_some()),
-                ("height", self.height.is_some()),
-            ] {
-                if present {
-                    return Err(camera_error(
-                        format!("{base}/{field}"),
-                        "goes with a COLMAP model, not with intrinsics",
-                    ));
-                }
-            }
-            let intrinsics = intrinsics.to_intrinsics(&format!("{base}/intrinsics"))?;
-            let model = match &self.distortion {
-                None => CameraModel::from_intrinsics(intrinsics),
-                Some(distortion) => CameraModel::from_opencv(intrinsics, distortion),
-            };
-            return model.map_err(|e| lens_error(e, &format!("{base}/distortion")));
-        };
-        if self.intrinsics.is_some() {
+        if self.intrinsics.is_none() && self.model.is_none() {
             return Err(camera_error(
-                format!("{base}/model"),
-                "give either intrinsics or a model, not both",
+                format!("{base}/intrinsics"),
+                "missing: give intrinsics, a model with params, or a projection",
             ));
         }
-        if self.distortion.is_some() {
-            return Err(camera_error(
-                format!("{base}/distortion"),
-                "goes with intrinsics: a COLMAP model takes its coefficients in params",
-            ));
-        }
-        let params = self.params.as_deref().ok_or_else(|| {
-            camera_error(
-                format!("{base}/params"),
-                "missing: a model needs its params",
-            )
-        })?;
-        let (Some(width), Some(height)) = (self.width, self.height) else {
-            let field = if self.width.is_none() {
-                "width"
-            } else {
-                "height"
-            };
-            return Err(camera_error(
-                format!("{base}/{field}"),
-                "missing: a COLMAP model needs the image width and height",
-            ));
-        };
-        CameraModel::from_colmap(name, params, width, height).map_err(|e| match e {
-            CameraModelError::UnknownModel { .. } | CameraModelError::UnsupportedModel { .. } => {
-                camera_error(format!("{base}/model"), e)
-            }
-            CameraModelError::EmptyImage { width: 0, .. } => {
-                camera_error(format!("{base}/width"), e)
-            }
-            CameraModelError::EmptyImage { .. } => camera_error(format!("{base}/height"), e),
-            other => lens_error(other, &format!("{base}/params")),
-        })
+        lens(
+            self.intrinsics,
+            self.distortion.as_deref(),
+            self.model.as_deref(),
+            self.params.as_deref(),
+            self.width,
+            self.height,
+            base,
+        )
     }
 
     /// The `cam_from_world` rotation from whichever one of its three forms is given.
@@ -332,6 +282,80 @@ impl CameraDto {
             "rotation"
         }
     }
+}
+
+/// A validated lens from a camera's lens fields: exactly one of `intrinsics` (pinhole `K`,
+/// with OpenCV's `distortion` optionally) or a COLMAP `model` with its `params`, `width` and
+/// `height`. Errors point at `{base}/<field>` (or an entry of `params` / `distortion`).
+/// Shared by the cameras of triangulation and of reconstruction requests.
+pub fn lens(
+    intrinsics: Option<IntrinsicsDto>,
+    distortion: Option<&[f64]>,
+    model: Option<&str>,
+    params: Option<&[f64]>,
+    width: Option<u64>,
+    height: Option<u64>,
+    base: &str,
+) -> Result<CameraModel, ApiError> {
+    let Some(name) = model else {
+        let Some(intrinsics) = intrinsics else {
+            return Err(camera_error(
+                format!("{base}/intrinsics"),
+                "missing: give intrinsics or a model with params",
+            ));
+        };
+        for (field, present) in [
+            ("params", params.is_some()),
+            ("width", width.is_some()),
+            ("height", height.is_some()),
+        ] {
+            if present {
+                return Err(camera_error(
+                    format!("{base}/{field}"),
+                    "goes with a COLMAP model, not with intrinsics",
+                ));
+            }
+        }
+        let intrinsics = intrinsics.to_intrinsics(&format!("{base}/intrinsics"))?;
+        let model = match distortion {
+            None => CameraModel::from_intrinsics(intrinsics),
+            Some(distortion) => CameraModel::from_opencv(intrinsics, distortion),
+        };
+        return model.map_err(|e| lens_error(e, &format!("{base}/distortion")));
+    };
+    if intrinsics.is_some() {
+        return Err(camera_error(
+            format!("{base}/model"),
+            "give either intrinsics or a model, not both",
+        ));
+    }
+    if distortion.is_some() {
+        return Err(camera_error(
+            format!("{base}/distortion"),
+            "goes with intrinsics: a COLMAP model takes its coefficients in params",
+        ));
+    }
+    let params = params.ok_or_else(|| {
+        camera_error(
+            format!("{base}/params"),
+            "missing: a model needs its params",
+        )
+    })?;
+    let (Some(width), Some(height)) = (width, height) else {
+        let field = if width.is_none() { "width" } else { "height" };
+        return Err(camera_error(
+            format!("{base}/{field}"),
+            "missing: a COLMAP model needs the image width and height",
+        ));
+    };
+    CameraModel::from_colmap(name, params, width, height).map_err(|e| match e {
+        CameraModelError::UnknownModel { .. } | CameraModelError::UnsupportedModel { .. } => {
+            camera_error(format!("{base}/model"), e)
+        }
+        CameraModelError::EmptyImage { width: 0, .. } => camera_error(format!("{base}/width"), e),
+        CameraModelError::EmptyImage { .. } => camera_error(format!("{base}/height"), e),
+        other => lens_error(other, &format!("{base}/params")),
+    })
 }
 
 /// A lens model error pointed at `field` (`/params` or `/distortion`), or at the entry it

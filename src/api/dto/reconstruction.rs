@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::camera::IntrinsicsDto;
+use super::camera::{IntrinsicsDto, lens};
 use super::method::{MethodId, OptionsDto, default_methods};
 use super::point::{PointDto, check_view_counts, convert_points};
 use super::uncertainty::reject_pixel_uncertainties;
@@ -15,7 +15,7 @@ use crate::api::config::Limits;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::api::extract::JsonBody;
 use crate::api::split_json::parse_split;
-use crate::geometry::{GeometryError, Pose};
+use crate::geometry::{CameraModel, GeometryError, Pose};
 use crate::sfm::{
     EssentialSolver, EstimationOptions, GroundTruth, RansacOptions, ReconstructionInput,
     ReconstructionOptions, RotationAveraging, unreached_from_first,
@@ -25,7 +25,18 @@ use crate::triangulation::Track;
 /// Largest accepted `options.ransac.max_iterations` (keeps a pair's cost bounded).
 pub const MAX_RANSAC_ITERATIONS: usize = 100_000;
 
-/// A camera to reconstruct: its intrinsics only (the pose is estimated).
+/// A camera to reconstruct: its lens only (the pose is estimated).
+///
+/// - Lens: exactly one of `intrinsics` (pinhole `K`, optionally with OpenCV's
+///   `distortion`) or a COLMAP `model` with its `params`, `width` and `height`.
+///
+/// With a lens model every observation of the camera is undistorted at submission into the
+/// pinhole image of the model's `K` (round trip checked to 1e-9 px), and the whole pipeline
+/// (essential matrices, relative poses, viewing graph, triangulation) runs on those pinhole
+/// pixels with that `K`. An observation that cannot be undistorted is a 422 at its `pixel`:
+/// the pipeline cannot run around an unusable observation, so it is rejected rather than
+/// dropped. The reported reprojection errors (and `threshold_px`) are therefore those of the
+/// undistorted (pinhole) image, not of the distorted one as with `/v1/triangulate`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({"id": "left", "intrinsics": {"fx": 500.0, "fy": 500.0, "cx": 320.0, "cy": 240.0}}))]
@@ -34,7 +45,53 @@ pub struct ReconstructionCameraDto {
     /// the result.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
-    pub intrinsics: IntrinsicsDto,
+    /// Pinhole `K`; with `distortion` the pinhole part of OpenCV's model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intrinsics: Option<IntrinsicsDto>,
+    /// OpenCV's distortion coefficients with `intrinsics`, in OpenCV's order and model:
+    /// `[k1, k2, p1, p2[, k3[, k4, k5, k6[, s1, s2, s3, s4]]]]` (4, 5, 8 or 12). The
+    /// observations are undistorted at submission; reprojection errors are those of the
+    /// undistorted image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = json!([-0.28, 0.09, 0.0012, -0.0007]))]
+    pub distortion: Option<Vec<f64>>,
+    /// A COLMAP camera model by name, instead of `intrinsics`: SIMPLE_PINHOLE, PINHOLE,
+    /// SIMPLE_RADIAL, RADIAL, OPENCV, OPENCV_FISHEYE, FULL_OPENCV, SIMPLE_RADIAL_FISHEYE,
+    /// RADIAL_FISHEYE or THIN_PRISM_FISHEYE. The pipeline uses the model's `K` (the
+    /// estimated cameras report it as their `intrinsics`) and the observations undistorted
+    /// into its pinhole image at submission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = "OPENCV")]
+    pub model: Option<String>,
+    /// The model's parameters in COLMAP's order (`src/colmap/sensor/models.h`), e.g.
+    /// OPENCV: `[fx, fy, cx, cy, k1, k2, p1, p2]`; pixel coordinates as in the
+    /// observations (COLMAP's own files put the centre of the top-left pixel at (0.5, 0.5)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = json!([800.0, 790.0, 320.0, 240.0, -0.28, 0.09, 0.0012, -0.0007]))]
+    pub params: Option<Vec<f64>>,
+    /// Image width in pixels, with `model`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub width: Option<u64>,
+    /// Image height in pixels, with `model`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
+    pub height: Option<u64>,
+}
+
+impl ReconstructionCameraDto {
+    /// The validated lens; errors point at `{base}/<field>`.
+    pub fn to_model(&self, base: &str) -> Result<CameraModel, ApiError> {
+        lens(
+            self.intrinsics,
+            self.distortion.as_deref(),
+            self.model.as_deref(),
+            self.params.as_deref(),
+            self.width,
+            self.height,
+            base,
+        )
+    }
 }
 
 /// A ground-truth pose: the `cam_from_world` `rotation` and exactly one of `translation`
@@ -144,7 +201,7 @@ pub struct ReconstructionOptionsDto {
     pub triangulation: Option<OptionsDto>,
 }
 
-/// Cameras (intrinsics only), tracks observed in them, the triangulation methods to run on
+/// Cameras (lenses only), tracks observed in them, the triangulation methods to run on
 /// the estimated cameras, optional ground truth and options.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -208,13 +265,9 @@ impl ReconstructionRequest {
             ));
         }
         let mut ids = HashMap::new();
-        let mut intrinsics = Vec::with_capacity(n);
+        let mut models = Vec::with_capacity(n);
         for (i, camera) in self.cameras.iter().enumerate() {
-            intrinsics.push(
-                camera
-                    .intrinsics
-                    .to_intrinsics(&format!("/cameras/{i}/intrinsics"))?,
-            );
+            models.push(camera.to_model(&format!("/cameras/{i}"))?);
             if let Some(id) = &camera.id
                 && ids.insert(id.clone(), i).is_some()
             {
@@ -225,9 +278,10 @@ impl ReconstructionRequest {
                 ));
             }
         }
-        let tracks = convert_points(&self.tracks, "/tracks", n, &ids, limits)?;
+        let mut tracks = convert_points(&self.tracks, "/tracks", n, &ids, limits)?;
         reject_pixel_uncertainties(&self.tracks, "/tracks")?;
         check_tracks(&tracks)?;
+        undistort_tracks(&mut tracks, &models)?;
         check_view_counts(&tracks, "/tracks", &self.methods)?;
         let options = self.options.to_options()?;
         check_connected(n, &tracks, options.estimation.solver)?;
@@ -237,7 +291,7 @@ impl ReconstructionRequest {
             .map(|truth| truth.to_ground_truth(n, tracks.len()))
             .transpose()?;
         let input = ReconstructionInput {
-            intrinsics,
+            intrinsics: models.iter().map(|m| *m.intrinsics()).collect(),
             tracks,
             methods: self.methods.iter().map(|m| m.0).collect(),
             ground_truth,
@@ -278,6 +332,24 @@ fn check_tracks(tracks: &[Track]) -> Result<(), ApiError> {
                     format!("/tracks/{i}/observations/{j}/pixel"),
                 ));
             }
+        }
+    }
+    Ok(())
+}
+
+/// Replaces every observed pixel by its pixel in the pinhole image of its camera's `K`
+/// (unchanged for pinhole cameras); a pixel that cannot be undistorted is a 422 at it, since
+/// the pipeline cannot run around an unusable observation.
+fn undistort_tracks(tracks: &mut [Track], models: &[CameraModel]) -> Result<(), ApiError> {
+    for (i, track) in tracks.iter_mut().enumerate() {
+        for (j, o) in track.observations.iter_mut().enumerate() {
+            o.pixel = models[o.camera].undistort_pixel(&o.pixel).map_err(|e| {
+                ApiError::invalid(
+                    InvalidKind::Observation,
+                    format!("/tracks/{i}/observations/{j}/pixel"),
+                    format!("cannot be undistorted: {e}"),
+                )
+            })?;
         }
     }
     Ok(())

@@ -24,6 +24,8 @@ fn array(v: &Vector3<f64>) -> [f64; 3] {
 pub struct EstimatedCameraDto {
     /// The request's camera id, when it had one.
     pub id: Option<String>,
+    /// The `K` the pipeline used: the given intrinsics, or the pinhole part of the given
+    /// lens model (whose undistorted image the reprojection errors are measured in).
     pub intrinsics: IntrinsicsDto,
     /// `cam_from_world` rotation, row-major.
     pub rotation: [[f64; 3]; 3],
