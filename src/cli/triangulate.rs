@@ -6,10 +6,11 @@ use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use trilab::api::config::Limits;
+use trilab::api::dto::export::Format;
 use trilab::api::dto::method::MethodId;
 use trilab::api::dto::triangulate::{MethodResultDto, TriangulateRequest, TriangulateResponse};
 use trilab::api::kinds::triangulation::CHUNK;
-use trilab::api::usecase::export::{Format, export};
+use trilab::api::usecase::export::export;
 use trilab::api::usecase::triangulate::prepare;
 
 use crate::cli::output::{CliError, write_stdout};

@@ -11,15 +11,16 @@ use futures::Stream;
 use futures::StreamExt;
 
 use crate::api::dto::export::ExportQuery;
+use crate::api::dto::export::Format;
 use crate::api::dto::job::{DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE};
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
-use crate::api::routes::triangulate::{csv_example, ply_example, zip_example};
+use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
-use crate::api::usecase::export::{Format, export};
+use crate::api::usecase::export::export;
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
 
 /// Maps queue errors to problems (store failures are logged and hidden).

@@ -1,6 +1,7 @@
 //! Handlers, one file per resource.
 
 pub mod datasets;
+pub mod downloads;
 pub mod experiments;
 pub mod imports;
 pub mod jobs;

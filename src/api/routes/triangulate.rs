@@ -5,36 +5,19 @@ use axum::http::StatusCode;
 use axum::response::Response;
 
 use crate::api::dto::export::ExportQuery;
+use crate::api::dto::export::Format;
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJson, ApiQuery, download, json_bytes};
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
+use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
-use crate::api::usecase::export::{Format, export};
+use crate::api::usecase::export::export;
 use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
-
-/// Examples of the downloads in the spec.
-pub fn csv_example() -> serde_json::Value {
-    "id,method,x,y,z,status,parallax_deg,mean_reprojection_error_px\n\
-     p0,midpoint,0.0,0.0,0.0,ok,11.31,0.0\n"
-        .into()
-}
-
-pub fn ply_example() -> serde_json::Value {
-    "ply\nformat binary_little_endian 1.0\n\
-     comment trilab: 0 points excluded (status other than ok)\n\
-     comment error: mean reprojection error in px\nelement vertex 1\nproperty double x\n\
-     property double y\nproperty double z\nproperty double error\nend_header\n<32 bytes>"
-        .into()
-}
-
-pub fn zip_example() -> serde_json::Value {
-    "<zip of cameras.txt, images.txt and points3D.txt>".into()
-}
 
 /// Triangulates every point with every requested method and reports per-view diagnostics.
 ///

@@ -6,6 +6,7 @@
 //! [`crate::io`] and knows nothing of HTTP.
 
 use crate::api::config::Limits;
+use crate::api::dto::export::Format;
 use crate::api::dto::method::StatusDto;
 use crate::api::dto::triangulate::{
     MethodResultDto, PointResultDto, TriangulateRequest, TriangulateResponse,
@@ -13,77 +14,8 @@ use crate::api::dto::triangulate::{
 use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, InvalidKind, internal};
 use crate::api::usecase::export_colmap::colmap_zip;
+use crate::api::usecase::exported::{is_ok, mean_error};
 use crate::io::{CsvRow, PlyPoint, write_csv, write_ply};
-
-/// A download format of a triangulation result.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Format {
-    Json,
-    Csv,
-    Ply,
-    PlyAscii,
-    Colmap,
-}
-
-impl Format {
-    pub const ALL: [Self; 5] = [
-        Self::Json,
-        Self::Csv,
-        Self::Ply,
-        Self::PlyAscii,
-        Self::Colmap,
-    ];
-
-    /// The name of `format=` and `--format`.
-    pub const fn id(self) -> &'static str {
-        match self {
-            Self::Json => "json",
-            Self::Csv => "csv",
-            Self::Ply => "ply",
-            Self::PlyAscii => "ply-ascii",
-            Self::Colmap => "colmap",
-        }
-    }
-
-    pub const fn content_type(self) -> &'static str {
-        match self {
-            Self::Json => "application/json",
-            Self::Csv => "text/csv; charset=utf-8",
-            Self::Ply | Self::PlyAscii => "application/x-ply",
-            Self::Colmap => "application/zip",
-        }
-    }
-
-    /// The file name extension of a download.
-    pub const fn extension(self) -> &'static str {
-        match self {
-            Self::Json => "json",
-            Self::Csv => "csv",
-            Self::Ply | Self::PlyAscii => "ply",
-            Self::Colmap => "zip",
-        }
-    }
-
-    /// Binary formats, not for a terminal.
-    pub const fn is_binary(self) -> bool {
-        matches!(self, Self::Ply | Self::Colmap)
-    }
-
-    /// The format of a name.
-    ///
-    /// # Errors
-    /// An unknown name: the message lists the formats.
-    pub fn parse(name: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|f| f.id() == name)
-            .ok_or_else(|| format!("unknown format '{name}': give one of {}", Self::list()))
-    }
-
-    fn list() -> String {
-        Self::ALL.map(Self::id).join(", ")
-    }
-}
 
 /// A result in some format: its bytes, content type and a file name for it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -160,17 +92,6 @@ pub fn select<'a>(
     })
 }
 
-/// Mean of a point's reprojection errors that exist.
-pub fn mean_error(point: &PointResultDto) -> Option<f64> {
-    let errors: Vec<f64> = point
-        .reprojection_errors_px
-        .iter()
-        .flatten()
-        .copied()
-        .collect();
-    (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
-}
-
 /// The status as the JSON spells it.
 fn status_name(status: StatusDto) -> &'static str {
     match status {
@@ -181,10 +102,6 @@ fn status_name(status: StatusDto) -> &'static str {
         StatusDto::NotConverged => "not_converged",
         StatusDto::UndistortionFailed => "undistortion_failed",
     }
-}
-
-fn is_ok(point: &PointResultDto) -> bool {
-    point.status == StatusDto::Ok
 }
 
 fn csv(result: &MethodResultDto) -> String {
@@ -210,9 +127,4 @@ fn ply(points: &[PointResultDto], ascii: bool) -> Vec<u8> {
         })
         .collect();
     write_ply(&kept, points.len() - kept.len(), ascii)
-}
-
-/// Points written to PLY and COLMAP: status ok with a position.
-pub(crate) fn written(point: &PointResultDto) -> Option<[f64; 3]> {
-    if is_ok(point) { point.position } else { None }
 }

@@ -8,7 +8,7 @@ use crate::api::dto::camera::{CameraDto, convert_cameras};
 use crate::api::dto::point::CameraRef;
 use crate::api::dto::triangulate::{PointResultDto, TriangulateRequest};
 use crate::api::error::{ApiError, InvalidKind, internal};
-use crate::api::usecase::export::{mean_error, written};
+use crate::api::usecase::exported::{mean_error, written};
 use crate::geometry::{CameraModel, CameraModelId, Intrinsics, LensCamera, rotation};
 use crate::io::colmap::{
     ColmapCamera, ColmapImage, ColmapModel, ColmapPoint, Point2D, TrackElement, write_zip,

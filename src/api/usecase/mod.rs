@@ -2,5 +2,6 @@
 
 pub mod export;
 pub mod export_colmap;
+pub mod exported;
 pub mod import;
 pub mod triangulate;
