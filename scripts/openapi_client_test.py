@@ -94,6 +94,31 @@ def test_triangulate(client):
     print(f"triangulate: 422 at {problem.pointer}: {problem.detail}")
 
 
+def test_lens_cameras(client):
+    # Both cameras look at the origin along their optical axes: its pixel is the principal
+    # point whatever the distortion.
+    body = TriangulateRequest.from_dict({
+        "cameras": [
+            {"model": "OPENCV", "params": [300.0, 302.0, 320.0, 240.0, -0.28, 0.09, 0.0012, -0.0007],
+             "width": 640, "height": 480, "quaternion": [1.0, 0.0, 0.0, 0.0], "center": [0.0, 0.0, -5.0]},
+            {"intrinsics": K, "distortion": [-0.12, 0.03, 0.0004, -0.0003],
+             "rotation_vector": [0.0, math.atan(0.2), 0.0], "center": [1.0, 0.0, -5.0]},
+        ],
+        "points": [{"id": "axis", "observations": [
+            {"camera": 0, "pixel": [320.0, 240.0]},
+            {"camera": 1, "pixel": [K["cx"], K["cy"]]},
+        ]}],
+        "methods": ["midpoint", "l2"],
+    })
+    response = triangulate.sync(client=client, body=body)
+    check(isinstance(response, TriangulateResponse), f"lens cameras: {response}")
+    for result in response.results:
+        point = result.points[0]
+        check(point.status.value == "ok", f"{result.method}: {point}")
+        check(all(abs(x) < 1e-9 for x in point.position), f"{result.method}: {point.position}")
+    print("triangulate: the origin through an OPENCV model and OpenCV distortion, by midpoint and l2")
+
+
 def test_experiment(client):
     presets = list_presets.sync(client=client)
     check("fig3-position" in [p.id for p in presets], "the fig3-position preset is listed")
@@ -153,7 +178,7 @@ def main():
     client = Client(base_url=os.environ["TRILAB_URL"], raise_on_unexpected_status=True,
                     timeout=None)
     check(health.sync(client=client).status == "ok", "health")
-    tests = [test_methods, test_triangulate, test_experiment, test_reconstruction,
+    tests = [test_methods, test_triangulate, test_lens_cameras, test_experiment, test_reconstruction,
              test_datasets]
     failed = 0
     for test in tests:
