@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::scenes::unit_vector;
+use common::scenes::{random_scene_aimed, unit_vector};
 use nalgebra::{Vector2, Vector3};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -49,40 +49,19 @@ fn lens(index: usize, k: &Intrinsics) -> CameraModel {
 /// `views` cameras with lenses around a point that each images up to about 20 degrees off
 /// its axis (where the lenses distort by several pixels), depth 2 to 50.
 fn lens_scene(rng: &mut impl Rng, views: usize) -> (Vec<LensCamera>, Vector3<f64>) {
-    let point = Vector3::new(
-        rng.random_range(-5.0..5.0),
-        rng.random_range(-5.0..5.0),
-        rng.random_range(-5.0..5.0),
-    );
-    let depth = 2f64 * 25f64.powf(rng.random::<f64>());
-    let axis = unit_vector(rng);
-    let cameras = (0..views)
-        .map(|_| {
-            loop {
-                let direction = (axis + unit_vector(rng) * rng.random_range(0.1..1.0)).normalize();
-                let center = point + direction * depth * rng.random_range(0.7..1.3);
-                let f = rng.random_range(300.0..1500.0);
-                let k = Intrinsics {
-                    fx: f,
-                    fy: f * rng.random_range(0.95..1.05),
-                    cx: 320.0,
-                    cy: 240.0,
-                    skew: 0.0,
-                };
-                let target = point + unit_vector(rng) * depth * 0.35;
-                let Ok(pinhole) = Camera::look_at(k, center, target, unit_vector(rng)) else {
-                    continue;
-                };
-                let camera =
-                    LensCamera::new(lens(rng.random_range(0..9), &k), *pinhole.cam_from_world())
-                        .expect("valid pose");
-                if camera.project(&point).is_ok() {
-                    return camera;
-                }
-            }
-        })
-        .collect();
-    (cameras, point)
+    loop {
+        let (cameras, point) = random_scene_aimed(rng, views, 0.35);
+        let lensed: Vec<LensCamera> = cameras
+            .iter()
+            .map(|c| {
+                let model = lens(rng.random_range(0..9), c.intrinsics());
+                LensCamera::new(model, *c.cam_from_world()).expect("valid pose")
+            })
+            .collect();
+        if lensed.iter().all(|c| c.project(&point).is_ok()) {
+            return (lensed, point);
+        }
+    }
 }
 
 fn track(cameras: &[LensCamera], point: &Vector3<f64>, rng: &mut impl Rng, sigma: f64) -> Track {

@@ -25,6 +25,16 @@ pub fn unit_vector(rng: &mut impl Rng) -> Vector3<f64> {
 /// camera, the baseline spans a parallax of roughly 5 to 60 degrees, each camera looks near
 /// the point with a random roll, focal lengths 300 to 1500 px.
 pub fn random_scene(rng: &mut impl Rng, views: usize) -> (Vec<Camera>, Vector3<f64>) {
+    random_scene_aimed(rng, views, 0.05)
+}
+
+/// [`random_scene`] with each camera aimed at a random target within `aim` times the depth
+/// of the point, so that the point is imaged up to about `atan(aim)` off the optical axis.
+pub fn random_scene_aimed(
+    rng: &mut impl Rng,
+    views: usize,
+    aim: f64,
+) -> (Vec<Camera>, Vector3<f64>) {
     let point = Vector3::new(
         rng.random_range(-5.0..5.0),
         rng.random_range(-5.0..5.0),
@@ -46,7 +56,7 @@ pub fn random_scene(rng: &mut impl Rng, views: usize) -> (Vec<Camera>, Vector3<f
                     cy: 240.0,
                     skew: 0.0,
                 };
-                let target = point + unit_vector(rng) * depth * 0.05;
+                let target = point + unit_vector(rng) * depth * aim;
                 if let Ok(camera) = Camera::look_at(k, center, target, unit_vector(rng))
                     && camera.depth(&point) > 0.0
                 {
