@@ -5,7 +5,7 @@
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use trilab::experiments::{
+use trilab::experiments::{ReconstructionRun, 
     AtomicProgress, ExperimentError, ExperimentSpec, MAX_SHARDS, NoProgress, Outcomes,
     SensitivitySpec, ShardKey, ShardOutput, SpecOverrides, UNITS_PER_SHARD, assemble, presets, run,
     run_shard, shards,
@@ -256,7 +256,11 @@ fn incomplete_or_misshapen_outputs_do_not_assemble() {
     );
 
     let mut wrong_kind = outputs.clone();
-    wrong_kind[0].outcomes = Outcomes::Runs(vec![Vec::new(); outputs[0].key.work() as usize]);
+    let empty_run = ReconstructionRun {
+        methods: Vec::new(),
+        pose_error: None,
+    };
+    wrong_kind[0].outcomes = Outcomes::Runs(vec![empty_run; outputs[0].key.work() as usize]);
     assert!(message(wrong_kind).contains("method outcomes"));
     let mut wrong_kind = outputs.clone();
     let methods = match &outputs[0].outcomes {
@@ -265,11 +269,11 @@ fn incomplete_or_misshapen_outputs_do_not_assemble() {
     };
     let run = serde_json::json!({"n": 1, "failures": 0, "mean": 1.0, "median": 1.0,
         "std": null, "min": 1.0, "max": 1.0});
-    wrong_kind[0].outcomes =
-        Outcomes::Runs(vec![
-            vec![serde_json::from_value(run).unwrap(); methods];
-            outputs[0].key.work() as usize
-        ]);
+    let full_run = ReconstructionRun {
+        methods: vec![serde_json::from_value(run).unwrap(); methods],
+        pose_error: None,
+    };
+    wrong_kind[0].outcomes = Outcomes::Runs(vec![full_run; outputs[0].key.work() as usize]);
     assert_eq!(
         message(wrong_kind),
         format!(

@@ -6,14 +6,20 @@
 //! same run across processes with a byte-identical result; [`presets`] lists one spec per
 //! paper figure; [`figures`] draws a result as SVG.
 
+pub mod claims;
+pub mod comparison;
 mod error;
 pub mod figures;
+mod l2_optimality;
 mod noise;
+mod paper_claims;
 mod presets;
 mod progress;
 pub mod ranking;
 mod real_reconstruction;
 mod reconstruction;
+mod reproduction;
+mod robust_presets;
 mod result;
 mod run;
 mod scene;
@@ -29,11 +35,15 @@ mod told_noise;
 
 pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
+pub use l2_optimality::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, L2Optimality, l2_optimality};
+pub use paper_claims::paper_claims;
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
 pub use presets::{Preset, preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};
+pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
+pub use robust_presets::{MSAC_SUFFIX, msac_options};
 pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label};
-pub use result::{ExperimentResult, RunSummary, SCHEMA_VERSION, Series};
+pub use result::{ExperimentResult, PoseError, RunPose, RunSummary, SCHEMA_VERSION, Series};
 pub use run::run;
 pub use scene::{
     CameraSpec, CustomRig, IntrinsicsSpec, PAPER_IMAGE_SIZE, PAPER_INTRINSICS, Region, Rig,
@@ -49,5 +59,5 @@ pub use spec::{
 pub use spec_checks::{MAX_TRIALS, default_methods};
 pub use statistics::Statistics;
 pub use stream::trial_rng;
-pub use sweep::Outcomes;
+pub use sweep::{Outcomes, ReconstructionRun};
 pub use told_noise::{PoseSigmas, ToldNoise, pose_errors};

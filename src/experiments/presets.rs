@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::robust_presets::msac_presets;
 use super::{
     ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
     SensitivitySpec, UncertaintyPose,
@@ -109,6 +110,7 @@ pub fn presets() -> Vec<Preset> {
     all.extend(reconstruction_presets());
     all.extend(calibrated_reconstruction_presets());
     all.extend(real_presets());
+    all.extend(msac_presets());
     all
 }
 

@@ -4,13 +4,19 @@
 
 use std::borrow::Cow;
 
+use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::spec_checks::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
-use super::{ExperimentError, Series, SpecError, Statistics};
+use super::sweep::ReconstructionRun;
+use super::{
+    ExperimentError, PoseError, RunPose, RunSummary, Series, SpecError, Statistics,
+};
 use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
-use crate::sfm::{GroundTruth, ReconstructionInput, ReconstructionOptions, reconstruct};
+use crate::sfm::{
+    GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions, SfmError, reconstruct,
+};
 use crate::triangulation::{Method, UnknownMethod};
 
 /// Label of the series that pools every run of every subset (figs 13 and 14).
@@ -48,6 +54,11 @@ pub struct RealReconstructionSpec {
     /// ground-truth cameras) instead of using the stored ones (`l2`); for checking that a
     /// ranking does not hinge on the reference. Default (null): the stored points.
     pub reference_method: Option<String>,
+    /// Pipeline settings (solver, RANSAC, rotation averaging, triangulation options);
+    /// default: five-point on all points, no RANSAC, chordal rotation averaging. Its
+    /// `seed` is replaced per run by a draw from the run's stream, after the sample.
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
+    pub options: ReconstructionOptions,
 }
 
 impl Default for RealReconstructionSpec {
@@ -61,6 +72,7 @@ impl Default for RealReconstructionSpec {
             methods: Vec::new(),
             seed: 1,
             reference_method: None,
+            options: ReconstructionOptions::default(),
         }
     }
 }
@@ -144,6 +156,10 @@ impl RealReconstructionSpec {
             }
         }
         validate_trials("/runs", self.runs)?;
+        self.options
+            .estimation
+            .validate()
+            .map_err(|e| SpecError::new("/options/estimation", e.to_string()))?;
         if self.correspondences < 8 {
             return Err(SpecError::new(
                 "/correspondences",
@@ -215,34 +231,64 @@ impl<'a> RealReconstructionSweep<'a> {
 
     /// Work unit `unit`: every method's mean point error in run `unit % runs` of subset
     /// `unit / runs`.
-    pub(super) fn unit(&self, unit: usize) -> Vec<Option<f64>> {
+    pub(super) fn unit(&self, unit: usize) -> ReconstructionRun {
         let (subset, run) = (unit / self.spec.runs, unit % self.spec.runs);
         let views = &self.spec.subsets[subset];
         one_run(&self.dataset, views, self.spec, &self.methods, subset, run)
     }
 
+    /// Work unit `unit`'s tracks and pipeline output; `Err` when it cannot be sampled.
+    pub(super) fn reconstruction(
+        &self,
+        unit: usize,
+    ) -> Result<(ReconstructionInput, Result<Reconstruction, SfmError>), String> {
+        let (subset, run) = (unit / self.spec.runs, unit % self.spec.runs);
+        reconstruct_run(
+            &self.dataset,
+            &self.spec.subsets[subset],
+            self.spec,
+            &self.methods,
+            subset,
+            run,
+        )
+    }
+
+    /// The pose quality of every work unit, given in unit order.
+    pub(super) fn poses(&self, runs: &[ReconstructionRun]) -> Vec<RunPose> {
+        runs.iter()
+            .enumerate()
+            .map(|(unit, r)| RunPose {
+                configuration: subset_label(&self.dataset, &self.spec.subsets[unit / self.spec.runs]),
+                run: unit % self.spec.runs,
+                pose_error: r.pose_error,
+            })
+            .collect()
+    }
+
     /// The series of every work unit's outcome, given in unit order.
-    pub(super) fn series(&self, runs: &[Vec<Option<f64>>]) -> Vec<Series> {
+    pub(super) fn series(&self, runs: &[ReconstructionRun]) -> Vec<Series> {
         let spec = self.spec;
         let mut series = Vec::new();
         for (s, views) in spec.subsets.iter().enumerate() {
             let label = subset_label(&self.dataset, views);
             for (m, id) in spec.methods.iter().enumerate() {
-                let values: Vec<Option<f64>> =
-                    (0..spec.runs).map(|r| runs[s * spec.runs + r][m]).collect();
+                let summaries: Vec<RunSummary> = (0..spec.runs)
+                    .map(|r| runs[s * spec.runs + r].methods[m].clone())
+                    .collect();
+                let values: Vec<Option<f64>> = summaries.iter().map(RunSummary::value).collect();
                 series.push(Series {
                     configuration: label.clone(),
                     level: (s + 1) as f64,
                     method: id.clone(),
                     statistics: Statistics::of(&values),
                     values,
-                    runs: Vec::new(),
+                    runs: summaries,
                     told: None,
                 });
             }
         }
         for (m, id) in spec.methods.iter().enumerate() {
-            let values: Vec<Option<f64>> = runs.iter().map(|run| run[m]).collect();
+            let values: Vec<Option<f64>> = runs.iter().map(|run| run.methods[m].value()).collect();
             series.push(Series {
                 configuration: ALL_SUBSETS.into(),
                 level: 0.0,
@@ -257,9 +303,10 @@ impl<'a> RealReconstructionSweep<'a> {
     }
 }
 
-/// Mean point error after alignment of each method in one run; `None` where the run or
-/// the method failed (a degenerate pose, no alignment, a point left untriangulated; the
-/// rule of the synthetic reconstructions).
+/// The point errors after alignment of each method in one run, and the pose quality; a
+/// method's run fails (its value `None`) when the pipeline failed (a degenerate pose, no
+/// alignment) or the method left a point untriangulated, the rule of the synthetic
+/// reconstructions.
 fn one_run(
     dataset: &Dataset,
     views: &[usize],
@@ -267,11 +314,64 @@ fn one_run(
     methods: &[Method],
     subset: usize,
     run: usize,
-) -> Vec<Option<f64>> {
-    let mut rng = trial_rng(spec.seed, subset, 0, run);
-    let Ok(sample) = dataset.sample_subset(views, spec.correspondences, &mut rng) else {
-        return vec![None; methods.len()];
+) -> ReconstructionRun {
+    let failed = |error: String| ReconstructionRun {
+        methods: vec![
+            RunSummary {
+                statistics: Statistics::of(&vec![None; spec.correspondences]),
+                error: Some(error),
+            };
+            methods.len()
+        ],
+        pose_error: None,
     };
+    let reconstruction = match reconstruct_run(dataset, views, spec, methods, subset, run) {
+        Ok((_, reconstruction)) => reconstruction,
+        Err(error) => return failed(error),
+    };
+    match reconstruction {
+        Ok(reconstruction) => ReconstructionRun {
+            methods: reconstruction
+                .methods
+                .iter()
+                .map(|m| match &m.evaluation {
+                    Some(evaluation) => RunSummary {
+                        statistics: Statistics::of(&evaluation.errors),
+                        error: None,
+                    },
+                    None => RunSummary {
+                        statistics: Statistics::of(&vec![None; spec.correspondences]),
+                        error: Some(
+                            m.evaluation_error
+                                .clone()
+                                .unwrap_or_else(|| "no evaluation".to_owned()),
+                        ),
+                    },
+                })
+                .collect(),
+            pose_error: reconstruction
+                .camera_errors
+                .as_deref()
+                .and_then(PoseError::worst),
+        },
+        Err(error) => failed(error.to_string()),
+    }
+}
+
+/// One run's pipeline: the sampled tracks and truth, and the reconstruction of every
+/// method; `Err` when the subset cannot be sampled.
+pub(super) fn reconstruct_run(
+    dataset: &Dataset,
+    views: &[usize],
+    spec: &RealReconstructionSpec,
+    methods: &[Method],
+    subset: usize,
+    run: usize,
+) -> Result<(ReconstructionInput, Result<Reconstruction, SfmError>), String> {
+    let mut rng = trial_rng(spec.seed, subset, 0, run);
+    let sample = dataset
+        .sample_subset(views, spec.correspondences, &mut rng)
+        .map_err(|e| e.to_string())?;
     let input = ReconstructionInput {
         intrinsics: sample.intrinsics,
         tracks: sample.tracks,
@@ -281,20 +381,8 @@ fn one_run(
             cameras: Some(sample.cam_from_world),
         }),
     };
-    match reconstruct(&input, &ReconstructionOptions::default()) {
-        Ok(reconstruction) => reconstruction
-            .methods
-            .iter()
-            .map(|m| {
-                let evaluation = m.evaluation.as_ref()?;
-                evaluation
-                    .errors
-                    .iter()
-                    .all(Option::is_some)
-                    .then_some(evaluation.stats.mean)
-                    .filter(|mean| mean.is_finite())
-            })
-            .collect(),
-        Err(_) => vec![None; methods.len()],
-    }
+    let mut options = spec.options;
+    options.seed = rng.random();
+    let reconstruction = reconstruct(&input, &options);
+    Ok((input, reconstruction))
 }

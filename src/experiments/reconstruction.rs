@@ -6,10 +6,14 @@ use super::scene::RigCamera;
 use super::spec_checks::parse_methods;
 use super::stream::trial_rng;
 use super::told_noise::{ToldNoise, draw_run};
-use super::{ExperimentError, ReconstructionSpec, RunSummary, Series, Statistics};
+use super::sweep::ReconstructionRun;
+use super::{
+    ExperimentError, PoseError, ReconstructionSpec, RunPose, RunSummary, Series, Statistics,
+};
 use crate::geometry::Camera;
 use crate::sfm::{
-    EstimatedCamera, GroundTruth, Reconstruction, ReconstructionInput, evaluate_points, reconstruct,
+    EstimatedCamera, GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions,
+    SfmError, evaluate_points, reconstruct,
 };
 use crate::triangulation::{
     BatchUncertainty, Method, PointResult, Track, triangulate_tracks_with_uncertainty,
@@ -58,28 +62,39 @@ impl<'a> ReconstructionSweep<'a> {
     }
 
     /// Work unit `run`: the summary of every method's point errors in that run.
-    pub(super) fn unit(&self, run: usize) -> Result<Vec<RunSummary>, ExperimentError> {
+    pub(super) fn unit(&self, run: usize) -> Result<ReconstructionRun, ExperimentError> {
         run_once(self.spec, &self.cameras, &self.methods, &self.told, run)
     }
 
+    /// Run `run`'s tracks, options and pipeline output (every method but `uncertainty`).
+    pub(super) fn reconstruction(
+        &self,
+        run: usize,
+    ) -> Result<(ReconstructionInput, ReconstructionOptions, Result<Reconstruction, SfmError>), ExperimentError>
+    {
+        reconstruct_run(self.spec, &self.cameras, &self.methods, run)
+    }
+
+    /// The pose quality of every run, given in run order.
+    pub(super) fn poses(&self, runs: &[ReconstructionRun]) -> Vec<RunPose> {
+        runs.iter()
+            .enumerate()
+            .map(|(run, r)| RunPose {
+                configuration: self.spec.rig.name(),
+                run,
+                pose_error: r.pose_error,
+            })
+            .collect()
+    }
+
     /// The series of every run's outcome, given in run order.
-    pub(super) fn series(&self, runs: &[Vec<RunSummary>]) -> Vec<Series> {
+    pub(super) fn series(&self, runs: &[ReconstructionRun]) -> Vec<Series> {
         self.methods
             .iter()
             .enumerate()
             .map(|(m, method)| {
-                let runs: Vec<RunSummary> = runs
-                    .iter()
-                    .map(|per_method| per_method[m].clone())
-                    .collect();
-                let values: Vec<Option<f64>> = runs
-                    .iter()
-                    .map(|r| {
-                        (r.error.is_none() && r.statistics.failures == 0)
-                            .then_some(r.statistics.mean)
-                            .flatten()
-                    })
-                    .collect();
+                let runs: Vec<RunSummary> = runs.iter().map(|r| r.methods[m].clone()).collect();
+                let values: Vec<Option<f64>> = runs.iter().map(RunSummary::value).collect();
                 Series {
                     configuration: self.spec.rig.name(),
                     level: self.spec.pixel_sigma_px,
@@ -94,14 +109,15 @@ impl<'a> ReconstructionSweep<'a> {
     }
 }
 
-/// One run: the summary of every method's point errors.
-fn run_once(
+/// One run's pipeline: the drawn tracks and truth, the options (the run's seed drawn),
+/// and the reconstruction of every method but `uncertainty`.
+pub(super) fn reconstruct_run(
     spec: &ReconstructionSpec,
     cameras: &[RigCamera],
     methods: &[Method],
-    told: &ToldNoise,
     run: usize,
-) -> Result<Vec<RunSummary>, ExperimentError> {
+) -> Result<(ReconstructionInput, ReconstructionOptions, Result<Reconstruction, SfmError>), ExperimentError>
+{
     let mut rng = trial_rng(spec.seed, 0, 0, run);
     let (points, tracks) = draw_run(spec, cameras, &mut rng)?;
     let mut options = spec.options;
@@ -117,15 +133,33 @@ fn run_once(
             .collect(),
         ground_truth: Some(GroundTruth {
             points: Some(points),
-            cameras: None,
+            cameras: Some(cameras.iter().map(|c| *c.camera.cam_from_world()).collect()),
         }),
     };
+    let reconstruction = reconstruct(&input, &options);
+    Ok((input, options, reconstruction))
+}
+
+/// One run: the summary of every method's point errors.
+fn run_once(
+    spec: &ReconstructionSpec,
+    cameras: &[RigCamera],
+    methods: &[Method],
+    told: &ToldNoise,
+    run: usize,
+) -> Result<ReconstructionRun, ExperimentError> {
+    let (input, options, reconstruction) = reconstruct_run(spec, cameras, methods, run)?;
     let failed = |error: String| RunSummary {
         statistics: Statistics::of(&vec![None; spec.num_points]),
         error: Some(error),
     };
-    let reconstruction = match reconstruct(&input, &options) {
-        Err(error) => return Ok(vec![failed(error.to_string()); methods.len()]),
+    let reconstruction = match reconstruction {
+        Err(error) => {
+            return Ok(ReconstructionRun {
+                methods: vec![failed(error.to_string()); methods.len()],
+                pose_error: None,
+            });
+        }
         Ok(reconstruction) => reconstruction,
     };
     let truth = input
@@ -134,7 +168,7 @@ fn run_once(
         .and_then(|g| g.points.as_deref())
         .unwrap_or_default();
     let mut others = reconstruction.methods.iter();
-    Ok(methods
+    let per_method = methods
         .iter()
         .map(|&method| {
             let evaluated = if method == Method::Uncertainty {
@@ -157,7 +191,14 @@ fn run_once(
                 Err(error) => failed(error),
             }
         })
-        .collect())
+        .collect();
+    Ok(ReconstructionRun {
+        methods: per_method,
+        pose_error: reconstruction
+            .camera_errors
+            .as_deref()
+            .and_then(PoseError::worst),
+    })
 }
 
 /// The `uncertainty` method's points on the estimated cameras, told `told`.
@@ -165,7 +206,7 @@ fn told_points(
     reconstruction: &Reconstruction,
     tracks: &[Track],
     told: &ToldNoise,
-    options: &crate::sfm::ReconstructionOptions,
+    options: &ReconstructionOptions,
 ) -> Result<Vec<PointResult>, String> {
     let cameras: Vec<Camera> = reconstruction
         .cameras

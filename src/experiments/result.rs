@@ -35,6 +35,10 @@ pub struct ExperimentResult {
     pub methods: Vec<String>,
     /// One series per (configuration, level, method), in that nesting order.
     pub series: Vec<Series>,
+    /// Reconstructions only: how far every run's estimated poses are from the truth, in
+    /// run order (real_reconstruction: subset by subset).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub poses: Vec<RunPose>,
 }
 
 /// The values of one method at one level of one configuration, with their statistics.
@@ -70,6 +74,54 @@ pub struct RunSummary {
     pub statistics: Statistics,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The pose quality of one reconstruction run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct RunPose {
+    /// The run's configuration (the rig, or the subset of views).
+    pub configuration: String,
+    /// The run's 0-based index within its configuration.
+    pub run: usize,
+    /// `null` when the pipeline failed before estimating the poses.
+    pub pose_error: Option<PoseError>,
+}
+
+/// The largest errors over cameras 1.. of an estimate, relative to camera 0 (its gauge).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct PoseError {
+    /// Largest angle of `R_0i_est^T R_0i_true`, degrees.
+    pub rotation_error_deg: f64,
+    /// Largest angle between estimated and true relative translations, degrees.
+    pub translation_direction_error_deg: f64,
+}
+
+impl PoseError {
+    /// The largest of every camera's errors; `None` for no camera or a non-finite error.
+    pub fn worst(errors: &[crate::sfm::CameraError]) -> Option<Self> {
+        let max = |f: fn(&crate::sfm::CameraError) -> f64| {
+            errors.iter().map(f).try_fold(f64::NEG_INFINITY, |m, e| {
+                e.is_finite().then_some(m.max(e))
+            })
+        };
+        let worst = Self {
+            rotation_error_deg: max(|e| e.rotation_error_deg)?,
+            translation_direction_error_deg: max(|e| e.translation_direction_error_deg)?,
+        };
+        worst.rotation_error_deg.is_finite().then_some(worst)
+    }
+}
+
+impl RunSummary {
+    /// The run's value in its series: the mean point error, `None` when the run failed
+    /// (a pipeline error, or any point left untriangulated).
+    pub fn value(&self) -> Option<f64> {
+        (self.error.is_none() && self.statistics.failures == 0)
+            .then_some(self.statistics.mean)
+            .flatten()
+    }
 }
 
 impl ExperimentResult {

@@ -21,18 +21,29 @@ use super::reconstruction::ReconstructionSweep;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::SensitivitySweep;
 use super::{
-    ExperimentError, ExperimentResult, ExperimentSpec, Progress, RealReconstructionSpec,
-    ReconstructionSpec, RunSummary, SensitivitySpec,
+    ExperimentError, ExperimentResult, ExperimentSpec, PoseError, Progress,
+    RealReconstructionSpec, ReconstructionSpec, RunSummary, SensitivitySpec,
 };
 
 /// The outcomes of consecutive work units, each with one entry per method of the spec.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcomes {
-    /// sensitivity and real_reconstruction: every method's error (`null` = failed).
+    /// sensitivity: every method's error (`null` = failed).
     Values(Vec<Vec<Option<f64>>>),
-    /// synthetic_reconstruction: the statistics of every method's point errors.
-    Runs(Vec<Vec<RunSummary>>),
+    /// synthetic_reconstruction and real_reconstruction: every method's point errors and
+    /// the pose quality of each run.
+    Runs(Vec<ReconstructionRun>),
+}
+
+/// One reconstruction run: the statistics of every method's point errors, and how far
+/// the estimated poses are from the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReconstructionRun {
+    /// One per method of the spec.
+    pub methods: Vec<RunSummary>,
+    /// `None` when the pipeline failed before estimating the poses.
+    pub pose_error: Option<PoseError>,
 }
 
 impl Outcomes {
@@ -60,7 +71,7 @@ impl Outcomes {
     pub(super) fn misfit(&self, methods: usize) -> Option<(usize, usize)> {
         let widths: Vec<usize> = match self {
             Outcomes::Values(v) => v.iter().map(Vec::len).collect(),
-            Outcomes::Runs(r) => r.iter().map(Vec::len).collect(),
+            Outcomes::Runs(r) => r.iter().map(|run| run.methods.len()).collect(),
         };
         widths.into_iter().enumerate().find(|&(_, w)| w != methods)
     }
@@ -126,8 +137,8 @@ impl<'a> Sweep<'a> {
     /// An empty outcome list of this kind.
     pub(super) fn no_outcomes(&self) -> Outcomes {
         match self.kind {
-            KindSweep::Synthetic(..) => Outcomes::Runs(Vec::new()),
-            KindSweep::Sensitivity(..) | KindSweep::Real(..) => Outcomes::Values(Vec::new()),
+            KindSweep::Synthetic(..) | KindSweep::Real(..) => Outcomes::Runs(Vec::new()),
+            KindSweep::Sensitivity(..) => Outcomes::Values(Vec::new()),
         }
     }
 
@@ -145,7 +156,7 @@ impl<'a> Sweep<'a> {
         Ok(match &self.kind {
             KindSweep::Sensitivity(_, s) => Outcomes::Values(each(units, progress, |u| s.unit(u))?),
             KindSweep::Synthetic(_, s) => Outcomes::Runs(each(units, progress, |u| s.unit(u))?),
-            KindSweep::Real(_, s) => Outcomes::Values(each(units, progress, |u| Ok(s.unit(u)))?),
+            KindSweep::Real(_, s) => Outcomes::Runs(each(units, progress, |u| Ok(s.unit(u)))?),
         })
     }
 
@@ -167,6 +178,7 @@ impl<'a> Sweep<'a> {
             configurations: Vec::new(),
             methods: Vec::new(),
             series: Vec::new(),
+            poses: Vec::new(),
             spec: spec.clone(),
         };
         Ok(match (&self.kind, outcomes) {
@@ -190,14 +202,15 @@ impl<'a> Sweep<'a> {
                 configurations: vec![s.rig.name()],
                 methods: s.methods.clone(),
                 series: sweep.series(runs),
+                poses: sweep.poses(runs),
                 ..base(
                     "reconstruction",
                     "world units",
                     "pixel noise sigma (px)".to_owned(),
                 )
             },
-            (KindSweep::Real(s, sweep), Outcomes::Values(values)) => {
-                let series = sweep.series(values);
+            (KindSweep::Real(s, sweep), Outcomes::Runs(runs)) => {
+                let series = sweep.series(runs);
                 let mut configurations: Vec<String> =
                     series.iter().map(|x| x.configuration.clone()).collect();
                 configurations.dedup();
@@ -205,6 +218,7 @@ impl<'a> Sweep<'a> {
                     configurations,
                     methods: s.methods.clone(),
                     series,
+                    poses: sweep.poses(runs),
                     ..base(
                         "position",
                         "dataset units (metres)",
