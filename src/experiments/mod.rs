@@ -6,6 +6,7 @@
 //! same run across processes with a byte-identical result; [`presets`] lists one spec per
 //! paper figure; [`figures`] draws a result as SVG.
 
+pub mod comparison;
 mod error;
 pub mod figures;
 mod noise;
