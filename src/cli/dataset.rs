@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use trilab::datasets::{FOUNTAIN_P11_ID, bundled, bundled_ids};
+use trilab::datasets::strecha_folder::camera_views;
+use trilab::datasets::{SceneDefinition, bundled, bundled_ids};
 
 use crate::cli::output::CliError;
 
@@ -45,7 +46,8 @@ struct FixtureArgs {
 
 #[derive(Debug, clap::Args)]
 struct BuildArgs {
-    /// Dataset id (only `fountain-p11`).
+    /// Dataset id: a known scene (fountain-p11, herz-jesus-p8, castle-p19) takes its
+    /// definition from trilab; any other id needs --citation.
     id: String,
     /// Folder with the images (NNNN.jpg or NNNN.png).
     #[arg(long)]
@@ -53,9 +55,27 @@ struct BuildArgs {
     /// Folder with the ground-truth cameras (NNNN.jpg.camera or NNNN.png.camera).
     #[arg(long)]
     cameras: PathBuf,
-    /// Output folder; dataset.json and tracks.json are written there.
-    #[arg(long, default_value = "data/fountain-p11")]
-    out: PathBuf,
+    /// The views, by image name (`0001,0002,0003`), or `all` for every camera file of
+    /// --cameras. Default: the known scene's views, else all.
+    #[arg(long)]
+    views: Option<String>,
+    /// Human-readable name. Default: the known scene's, else the id.
+    #[arg(long)]
+    name: Option<String>,
+    /// Description of the scene and the files. Default: the known scene's, else derived
+    /// from the name and the views.
+    #[arg(long)]
+    description: Option<String>,
+    /// Whom to cite. Default: the known scene's; required for any other id.
+    #[arg(long)]
+    citation: Option<String>,
+    /// Where the images and cameras come from ("... images and CAMERAS of ORIGIN").
+    /// Default: the known scene's, else the folder holding --images.
+    #[arg(long)]
+    origin: Option<String>,
+    /// Output folder; dataset.json and tracks.json are written there. Default: data/ID.
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Method of the reference points.
     #[arg(long, default_value = "l2")]
     reference_method: String,
@@ -68,6 +88,57 @@ struct BuildArgs {
     /// Largest reprojection error (pixels) of a kept track's observations.
     #[arg(long, default_value_t = 2.0)]
     reprojection_threshold_px: f64,
+}
+
+impl BuildArgs {
+    /// The scene to build: the known definition or the user's, with the given overrides.
+    fn scene(&self) -> Result<SceneDefinition, CliError> {
+        let views = match self.views.as_deref() {
+            None => None,
+            Some("all") => Some(camera_views(&self.cameras)?),
+            Some(list) => Some(list.split(',').map(|v| v.trim().to_string()).collect()),
+        };
+        let mut scene = match SceneDefinition::known(&self.id) {
+            Some(known) => match views {
+                Some(views) => known.with_views(views)?,
+                None => known,
+            },
+            None => {
+                let citation = self.citation.as_deref().ok_or_else(|| {
+                    format!(
+                        "dataset {} is not a known scene ({}): pass --citation",
+                        self.id,
+                        SceneDefinition::known_ids().join(", ")
+                    )
+                })?;
+                let origin = self.origin.clone().unwrap_or_else(|| {
+                    let folder = self.images.parent().unwrap_or(&self.images);
+                    format!("the folder {}", folder.display())
+                });
+                let views = match views {
+                    Some(views) => views,
+                    None => camera_views(&self.cameras)?,
+                };
+                SceneDefinition::custom(&self.id, self.name.as_deref(), citation, &origin, views)?
+            }
+        };
+        if let Some(name) = &self.name {
+            if self.description.is_none() && *name != scene.name {
+                scene.description = SceneDefinition::standard_description(name, &scene.views, None);
+            }
+            scene.name = name.clone();
+        }
+        if let Some(description) = &self.description {
+            scene.description = description.clone();
+        }
+        if let Some(citation) = &self.citation {
+            scene.citation = citation.clone();
+        }
+        if let Some(origin) = &self.origin {
+            scene.origin = origin.clone();
+        }
+        Ok(scene)
+    }
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -93,12 +164,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
 #[cfg(feature = "features")]
 fn run_build(args: BuildArgs) -> Result<(), CliError> {
     use trilab::datasets::build::BuildOptions;
-    use trilab::datasets::fountain::build_fountain_p11;
+    use trilab::datasets::scene_build::build_scene;
     use trilab::features::{LOWE_RATIO, SiftOptions};
 
-    if args.id != FOUNTAIN_P11_ID {
-        return Err(format!("unknown dataset {} (known: {FOUNTAIN_P11_ID})", args.id).into());
-    }
+    let scene = args.scene()?;
     let options = BuildOptions {
         sift: SiftOptions {
             downscale: args.downscale,
@@ -110,16 +179,20 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         reference_method: args.reference_method.parse()?,
         pixel_decimals: 3,
     };
-    let (dataset, tracks) = build_fountain_p11(&args.images, &args.cameras, &options, &mut |m| {
+    let (dataset, tracks) = build_scene(&scene, &args.images, &args.cameras, &options, &mut |m| {
         eprintln!("{m}")
     })?;
-    std::fs::create_dir_all(&args.out)?;
-    let dataset_path = args.out.join("dataset.json");
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("data").join(&scene.id));
+    std::fs::create_dir_all(&out)?;
+    let dataset_path = out.join("dataset.json");
     std::fs::write(
         &dataset_path,
         serde_json::to_string_pretty(&dataset)? + "\n",
     )?;
-    let tracks_path = args.out.join("tracks.json");
+    let tracks_path = out.join("tracks.json");
     std::fs::write(
         &tracks_path,
         trilab::datasets::format::tracks_to_json(&tracks)?,
@@ -137,7 +210,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
 fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
     use trilab::datasets::fixture::{FixtureView, PairFixture, downscaled_intrinsics};
     use trilab::datasets::format::ViewRecord;
-    use trilab::datasets::fountain::{image_path, read_camera};
+    use trilab::datasets::strecha_folder::{image_path, read_camera};
     use trilab::features::GrayImage;
     use trilab::geometry::Camera;
 
@@ -188,9 +261,10 @@ fn run_fixture(args: FixtureArgs) -> Result<(), CliError> {
 
 #[cfg(not(feature = "features"))]
 fn run_build(args: BuildArgs) -> Result<(), CliError> {
-    let _ = args;
+    let scene = args.scene()?;
     Err(format!(
-        "building {FOUNTAIN_P11_ID} needs feature extraction: rebuild with `cargo build --features features`"
+        "building {} needs feature extraction: rebuild with `cargo build --features features`",
+        scene.id
     )
     .into())
 }

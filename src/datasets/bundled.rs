@@ -2,14 +2,26 @@
 
 use std::sync::OnceLock;
 
-use super::{Dataset, DatasetError, FOUNTAIN_P11_ID};
+use super::{CASTLE_P19_ID, Dataset, DatasetError, FOUNTAIN_P11_ID, HERZ_JESUS_P8_ID};
 
 /// `(id, dataset.json, tracks.json)` of every bundled dataset.
-const BUNDLED: &[(&str, &str, &str)] = &[(
-    FOUNTAIN_P11_ID,
-    include_str!("../../data/fountain-p11/dataset.json"),
-    include_str!("../../data/fountain-p11/tracks.json"),
-)];
+const BUNDLED: &[(&str, &str, &str)] = &[
+    (
+        FOUNTAIN_P11_ID,
+        include_str!("../../data/fountain-p11/dataset.json"),
+        include_str!("../../data/fountain-p11/tracks.json"),
+    ),
+    (
+        HERZ_JESUS_P8_ID,
+        include_str!("../../data/herz-jesus-p8/dataset.json"),
+        include_str!("../../data/herz-jesus-p8/tracks.json"),
+    ),
+    (
+        CASTLE_P19_ID,
+        include_str!("../../data/castle-p19/dataset.json"),
+        include_str!("../../data/castle-p19/tracks.json"),
+    ),
+];
 
 /// Ids of the bundled datasets.
 pub fn bundled_ids() -> Vec<&'static str> {

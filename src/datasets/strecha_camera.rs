@@ -1,4 +1,4 @@
-//! Reader of Strecha et al.'s `.camera` files (EPFL multi-view benchmark, Fountain-P11).
+//! Reader of Strecha et al.'s `.camera` files (EPFL multi-view benchmark).
 
 use nalgebra::{Matrix3, Vector3};
 

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::datasets::{CASTLE_P19_ID, HERZ_JESUS_P8_ID, HERZ_JESUS_P8_VIEWS, all_subsets};
+
 use super::{
     ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
     SensitivitySpec, UncertaintyPose,
@@ -109,6 +111,7 @@ pub fn presets() -> Vec<Preset> {
     all.extend(reconstruction_presets());
     all.extend(calibrated_reconstruction_presets());
     all.extend(real_presets());
+    all.extend(other_scene_presets());
     all
 }
 
@@ -156,6 +159,71 @@ fn real_presets() -> Vec<Preset> {
             spec: spec(3),
         },
     ]
+}
+
+/// The views of castle-P19 its presets use, as indices into the bundled dataset (views 0000
+/// to 0018): 0001 to 0010, the longest run of consecutive views in which every pair and
+/// every triple shares at least 20 tracks (the correspondences a run draws); the first such
+/// run on a tie. The cameras stand around a courtyard looking across it, so views far apart
+/// on the loop see opposite walls and share no track (tests/datasets.rs checks the rule).
+const CASTLE_P19_PRESET_VIEWS: [usize; 10] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
+
+/// Extra figs 13 and 14 on the other bundled scenes of Strecha et al.'s benchmark, with the
+/// protocol of the Fountain-P11 presets: every pair (fig 13) or triple (fig 14) of the
+/// chosen views, 10 runs of 20 correspondences each.
+fn other_scene_presets() -> Vec<Preset> {
+    let herz_jesus: Vec<usize> = (0..HERZ_JESUS_P8_VIEWS.len()).collect();
+    let scenes = [
+        (
+            HERZ_JESUS_P8_ID,
+            "herz-jesus",
+            "Herz-Jesus-P8",
+            herz_jesus,
+            "all 8 views (0000 to 0007)".to_owned(),
+        ),
+        (
+            CASTLE_P19_ID,
+            "castle",
+            "castle-P19",
+            CASTLE_P19_PRESET_VIEWS.to_vec(),
+            "views 0001 to 0010 (the longest run of consecutive views whose every pair and \
+             triple shares at least 20 tracks)"
+                .to_owned(),
+        ),
+    ];
+    let mut all = Vec::new();
+    for (dataset, short, name, views, chosen) in scenes {
+        for (figure, views_per_subset, kind, subsets) in [
+            (13, 2, "two-view", "pairs"),
+            (14, 3, "three-view", "triples"),
+        ] {
+            let subsets_of_views: Vec<Vec<usize>> = all_subsets(views.len(), views_per_subset)
+                .into_iter()
+                .map(|subset| subset.into_iter().map(|i| views[i]).collect())
+                .collect();
+            all.push(Preset {
+                id: format!("fig{figure}-{short}-{kind}-summary"),
+                figure,
+                paper: false,
+                caption: format!(
+                    "Variant of fig. {figure} on {name} (Strecha et al. 2008): the mean, standard \
+                     deviation, median, minimum, and maximum of mean 3D triangulation error of \
+                     all {views_per_subset}-view experiments, every one of the {} {subsets} of \
+                     {chosen}, 10 runs of 20 random corresponding points each (SIFT).",
+                    subsets_of_views.len()
+                ),
+                figure_name: "real_summary".into(),
+                spec: ExperimentSpec::RealReconstruction(RealReconstructionSpec {
+                    dataset: dataset.into(),
+                    views_per_subset,
+                    subsets: subsets_of_views,
+                    ..RealReconstructionSpec::default()
+                })
+                .with_defaults(),
+            });
+        }
+    }
+    all
 }
 
 /// Figs 6 to 11: the two- and three-camera reconstructions (one spec per rig, drawn as
