@@ -272,3 +272,47 @@ fn triangulate_errors_name_the_file_and_the_pointer() {
         "{stderr}"
     );
 }
+
+#[test]
+fn dataset_list_names_every_bundled_scene_with_its_views_and_tracks() {
+    let (status, stdout, stderr) = run(&["dataset", "list"]);
+    assert!(status.success(), "{stderr}");
+    let ids: Vec<&str> = stdout
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(ids, trilab::datasets::bundled_ids());
+    for line in stdout.lines() {
+        let id = line.split_whitespace().next().unwrap();
+        let dataset = trilab::datasets::bundled(id).unwrap();
+        let counts = format!(
+            "{} views, {} tracks: {}",
+            dataset.cameras.len(),
+            dataset.tracks.len(),
+            dataset.info.name
+        );
+        assert!(line.ends_with(&counts), "{line}");
+    }
+}
+
+#[test]
+fn dataset_build_of_an_unknown_scene_asks_for_its_citation() {
+    let (status, _, stderr) = run(&[
+        "dataset",
+        "build",
+        "my-scene",
+        "--images",
+        "absent/images",
+        "--cameras",
+        "absent/cameras",
+        "--views",
+        "0000,0001",
+    ]);
+    assert!(!status.success());
+    assert!(
+        stderr.contains("dataset my-scene is not a known scene")
+            && stderr.contains("fountain-p11, herz-jesus-p8, castle-p19")
+            && stderr.contains("pass --citation"),
+        "{stderr}"
+    );
+}

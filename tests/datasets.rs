@@ -12,8 +12,8 @@ use serde_json::Value;
 use sha2::{Digest, Sha256};
 use trilab::datasets::strecha_folder::{camera_path, read_camera};
 use trilab::datasets::{
-    CASTLE_P19_ID, Dataset, FOUNTAIN_P11_ID, FOUNTAIN_P11_VIEWS, HERZ_JESUS_P8_ID, SceneDefinition,
-    bundled, bundled_ids,
+    CASTLE_P19_ID, Dataset, FOUNTAIN_P11_ID, FOUNTAIN_P11_VIEWS, HERZ_JESUS_P8_ID, bundled,
+    bundled_ids, known_scene,
 };
 use trilab::experiments::{ExperimentSpec, preset, presets};
 use trilab::geometry::rotation::angle_between;
@@ -95,7 +95,7 @@ fn every_known_scene_is_bundled_with_the_views_of_its_definition() {
     assert_eq!(bundled_ids(), SCENES.map(|(id, _)| id));
     for (id, _) in SCENES {
         let dataset = bundled(id).unwrap();
-        let scene = SceneDefinition::known(id).unwrap();
+        let scene = known_scene(id).unwrap();
         let names: Vec<&str> = dataset.info.views.iter().map(|v| v.name.as_str()).collect();
         assert_eq!(names, scene.views, "{id}");
         assert_eq!(dataset.cameras.len(), scene.views.len(), "{id}");

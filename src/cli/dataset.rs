@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use trilab::datasets::strecha_folder::camera_views;
-use trilab::datasets::{SceneDefinition, bundled, bundled_ids};
+use trilab::datasets::{KNOWN_SCENE_IDS, SceneDefinition, bundled, bundled_ids, known_scene};
 
 use crate::cli::output::CliError;
 
@@ -98,7 +98,7 @@ impl BuildArgs {
             Some("all") => Some(camera_views(&self.cameras)?),
             Some(list) => Some(list.split(',').map(|v| v.trim().to_string()).collect()),
         };
-        let mut scene = match SceneDefinition::known(&self.id) {
+        let mut scene = match known_scene(&self.id) {
             Some(known) => match views {
                 Some(views) => known.with_views(views)?,
                 None => known,
@@ -108,7 +108,7 @@ impl BuildArgs {
                     format!(
                         "dataset {} is not a known scene ({}): pass --citation",
                         self.id,
-                        SceneDefinition::known_ids().join(", ")
+                        KNOWN_SCENE_IDS.join(", ")
                     )
                 })?;
                 let origin = self.origin.clone().unwrap_or_else(|| {

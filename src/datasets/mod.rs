@@ -9,6 +9,7 @@ pub mod fixture;
 pub mod format;
 pub mod fountain;
 pub mod herz_jesus;
+pub mod known_scenes;
 pub mod scene;
 #[cfg(feature = "features")]
 pub mod scene_build;
@@ -22,6 +23,7 @@ pub use error::DatasetError;
 pub use format::{Dataset, DatasetFile, DatasetSummary, DatasetTrack, TrackRecord, TracksFile};
 pub use fountain::{FOUNTAIN_P11_ID, FOUNTAIN_P11_VIEWS};
 pub use herz_jesus::{HERZ_JESUS_P8_ID, HERZ_JESUS_P8_VIEWS};
+pub use known_scenes::{KNOWN_SCENE_IDS, known_scene};
 pub use scene::SceneDefinition;
 pub use strecha_camera::{StrechaCamera, parse_strecha_camera};
 pub use subsets::{SubsetSample, all_subsets};

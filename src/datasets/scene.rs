@@ -1,9 +1,9 @@
 //! What a dataset built from a scene in Strecha et al.'s format is: its id, name,
 //! description, citation, origin and views, and the provenance sentences derived from them.
-//! The known scenes ([`SceneDefinition::known`]) are defined in their own files; any other
-//! scene in that format is described by the user ([`SceneDefinition::custom`]).
+//! The known scenes are defined in their own files (listed by [`super::known_scenes`]); any
+//! other scene in that format is described by the user ([`SceneDefinition::custom`]).
 
-use super::{DatasetError, castle, fountain, herz_jesus};
+use super::DatasetError;
 
 /// Where the scenes of the EPFL multi-view benchmark come from, as the provenance names it.
 pub const STRECHA_2008_ORIGIN: &str =
@@ -36,26 +36,6 @@ pub struct SceneDefinition {
 }
 
 impl SceneDefinition {
-    /// The definition of a known scene: Fountain-P11, Herz-Jesus-P8, castle-P19.
-    pub fn known(id: &str) -> Option<Self> {
-        [
-            fountain::fountain_p11(),
-            herz_jesus::herz_jesus_p8(),
-            castle::castle_p19(),
-        ]
-        .into_iter()
-        .find(|scene| scene.id == id)
-    }
-
-    /// Ids of the known scenes.
-    pub fn known_ids() -> [&'static str; 3] {
-        [
-            fountain::FOUNTAIN_P11_ID,
-            herz_jesus::HERZ_JESUS_P8_ID,
-            castle::CASTLE_P19_ID,
-        ]
-    }
-
     /// A scene that is not known, described by the user: the name defaults to the id, the
     /// description to [`SceneDefinition::standard_description`].
     ///
@@ -190,25 +170,6 @@ mod tests {
     }
 
     #[test]
-    fn the_known_scenes_are_found_by_id() {
-        for id in SceneDefinition::known_ids() {
-            let scene = SceneDefinition::known(id).unwrap();
-            assert_eq!(scene.id, id);
-            assert!(scene.citation.contains("Strecha"));
-            assert!(!scene.views.is_empty());
-        }
-        assert!(SceneDefinition::known("fountain-p12").is_none());
-    }
-
-    #[test]
-    fn the_tracks_sentence_counts_the_pairs() {
-        let scene = SceneDefinition::known(fountain::FOUNTAIN_P11_ID).unwrap();
-        assert!(scene.tracks_text().contains("all 36 pairs"));
-        let scene = SceneDefinition::known(castle::CASTLE_P19_ID).unwrap();
-        assert!(scene.tracks_text().contains("all 171 pairs"));
-    }
-
-    #[test]
     fn a_custom_scene_needs_a_citation_and_views() {
         let scene =
             SceneDefinition::custom("house", None, "someone 2030", "my lab", names(0..4)).unwrap();
@@ -228,17 +189,22 @@ mod tests {
     }
 
     #[test]
-    fn other_views_of_a_known_scene_rederive_its_description() {
-        let fountain = SceneDefinition::known(fountain::FOUNTAIN_P11_ID).unwrap();
-        let same = fountain.clone().with_views(fountain.views.clone()).unwrap();
-        assert_eq!(same, fountain);
-        let all = fountain.clone().with_views(names(0..11)).unwrap();
+    fn other_views_rederive_the_description_and_the_pair_count() {
+        let scene =
+            SceneDefinition::custom("house", Some("House"), "someone", "my lab", names(0..9))
+                .unwrap();
+        assert!(scene.tracks_text().contains("all 36 pairs"));
+        let same = scene.clone().with_views(scene.views.clone()).unwrap();
+        assert_eq!(same, scene);
+        let fewer = scene.clone().with_views(names(2..5)).unwrap();
         assert_eq!(
-            all.description,
-            format!("Fountain-P11: all 11 images (0000 to 0010), {CONTENT}")
+            fewer.description,
+            format!("House: all 3 images (0002 to 0004), {CONTENT}")
         );
+        assert!(fewer.tracks_text().contains("all 3 pairs"));
         let twice = vec!["0001".to_string(), "0001".into()];
-        let err = fountain.with_views(twice).unwrap_err().to_string();
+        let err = scene.clone().with_views(twice).unwrap_err().to_string();
         assert!(err.contains("view 0001 named twice"), "{err}");
+        assert!(scene.with_views(Vec::new()).is_err());
     }
 }

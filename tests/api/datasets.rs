@@ -2,7 +2,7 @@
 //! loads them.
 
 use serde_json::Value;
-use trilab::datasets::{FOUNTAIN_P11_ID, bundled};
+use trilab::datasets::{FOUNTAIN_P11_ID, bundled, bundled_ids};
 
 use crate::common::app::{Store, TestApp, problem};
 
@@ -17,7 +17,7 @@ async fn the_listing_names_every_bundled_dataset_with_its_counts(store: Store) {
     let response = app.get_datasets().await;
     assert_eq!(response.status(), 200);
     let list: Vec<Value> = response.json().await.unwrap();
-    assert_eq!(list.len(), 1);
+    assert_eq!(list.len(), bundled_ids().len());
     let fountain = &list[0];
     let loaded = bundled(FOUNTAIN_P11_ID).unwrap();
     assert_eq!(fountain["id"], FOUNTAIN_P11_ID);
