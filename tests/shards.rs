@@ -5,10 +5,10 @@
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use trilab::experiments::{ReconstructionRun, 
+use trilab::experiments::{
     AtomicProgress, ExperimentError, ExperimentSpec, MAX_SHARDS, NoProgress, Outcomes,
-    SensitivitySpec, ShardKey, ShardOutput, SpecOverrides, UNITS_PER_SHARD, assemble, presets, run,
-    run_shard, shards,
+    ReconstructionRun, SensitivitySpec, ShardKey, ShardOutput, SpecOverrides, UNITS_PER_SHARD,
+    assemble, presets, run, run_shard, shards,
 };
 
 /// Every distinct preset spec with just enough trials (or runs) for two or more shards, the

@@ -182,7 +182,11 @@ pub fn degenerate_scale(result: &ExperimentResult) -> Option<f64> {
 ///
 /// # Errors
 /// A contrast naming a missing result, configuration or method.
-pub fn measure(claims: &[Claim], results: &Results, seeds: &[u64]) -> Result<Vec<ClaimOutcome>, String> {
+pub fn measure(
+    claims: &[Claim],
+    results: &Results,
+    seeds: &[u64],
+) -> Result<Vec<ClaimOutcome>, String> {
     let pairs: Vec<Contrast> = {
         let mut pairs = Vec::new();
         for claim in claims {
@@ -239,7 +243,11 @@ fn expand(row: &Contrast, results: &Results, seed: u64) -> Result<Vec<Contrast>,
         .collect())
 }
 
-fn lookup<'a>(results: &'a Results, preset: &str, seed: u64) -> Result<&'a ExperimentResult, String> {
+fn lookup<'a>(
+    results: &'a Results,
+    preset: &str,
+    seed: u64,
+) -> Result<&'a ExperimentResult, String> {
     results
         .get(&(preset.to_owned(), seed))
         .ok_or_else(|| format!("no result of preset {preset} with seed {seed}"))
@@ -291,7 +299,9 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
     };
     let (first, second) = (series(&pair.first)?, series(&pair.second)?);
     let scale = degenerate_scale(result);
-    let keep = pair.pose_tertile.map(|t| tertile_mask(result, &pair.configuration, t));
+    let keep = pair
+        .pose_tertile
+        .map(|t| tertile_mask(result, &pair.configuration, t));
     let mut degenerate_levels = Vec::new();
     let mut levels: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = Vec::new();
     for a in &first {
@@ -327,7 +337,12 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
             .iter()
             .map(|(a, b)| (a.as_slice(), b.as_slice()))
             .collect();
-        compare(&pair.first, &pair.second, &borrowed, bootstrap_seed(pair, seed))
+        compare(
+            &pair.first,
+            &pair.second,
+            &borrowed,
+            bootstrap_seed(pair, seed),
+        )
     });
     Ok(Measured {
         comparison,
@@ -355,7 +370,11 @@ fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTer
     // Rank-based tertiles: the run of rank r (0-based, ties by run order) falls in
     // tertile floor(3 r / n).
     let mut order: Vec<usize> = (0..poses.len()).filter(|&i| poses[i].is_some()).collect();
-    order.sort_by(|&i, &j| poses[i].unwrap_or_default().total_cmp(&poses[j].unwrap_or_default()));
+    order.sort_by(|&i, &j| {
+        poses[i]
+            .unwrap_or_default()
+            .total_cmp(&poses[j].unwrap_or_default())
+    });
     let mut mask = vec![false; poses.len()];
     for (rank, &i) in order.iter().enumerate() {
         mask[i] = 3 * rank / n.max(1) == tertile.index;

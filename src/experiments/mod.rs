@@ -19,8 +19,8 @@ pub mod ranking;
 mod real_reconstruction;
 mod reconstruction;
 mod reproduction;
-mod robust_presets;
 mod result;
+mod robust_presets;
 mod run;
 mod scene;
 mod sensitivity;
@@ -36,14 +36,14 @@ mod told_noise;
 pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
 pub use l2_optimality::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, L2Optimality, l2_optimality};
-pub use paper_claims::paper_claims;
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
+pub use paper_claims::paper_claims;
 pub use presets::{Preset, preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};
-pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
-pub use robust_presets::{MSAC_SUFFIX, msac_options};
 pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label};
+pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
 pub use result::{ExperimentResult, PoseError, RunPose, RunSummary, SCHEMA_VERSION, Series};
+pub use robust_presets::{MSAC_SUFFIX, msac_options};
 pub use run::run;
 pub use scene::{
     CameraSpec, CustomRig, IntrinsicsSpec, PAPER_IMAGE_SIZE, PAPER_INTRINSICS, Region, Rig,

@@ -154,7 +154,11 @@ pub fn paper_claims(presets: &[Preset]) -> Vec<Claim> {
         expected: Vec::new(),
         rows: ["fig3-position-centre-only", "fig3-position-rotation-only"]
             .iter()
-            .flat_map(|p| CONFIGURATIONS.iter().map(move |c| contrast(p, c, "midpoint", "l2")))
+            .flat_map(|p| {
+                CONFIGURATIONS
+                    .iter()
+                    .map(move |c| contrast(p, c, "midpoint", "l2"))
+            })
             .collect(),
     });
     let uncertainty: Vec<Contrast> = presets

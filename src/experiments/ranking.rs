@@ -96,7 +96,8 @@ pub fn rankings(result: &ExperimentResult, methods: &[&str]) -> Vec<Ranking> {
         let mean = |s: &Series| {
             shared.iter().filter_map(|&t| s.values[t]).sum::<f64>() / shared.len() as f64
         };
-        let means: Vec<(String, f64)> = series.iter().map(|s| (s.method.clone(), mean(s))).collect();
+        let means: Vec<(String, f64)> =
+            series.iter().map(|s| (s.method.clone(), mean(s))).collect();
         let Some(best) = series
             .iter()
             .zip(&means)

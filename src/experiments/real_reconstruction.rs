@@ -10,9 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::spec_checks::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
 use super::sweep::ReconstructionRun;
-use super::{
-    ExperimentError, PoseError, RunPose, RunSummary, Series, SpecError, Statistics,
-};
+use super::{ExperimentError, PoseError, RunPose, RunSummary, Series, SpecError, Statistics};
 use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
 use crate::sfm::{
     GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions, SfmError, reconstruct,
@@ -258,7 +256,10 @@ impl<'a> RealReconstructionSweep<'a> {
         runs.iter()
             .enumerate()
             .map(|(unit, r)| RunPose {
-                configuration: subset_label(&self.dataset, &self.spec.subsets[unit / self.spec.runs]),
+                configuration: subset_label(
+                    &self.dataset,
+                    &self.spec.subsets[unit / self.spec.runs],
+                ),
                 run: unit % self.spec.runs,
                 pose_error: r.pose_error,
             })

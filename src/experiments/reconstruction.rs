@@ -5,8 +5,8 @@ use rand::RngExt;
 use super::scene::RigCamera;
 use super::spec_checks::parse_methods;
 use super::stream::trial_rng;
-use super::told_noise::{ToldNoise, draw_run};
 use super::sweep::ReconstructionRun;
+use super::told_noise::{ToldNoise, draw_run};
 use super::{
     ExperimentError, PoseError, ReconstructionSpec, RunPose, RunSummary, Series, Statistics,
 };
@@ -70,8 +70,14 @@ impl<'a> ReconstructionSweep<'a> {
     pub(super) fn reconstruction(
         &self,
         run: usize,
-    ) -> Result<(ReconstructionInput, ReconstructionOptions, Result<Reconstruction, SfmError>), ExperimentError>
-    {
+    ) -> Result<
+        (
+            ReconstructionInput,
+            ReconstructionOptions,
+            Result<Reconstruction, SfmError>,
+        ),
+        ExperimentError,
+    > {
         reconstruct_run(self.spec, &self.cameras, &self.methods, run)
     }
 
@@ -116,8 +122,14 @@ pub(super) fn reconstruct_run(
     cameras: &[RigCamera],
     methods: &[Method],
     run: usize,
-) -> Result<(ReconstructionInput, ReconstructionOptions, Result<Reconstruction, SfmError>), ExperimentError>
-{
+) -> Result<
+    (
+        ReconstructionInput,
+        ReconstructionOptions,
+        Result<Reconstruction, SfmError>,
+    ),
+    ExperimentError,
+> {
     let mut rng = trial_rng(spec.seed, 0, 0, run);
     let (points, tracks) = draw_run(spec, cameras, &mut rng)?;
     let mut options = spec.options;

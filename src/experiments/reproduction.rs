@@ -66,9 +66,8 @@ pub fn reproduce(
     seeds: &[u64],
     results: &Results,
 ) -> Result<Reproduction, ExperimentError> {
-    let claims = measure(&paper_claims(presets), results, seeds)
-        .map_err(ExperimentError::Assembly)?;
-    eprintln!("TIMING claims done");
+    let claims =
+        measure(&paper_claims(presets), results, seeds).map_err(ExperimentError::Assembly)?;
     let mut l2 = Vec::new();
     for preset in presets {
         let views = match &preset.spec {

@@ -102,9 +102,10 @@ impl PoseError {
     /// The largest of every camera's errors; `None` for no camera or a non-finite error.
     pub fn worst(errors: &[crate::sfm::CameraError]) -> Option<Self> {
         let max = |f: fn(&crate::sfm::CameraError) -> f64| {
-            errors.iter().map(f).try_fold(f64::NEG_INFINITY, |m, e| {
-                e.is_finite().then_some(m.max(e))
-            })
+            errors
+                .iter()
+                .map(f)
+                .try_fold(f64::NEG_INFINITY, |m, e| e.is_finite().then_some(m.max(e)))
         };
         let worst = Self {
             rotation_error_deg: max(|e| e.rotation_error_deg)?,

@@ -21,8 +21,8 @@ use super::reconstruction::ReconstructionSweep;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::SensitivitySweep;
 use super::{
-    ExperimentError, ExperimentResult, ExperimentSpec, PoseError, Progress,
-    RealReconstructionSpec, ReconstructionSpec, RunSummary, SensitivitySpec,
+    ExperimentError, ExperimentResult, ExperimentSpec, PoseError, Progress, RealReconstructionSpec,
+    ReconstructionSpec, RunSummary, SensitivitySpec,
 };
 
 /// The outcomes of consecutive work units, each with one entry per method of the spec.

@@ -119,12 +119,22 @@ fn effect_range(claim: &ClaimOutcome) -> String {
     }
     let (low, high) = means
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), m| (l.min(*m), h.max(*m)));
-    format!("mean relative difference {} to {}", percent(low), percent(high))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), m| {
+            (l.min(*m), h.max(*m))
+        });
+    format!(
+        "mean relative difference {} to {}",
+        percent(low),
+        percent(high)
+    )
 }
 
 /// The whole report.
-pub fn reproduction_md(presets: &[Preset], results: &Results, reproduction: &Reproduction) -> String {
+pub fn reproduction_md(
+    presets: &[Preset],
+    results: &Results,
+    reproduction: &Reproduction,
+) -> String {
     let seeds = reproduction.seeds.len();
     let first_seed = reproduction.seeds[0];
     let contrasts: usize = reproduction
@@ -365,7 +375,11 @@ fn pose_answer(reproduction: &Reproduction) -> String {
          rotation) error. Per preset, the tertiles (1: the best poses) where mid-point beats L2 \
          and where L2 beats mid-point, by the majority of seeds (tertile: finding):\n\n",
     );
-    let mut presets: Vec<&str> = bins.rows.iter().map(|r| r.contrast.preset.as_str()).collect();
+    let mut presets: Vec<&str> = bins
+        .rows
+        .iter()
+        .map(|r| r.contrast.preset.as_str())
+        .collect();
     presets.dedup();
     for preset in presets {
         for (by, name) in [
@@ -375,7 +389,10 @@ fn pose_answer(reproduction: &Reproduction) -> String {
             let rows: Vec<&RowOutcome> = bins
                 .rows
                 .iter()
-                .filter(|r| r.contrast.preset == preset && r.contrast.pose_tertile.is_some_and(|t| t.by == by))
+                .filter(|r| {
+                    r.contrast.preset == preset
+                        && r.contrast.pose_tertile.is_some_and(|t| t.by == by)
+                })
                 .collect();
             let findings: Vec<String> = rows
                 .iter()

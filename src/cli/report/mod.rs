@@ -79,11 +79,8 @@ fn write(path: &Path, content: &str) -> Result<(), CliError> {
 /// report page.
 fn generate() -> Result<Vec<(String, String)>, CliError> {
     let presets = presets();
-    let t0 = std::time::Instant::now();
     let results = run_presets(&presets, &REPORT_SEEDS)?;
-    eprintln!("TIMING runs {:?}", t0.elapsed());
     let reproduction = reproduce(&presets, &REPORT_SEEDS, &results)?;
-    eprintln!("TIMING reproduce {:?}", t0.elapsed());
     let seed = REPORT_SEEDS[0];
     let mut files = Vec::new();
     let mut tables = String::from(

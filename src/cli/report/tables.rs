@@ -163,7 +163,10 @@ fn runs_table(result: &ExperimentResult) -> String {
                     .and_then(|s| s.runs.get(run));
                 match summary.map(|r| (r.value(), r.statistics.std)) {
                     Some((Some(mean), std)) => {
-                        format!("{mean:.4} +- {}", std.map_or("-".into(), |s| format!("{s:.4}")))
+                        format!(
+                            "{mean:.4} +- {}",
+                            std.map_or("-".into(), |s| format!("{s:.4}"))
+                        )
                     }
                     _ => "failed".to_owned(),
                 }
