@@ -29,14 +29,15 @@ async fn every_paper_figure_replays_through_the_api_and_the_claims_hold_as_measu
         .await
         .expect("presets json");
     let presets = presets.as_array().expect("a list of presets");
+    let recorded = claims::recorded();
+    let contrasted = claims::contrasted(&recorded);
     let figure_presets: Vec<&Value> = presets
         .iter()
         .filter(|p| {
             p["paper"] == json!(true)
-                || p["id"] == "fig3-position-pixel-only"
                 || p["id"]
                     .as_str()
-                    .is_some_and(|id| id.ends_with("-uncertainty-calibrated"))
+                    .is_some_and(|id| contrasted.iter().any(|c| c == id))
         })
         .collect();
     let figures: Vec<u64> = figure_presets
@@ -54,8 +55,7 @@ async fn every_paper_figure_replays_through_the_api_and_the_claims_hold_as_measu
         let run = replay(&app, preset, &validator).await;
         replayed.insert(run.id.clone(), run);
     }
-    claims::check(&replayed);
-    claims::check_control(&replayed);
+    claims::check(&replayed, &recorded);
 }
 
 /// Submits a preset, follows it, fetches and checks its result and figures.
@@ -165,255 +165,90 @@ fn result_validator(openapi: &Value) -> jsonschema::Validator {
     jsonschema::validator_for(&schema).expect("the ExperimentResult schema compiles")
 }
 
-/// The paper's claims, asserted as trilab measures them (docs/reproduction.md discusses
-/// each). A comparison is asserted only where the measurement is clear: a pooled paired
-/// lead beyond 2.5 standard errors ("better"), or within 1.5 ("tie"); the band between is
-/// reported in the document, not asserted.
+/// The claims measured on what the API returned are the ones docs/reproduction.md states
+/// (its data: docs/reproduction/claims.json, written by `trilab report`). Every contrast's
+/// first-seed comparison is recomputed from the replayed results and must equal the
+/// recorded one; a finding is asserted only where the report calls it stable, and the
+/// others must be reported as unstable.
 mod claims {
+    use trilab::experiments::claims::{Results, STABLE_SEEDS, measure};
+    use trilab::experiments::{Reproduction, paper_claims, presets};
+
     use super::*;
 
-    #[derive(Debug, PartialEq)]
-    enum Verdict {
-        /// The first method's mean error is lower, by more than 2.5 standard errors.
-        FirstBetter,
-        /// Within 1.5 standard errors.
-        Tie,
-        /// The second method is better by more than 2.5 standard errors.
-        SecondBetter,
+    /// The committed measurement of the report.
+    pub fn recorded() -> Reproduction {
+        let path = "docs/reproduction/claims.json";
+        let text = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| panic!("{path}: {e} (run `trilab report`)"));
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
     }
-    use Verdict::*;
 
-    /// The lead of `a` over `b` (mean of `e_b - e_a` summed over the configuration's levels,
-    /// trials paired) in units of its standard error.
-    fn z(result: &ExperimentResult, configuration: &str, a: &str, b: &str) -> f64 {
-        let (mut lead, mut variance) = (0.0, 0.0);
-        for sa in result
-            .series
+    /// The presets any claim contrasts.
+    pub fn contrasted(recorded: &Reproduction) -> Vec<String> {
+        let mut ids: Vec<String> = recorded
+            .claims
             .iter()
-            .filter(|s| s.configuration == configuration && s.method == a)
-        {
-            let sb = result
-                .find(configuration, sa.level, b)
-                .unwrap_or_else(|| panic!("{b} at {}", sa.level));
-            let d: Vec<f64> = sa
-                .values
-                .iter()
-                .zip(&sb.values)
-                .filter_map(|(x, y)| Some((*y)? - (*x)?))
-                .collect();
-            let n = d.len() as f64;
-            let mean = d.iter().sum::<f64>() / n;
-            lead += mean;
-            variance += d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n;
-        }
-        lead / variance.sqrt()
+            .flat_map(|c| &c.rows)
+            .map(|r| r.contrast.preset.clone())
+            .collect();
+        ids.sort();
+        ids.dedup();
+        ids
     }
 
-    fn verdict(
-        replayed: &BTreeMap<String, Replayed>,
-        preset: &str,
-        configuration: &str,
-        a: &str,
-        b: &str,
-    ) -> (Option<Verdict>, f64) {
-        let result = &replayed
-            .get(preset)
-            .unwrap_or_else(|| panic!("{preset} was replayed"))
-            .result;
-        let z = z(result, configuration, a, b);
-        let verdict = if z > 2.5 {
-            Some(FirstBetter)
-        } else if z < -2.5 {
-            Some(SecondBetter)
-        } else if z.abs() < 1.5 {
-            Some(Tie)
-        } else {
-            None
-        };
-        (verdict, z)
-    }
-
-    fn expect(
-        replayed: &BTreeMap<String, Replayed>,
-        preset: &str,
-        configuration: &str,
-        a: &str,
-        b: &str,
-        expected: Verdict,
-    ) {
-        let (verdict, z) = verdict(replayed, preset, configuration, a, b);
+    pub fn check(replayed: &BTreeMap<String, Replayed>, recorded: &Reproduction) {
+        let claims: Vec<_> = recorded.claims.iter().map(|c| c.claim.clone()).collect();
         assert_eq!(
-            verdict,
-            Some(expected),
-            "{preset} {configuration}: {a} vs {b} measured a lead of {z:+.2} standard errors; update docs/reproduction.md if the measurement changed"
+            claims,
+            paper_claims(&presets()),
+            "docs/reproduction/claims.json holds other claims than trilab measures (run `trilab report`)"
         );
-    }
-
-    pub fn check(replayed: &BTreeMap<String, Replayed>) {
-        // Claim 1 (figs 3-5, camera-pose noise): mid-point best, L2 not. Measured: mid-point
-        // beats L2 where the rays are nearly collinear (conf2) and, for distances and
-        // angles, in conf3; elsewhere the two tie.
-        expect(replayed, "fig3-position", "conf1", "midpoint", "l2", Tie);
-        expect(
-            replayed,
-            "fig3-position",
-            "conf2",
-            "midpoint",
-            "l2",
-            FirstBetter,
-        );
-        expect(replayed, "fig3-position", "conf3", "midpoint", "l2", Tie);
-        expect(
-            replayed,
-            "fig3-position",
-            "conf2",
-            "midpoint",
-            "irmp",
-            FirstBetter,
-        );
-        expect(replayed, "fig3-position", "conf3", "midpoint", "irmp", Tie);
-        expect(replayed, "fig4-distance", "conf1", "midpoint", "l2", Tie);
-        expect(
-            replayed,
-            "fig4-distance",
-            "conf2",
-            "midpoint",
-            "l2",
-            FirstBetter,
-        );
-        expect(
-            replayed,
-            "fig4-distance",
-            "conf3",
-            "midpoint",
-            "l2",
-            FirstBetter,
-        );
-        expect(replayed, "fig5-angle", "conf2", "midpoint", "l2", Tie);
-        expect(
-            replayed,
-            "fig5-angle",
-            "conf3",
-            "midpoint",
-            "l2",
-            FirstBetter,
-        );
-        // L1 reprojection and angular L1 lose to mid-point in every configuration of fig 3.
-        for conf in ["conf1", "conf2", "conf3"] {
-            for other in ["l1", "angular-l1"] {
-                let (verdict, z) = verdict(replayed, "fig3-position", conf, "midpoint", other);
-                assert!(
-                    verdict == Some(FirstBetter) || z > 2.0,
-                    "fig3 {conf}: midpoint vs {other}: {z:+.2}"
+        let seed = recorded.seeds[0];
+        let results: Results = replayed
+            .iter()
+            .map(|(id, r)| ((id.clone(), seed), r.result.clone()))
+            .collect();
+        let measured = measure(&claims, &results, &[seed]).expect("every contrast measures");
+        let report = std::fs::read_to_string("docs/reproduction.md").expect("the report page");
+        for (claim, recorded_claim) in measured.iter().zip(&recorded.claims) {
+            for (row, recorded_row) in claim.rows.iter().zip(&recorded_claim.rows) {
+                let name = format!(
+                    "{} {} {} vs {}",
+                    row.contrast.preset,
+                    row.contrast.configuration,
+                    row.contrast.first,
+                    row.contrast.second
                 );
+                assert_eq!(
+                    row.comparisons, recorded_row.comparisons,
+                    "{}: {name}: the API's results give other statistics than the report's",
+                    claim.claim.id
+                );
+                let agreeing = recorded_row
+                    .findings
+                    .iter()
+                    .filter(|f| **f == recorded_row.finding)
+                    .count();
+                assert_eq!(agreeing, recorded_row.agreeing, "{name}");
+                if recorded_row.stable {
+                    assert!(agreeing >= STABLE_SEEDS, "{name}");
+                    assert_eq!(
+                        row.findings[0], recorded_row.findings[0],
+                        "{}: {name}: measured through the API, the finding differs from the report's",
+                        claim.claim.id
+                    );
+                } else {
+                    assert!(
+                        report.contains(&format!(
+                            "{}/{}, unstable",
+                            recorded_row.agreeing,
+                            recorded.seeds.len()
+                        )),
+                        "{name}: an unstable finding is reported as such"
+                    );
+                }
             }
         }
-
-        // Claim 2 (figs 8, 11, full synthetic reconstruction): mid-point lowest mean error.
-        // Measured: a tie with L2 and irmp for two cameras; decisive over L2 for three.
-        expect(
-            replayed,
-            "fig8-two-camera-summary",
-            "two_camera",
-            "midpoint",
-            "l2",
-            Tie,
-        );
-        expect(
-            replayed,
-            "fig8-two-camera-summary",
-            "two_camera",
-            "midpoint",
-            "irmp",
-            Tie,
-        );
-        expect(
-            replayed,
-            "fig11-three-camera-summary",
-            "three_camera",
-            "midpoint",
-            "l2",
-            FirstBetter,
-        );
-        expect(
-            replayed,
-            "fig11-three-camera-summary",
-            "three_camera",
-            "midpoint",
-            "dlt",
-            Tie,
-        );
-
-        // Beyond the paper: the uncertainty method told the pipeline's pose noise
-        // (calibrated on a pilot). Measured: a tie with mid-point for two cameras; for three,
-        // rare huge errors make its mean decisively worse than mid-point's.
-        expect(
-            replayed,
-            "fig8-two-camera-summary-uncertainty-calibrated",
-            "two_camera",
-            "uncertainty",
-            "midpoint",
-            Tie,
-        );
-        expect(
-            replayed,
-            "fig11-three-camera-summary-uncertainty-calibrated",
-            "three_camera",
-            "midpoint",
-            "uncertainty",
-            FirstBetter,
-        );
-
-        // Claim 3 (figs 12-14, Fountain-P11): mid-point lowest mean error everywhere.
-        // Measured: over all pairs and all triples mid-point and L2 tie.
-        if replayed.contains_key("fig13-fountain-two-view-summary") {
-            expect(
-                replayed,
-                "fig13-fountain-two-view-summary",
-                "all",
-                "midpoint",
-                "l2",
-                Tie,
-            );
-            expect(
-                replayed,
-                "fig14-fountain-three-view-summary",
-                "all",
-                "midpoint",
-                "l2",
-                Tie,
-            );
-        }
-    }
-
-    /// Claim 4, the control (Hartley & Sturm): exact cameras, pixel noise only, L2 at least
-    /// as good as mid-point. Measured on the pixel-only variant of fig 3: L2 decisively
-    /// better in conf3, a tie in conf1, and mid-point better in conf2, where the nearly
-    /// collinear rays give L2 rare but huge errors (the mean is dominated by them).
-    pub fn check_control(replayed: &BTreeMap<String, Replayed>) {
-        expect(
-            replayed,
-            "fig3-position-pixel-only",
-            "conf1",
-            "l2",
-            "midpoint",
-            Tie,
-        );
-        expect(
-            replayed,
-            "fig3-position-pixel-only",
-            "conf2",
-            "l2",
-            "midpoint",
-            SecondBetter,
-        );
-        expect(
-            replayed,
-            "fig3-position-pixel-only",
-            "conf3",
-            "l2",
-            "midpoint",
-            FirstBetter,
-        );
     }
 }
