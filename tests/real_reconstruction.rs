@@ -52,6 +52,18 @@ fn the_real_presets_run_every_subset_and_method_and_draw_their_figures() {
                     .all(|v| v.is_finite() && *v > 0.0)
             );
         }
+        // One pose record per run, subset by subset, labelled like the series.
+        assert_eq!(result.poses.len(), subsets * runs, "{id}");
+        for (unit, pose) in result.poses.iter().enumerate() {
+            assert_eq!(pose.run, unit % runs);
+            assert_eq!(pose.configuration, result.configurations[unit / runs]);
+            let error = pose.pose_error.expect("the pipeline estimated the poses");
+            assert!(error.rotation_error_deg >= 0.0 && error.rotation_error_deg <= 180.0);
+            assert!(
+                error.translation_direction_error_deg >= 0.0
+                    && error.translation_direction_error_deg <= 180.0
+            );
+        }
         let drawn = figures(&result);
         let names: Vec<&str> = drawn.iter().map(|f| f.name.as_str()).collect();
         assert_eq!(names, ["real_subsets", "real_summary"]);

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::comparison::{Comparison, Verdict, compare, holm_adjust};
+use super::comparison::{Comparison, Level, Verdict, compare, holm_adjust};
 use super::{ExperimentResult, ExperimentSpec, Metric, Region, Series};
 
 /// The seeds of the reproduction report; the first one is the presets' own.
@@ -303,7 +303,7 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
         .pose_tertile
         .map(|t| tertile_mask(result, &pair.configuration, t));
     let mut degenerate_levels = Vec::new();
-    let mut levels: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = Vec::new();
+    let mut levels: Vec<[Vec<Option<f64>>; 2]> = Vec::new();
     for a in &first {
         let b = second
             .iter()
@@ -330,12 +330,12 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
                     .collect(),
             }
         };
-        levels.push((masked(&a.values), masked(&b.values)));
+        levels.push([masked(&a.values), masked(&b.values)]);
     }
     let comparison = (!levels.is_empty()).then(|| {
-        let borrowed: Vec<(&[Option<f64>], &[Option<f64>])> = levels
+        let borrowed: Vec<Level<'_>> = levels
             .iter()
-            .map(|(a, b)| (a.as_slice(), b.as_slice()))
+            .map(|[a, b]| (a.as_slice(), b.as_slice()))
             .collect();
         compare(
             &pair.first,
@@ -364,9 +364,6 @@ fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTer
             })
         })
         .collect();
-    let mut sorted: Vec<f64> = poses.iter().flatten().copied().collect();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
     // Rank-based tertiles: the run of rank r (0-based, ties by run order) falls in
     // tertile floor(3 r / n).
     let mut order: Vec<usize> = (0..poses.len()).filter(|&i| poses[i].is_some()).collect();
@@ -375,6 +372,7 @@ fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTer
             .unwrap_or_default()
             .total_cmp(&poses[j].unwrap_or_default())
     });
+    let n = order.len();
     let mut mask = vec![false; poses.len()];
     for (rank, &i) in order.iter().enumerate() {
         mask[i] = 3 * rank / n.max(1) == tertile.index;
@@ -462,5 +460,155 @@ fn combine(verdicts: &[Option<Verdict>]) -> Finding {
         Finding::Equivalent
     } else {
         Finding::Inconclusive
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::{PoseError, RunPose, SensitivitySpec, Statistics};
+
+    fn series(configuration: &str, level: f64, method: &str, values: Vec<Option<f64>>) -> Series {
+        Series {
+            configuration: configuration.into(),
+            level,
+            method: method.into(),
+            statistics: Statistics::of(&values),
+            values,
+            runs: Vec::new(),
+            told: None,
+        }
+    }
+
+    /// A sensitivity result of methods `a` and `b` (`b`'s errors 20 % above `a`'s) at two
+    /// levels, the second of which has every error above the ball's radius.
+    fn result() -> ExperimentResult {
+        let a: Vec<Option<f64>> = (1..=30).map(|t| Some(0.01 * f64::from(t))).collect();
+        let b: Vec<Option<f64>> = a.iter().map(|v| v.map(|x| 1.2 * x)).collect();
+        let huge = |v: &[Option<f64>]| v.iter().map(|x| x.map(|x| x + 10.0)).collect();
+        ExperimentResult {
+            schema_version: 1,
+            trilab_version: String::new(),
+            kind: "sensitivity".into(),
+            seed: 1,
+            spec: ExperimentSpec::Sensitivity(SensitivitySpec::default()),
+            metric: "position".into(),
+            unit: "world units".into(),
+            level_label: String::new(),
+            configurations: vec!["conf1".into()],
+            methods: vec!["a".into(), "b".into()],
+            series: vec![
+                series("conf1", 1.0, "a", a.clone()),
+                series("conf1", 1.0, "b", b.clone()),
+                series("conf1", 2.0, "a", huge(&a)),
+                series("conf1", 2.0, "b", huge(&b)),
+            ],
+            poses: Vec::new(),
+        }
+    }
+
+    fn contrast(second: &str) -> Contrast {
+        Contrast {
+            preset: "p".into(),
+            configuration: "conf1".into(),
+            first: "a".into(),
+            second: second.into(),
+            pose_tertile: None,
+        }
+    }
+
+    #[test]
+    fn a_uniform_lead_is_a_stable_finding_and_degenerate_levels_are_left_out() {
+        let seeds = [1, 2, 3];
+        let results: Results = seeds
+            .iter()
+            .map(|&s| (("p".to_owned(), s), result()))
+            .collect();
+        let claim = Claim {
+            id: "c".into(),
+            statement: String::new(),
+            expected: vec![Finding::FirstBetter],
+            rows: vec![contrast("b"), contrast(EVERY_OTHER)],
+        };
+        let outcome = measure(&[claim], &results, &seeds).unwrap();
+        let rows = &outcome[0].rows;
+        for row in rows {
+            assert_eq!(row.finding, Finding::FirstBetter);
+            assert_eq!((row.agreeing, row.stable), (3, true));
+            assert_eq!(row.degenerate_levels, vec![2.0]);
+            // r = (1.2 - 1) / 1.1 on every trial of the kept level.
+            let c = &row.comparisons[0];
+            assert_eq!(c.pairing.shared, 30);
+            assert!((c.median - 0.2 / 1.1).abs() < 1e-12);
+        }
+        assert_eq!(outcome[0].tally().agree, 2);
+    }
+
+    #[test]
+    fn every_level_degenerate_gives_no_verdict() {
+        let mut r = result();
+        r.series.retain(|s| s.level == 2.0);
+        let results: Results = [(("p".to_owned(), 1), r)].into_iter().collect();
+        let claim = Claim {
+            id: "c".into(),
+            statement: String::new(),
+            expected: vec![Finding::FirstBetter],
+            rows: vec![contrast("b")],
+        };
+        let outcome = measure(&[claim], &results, &[1]).unwrap();
+        assert_eq!(outcome[0].rows[0].finding, Finding::Degenerate);
+        assert!(outcome[0].rows[0].comparisons.is_empty());
+    }
+
+    #[test]
+    fn rows_combine_pairwise_verdicts_against_every_other_method() {
+        use Verdict::*;
+        assert_eq!(
+            combine(&[Some(FirstBetter), Some(FirstBetter)]),
+            Finding::FirstBetter
+        );
+        assert_eq!(
+            combine(&[Some(FirstBetter), Some(Equivalent)]),
+            Finding::Equivalent
+        );
+        assert_eq!(
+            combine(&[Some(Equivalent), Some(SecondBetter)]),
+            Finding::SecondBetter
+        );
+        assert_eq!(
+            combine(&[Some(FirstBetter), Some(Inconclusive)]),
+            Finding::Inconclusive
+        );
+        assert_eq!(combine(&[Some(Equivalent)]), Finding::Equivalent);
+        assert_eq!(combine(&[None, None]), Finding::Degenerate);
+    }
+
+    #[test]
+    fn tertiles_split_runs_by_rank_and_skip_runs_without_poses() {
+        let mut r = result();
+        let errors = [5.0, 1.0, 3.0, 2.0, 6.0, 4.0];
+        r.poses = errors
+            .iter()
+            .map(|&e| Some(e))
+            .chain([None])
+            .enumerate()
+            .map(|(run, e)| RunPose {
+                configuration: "conf1".into(),
+                run,
+                pose_error: e.map(|e| PoseError {
+                    rotation_error_deg: e,
+                    translation_direction_error_deg: -e,
+                }),
+            })
+            .collect();
+        let mask = |by, index| tertile_mask(&r, "conf1", PoseTertile { by, index });
+        let f = false;
+        let t = true;
+        assert_eq!(mask(PoseMeasure::Rotation, 0), vec![f, t, f, t, f, f, f]);
+        assert_eq!(mask(PoseMeasure::Rotation, 2), vec![t, f, f, f, t, f, f]);
+        assert_eq!(
+            mask(PoseMeasure::TranslationDirection, 0),
+            vec![t, f, f, f, t, f, f]
+        );
     }
 }

@@ -13,6 +13,7 @@ pub mod figures;
 mod l2_optimality;
 mod noise;
 mod paper_claims;
+mod preset;
 mod presets;
 mod progress;
 pub mod ranking;
@@ -38,11 +39,14 @@ pub use figures::{Figure, figures};
 pub use l2_optimality::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, L2Optimality, l2_optimality};
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
 pub use paper_claims::paper_claims;
-pub use presets::{Preset, preset, presets};
+pub use preset::Preset;
+pub use presets::{preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};
 pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label};
 pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
-pub use result::{ExperimentResult, PoseError, RunPose, RunSummary, SCHEMA_VERSION, Series};
+pub use result::{
+    ExperimentResult, PoseError, ReconstructionRun, RunPose, RunSummary, SCHEMA_VERSION, Series,
+};
 pub use robust_presets::{MSAC_SUFFIX, msac_options};
 pub use run::run;
 pub use scene::{
@@ -59,5 +63,5 @@ pub use spec::{
 pub use spec_checks::{MAX_TRIALS, default_methods};
 pub use statistics::Statistics;
 pub use stream::trial_rng;
-pub use sweep::{Outcomes, ReconstructionRun};
+pub use sweep::Outcomes;
 pub use told_noise::{PoseSigmas, ToldNoise, pose_errors};

@@ -1,32 +1,13 @@
 //! One preset per paper figure (and extra noise-source variants), with stable ids.
 
-use serde::{Deserialize, Serialize};
-
 use crate::datasets::{CASTLE_P19_ID, HERZ_JESUS_P8_ID, HERZ_JESUS_P8_VIEWS, all_subsets};
 
+use super::preset::Preset;
 use super::robust_presets::msac_presets;
 use super::{
     ExperimentSpec, Metric, NoiseSpec, RealReconstructionSpec, ReconstructionSpec, Rig,
     SensitivitySpec, UncertaintyPose,
 };
-
-/// A named, captioned spec reproducing one figure.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct Preset {
-    /// Stable id, e.g. `fig3-position`.
-    pub id: String,
-    /// The paper figure it reproduces or extends, e.g. `3`.
-    pub figure: u32,
-    /// True for the paper's own figures, false for the extra variants.
-    pub paper: bool,
-    /// The figure's caption (the paper's, for the paper's figures).
-    pub caption: String,
-    /// Name of the figure of `figures(result)` that shows it.
-    pub figure_name: String,
-    /// The spec, defaults filled in (the methods are every one that fits the rig).
-    pub spec: ExperimentSpec,
-}
 
 /// Pixel noise per level of the pixel-only variants: 0.5 px, the image-plane size of the
 /// paper's 0.1 degree rotation step at f = 300 px (0.1 deg x pi / 180 x 300 = 0.52 px).

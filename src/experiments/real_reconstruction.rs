@@ -9,8 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use super::spec_checks::{default_methods, parse_methods, validate_methods, validate_trials};
 use super::stream::trial_rng;
-use super::sweep::ReconstructionRun;
-use super::{ExperimentError, PoseError, RunPose, RunSummary, Series, SpecError, Statistics};
+use super::{
+    ExperimentError, PoseError, ReconstructionRun, RunPose, RunSummary, Series, SpecError,
+    Statistics,
+};
 use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
 use crate::sfm::{
     GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions, SfmError, reconstruct,

@@ -5,10 +5,10 @@ use rand::RngExt;
 use super::scene::RigCamera;
 use super::spec_checks::parse_methods;
 use super::stream::trial_rng;
-use super::sweep::ReconstructionRun;
 use super::told_noise::{ToldNoise, draw_run};
 use super::{
-    ExperimentError, PoseError, ReconstructionSpec, RunPose, RunSummary, Series, Statistics,
+    ExperimentError, PoseError, ReconstructionRun, ReconstructionSpec, RunPose, RunSummary, Series,
+    Statistics,
 };
 use crate::geometry::Camera;
 use crate::sfm::{

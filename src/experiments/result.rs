@@ -76,6 +76,16 @@ pub struct RunSummary {
     pub error: Option<String>,
 }
 
+/// One reconstruction run: the statistics of every method's point errors, and how far
+/// the estimated poses are from the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReconstructionRun {
+    /// One per method of the spec.
+    pub methods: Vec<RunSummary>,
+    /// `None` when the pipeline failed before estimating the poses.
+    pub pose_error: Option<PoseError>,
+}
+
 /// The pose quality of one reconstruction run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -142,5 +152,30 @@ impl ExperimentResult {
         self.series
             .iter()
             .find(|s| s.configuration == configuration && s.method == method && s.level == level)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sfm::CameraError;
+
+    #[test]
+    fn the_worst_pose_error_takes_each_measure_over_every_camera() {
+        let error = |camera, rotation_error_deg, translation_direction_error_deg| CameraError {
+            camera,
+            rotation_error_deg,
+            translation_direction_error_deg,
+        };
+        let worst = PoseError::worst(&[error(1, 0.5, 7.0), error(2, 2.0, 1.0)]).unwrap();
+        assert_eq!(
+            (
+                worst.rotation_error_deg,
+                worst.translation_direction_error_deg
+            ),
+            (2.0, 7.0)
+        );
+        assert_eq!(PoseError::worst(&[]), None);
+        assert_eq!(PoseError::worst(&[error(1, f64::NAN, 1.0)]), None);
     }
 }

@@ -2,7 +2,8 @@
 //! instead of the paper's fit to all correspondences: the same runs with better poses,
 //! to tell a triangulation method's advantage from a pose failure.
 
-use super::{ExperimentSpec, Preset, RealReconstructionSpec, ReconstructionSpec, Rig};
+use super::preset::Preset;
+use super::{ExperimentSpec, RealReconstructionSpec, ReconstructionSpec, Rig};
 use crate::sfm::{EstimationOptions, RansacOptions, ReconstructionOptions};
 
 /// Suffix of the variants' ids.

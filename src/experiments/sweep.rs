@@ -21,8 +21,8 @@ use super::reconstruction::ReconstructionSweep;
 use super::result::SCHEMA_VERSION;
 use super::sensitivity::SensitivitySweep;
 use super::{
-    ExperimentError, ExperimentResult, ExperimentSpec, PoseError, Progress, RealReconstructionSpec,
-    ReconstructionSpec, RunSummary, SensitivitySpec,
+    ExperimentError, ExperimentResult, ExperimentSpec, Progress, RealReconstructionSpec,
+    ReconstructionRun, ReconstructionSpec, SensitivitySpec,
 };
 
 /// The outcomes of consecutive work units, each with one entry per method of the spec.
@@ -34,16 +34,6 @@ pub enum Outcomes {
     /// synthetic_reconstruction and real_reconstruction: every method's point errors and
     /// the pose quality of each run.
     Runs(Vec<ReconstructionRun>),
-}
-
-/// One reconstruction run: the statistics of every method's point errors, and how far
-/// the estimated poses are from the truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReconstructionRun {
-    /// One per method of the spec.
-    pub methods: Vec<RunSummary>,
-    /// `None` when the pipeline failed before estimating the poses.
-    pub pose_error: Option<PoseError>,
 }
 
 impl Outcomes {
