@@ -26,9 +26,10 @@ use super::routes::{
     datasets, experiments, imports, jobs, methods, reconstructions, system, triangulate,
 };
 use super::state::AppState;
+use super::usecase::datasets::Datasets;
 use crate::jobs::{
-    FileStore, JobKind, JobQueue, JobService, JobStore, PgStore, SharedQueue, SharedQueueConfig,
-    StoreError,
+    DatasetStore, FileStore, JobKind, JobQueue, JobService, JobStore, PgStore, SharedQueue,
+    SharedQueueConfig, StoreError,
 };
 
 /// Why the app could not start.
@@ -65,8 +66,8 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(reconstructions::submit_reconstruction))
         .routes(routes!(experiments::submit_experiment))
         .routes(routes!(experiments::list_presets))
-        .routes(routes!(datasets::list_datasets))
-        .routes(routes!(datasets::get_dataset))
+        .routes(routes!(datasets::list_datasets, datasets::upload_dataset))
+        .routes(routes!(datasets::get_dataset, datasets::delete_dataset))
         .routes(routes!(jobs::list_jobs))
         .routes(routes!(jobs::get_job, jobs::delete_job))
         .routes(routes!(jobs::get_result))
@@ -110,33 +111,43 @@ fn allow_experiment_tags(spec: &mut utoipa::openapi::OpenApi) {
 }
 
 /// The job kinds this build runs.
-fn kinds(limits: Limits) -> Vec<Arc<dyn JobKind>> {
+fn kinds(limits: Limits, datasets: &Datasets) -> Vec<Arc<dyn JobKind>> {
     vec![
         Arc::new(TriangulationJob { limits }),
-        Arc::new(ExperimentJob),
+        Arc::new(ExperimentJob {
+            datasets: datasets.clone(),
+        }),
         Arc::new(ReconstructionJob { limits }),
     ]
 }
 
-/// The queue of `config`: shared through PostgreSQL, or in this process on the file store.
-async fn jobs(config: &Config) -> Result<Arc<dyn JobService>, BuildError> {
-    let kinds = kinds(config.limits);
+/// The queue of `config` and the datasets in the same store: shared through PostgreSQL, or
+/// in this process on the file store.
+async fn jobs(config: &Config) -> Result<(Arc<dyn JobService>, Datasets), BuildError> {
     let max_queued = config.limits.max_queued_jobs;
+    let runtime = tokio::runtime::Handle::current();
     Ok(match &config.database_url {
         Some(url) => {
             // Requests, events streams and each worker's renewals share the pool.
             let connections = u32::try_from(2 * config.workers + 10).unwrap_or(u32::MAX);
             let pg = PgStore::connect(url, connections).await?;
+            let datasets = Datasets::new(Arc::new(pg.clone()), runtime);
             let shared = SharedQueueConfig {
                 workers: config.workers,
                 max_queued,
                 lease: config.lease,
             };
-            SharedQueue::start(pg, kinds, shared)
+            let kinds = kinds(config.limits, &datasets);
+            (SharedQueue::start(pg, kinds, shared), datasets)
         }
         None => {
-            let store: Arc<dyn JobStore> = Arc::new(FileStore::open(&config.data_dir)?);
-            JobQueue::start(store, kinds, config.workers, max_queued).await?
+            let files = FileStore::open(&config.data_dir)?;
+            let datasets: Arc<dyn DatasetStore> = Arc::new(files.clone());
+            let datasets = Datasets::new(datasets, runtime);
+            let store: Arc<dyn JobStore> = Arc::new(files);
+            let kinds = kinds(config.limits, &datasets);
+            let queue = JobQueue::start(store, kinds, config.workers, max_queued).await?;
+            (queue, datasets)
         }
     })
 }
@@ -146,11 +157,12 @@ impl App {
     /// `config.data_dir`, re-queueing its unfinished jobs), starts the workers and binds
     /// `config.bind`.
     pub async fn build(config: Config) -> Result<Self, BuildError> {
-        let jobs = jobs(&config).await?;
+        let (jobs, datasets) = jobs(&config).await?;
         let state = AppState {
             limits: config.limits,
             jobs: Arc::clone(&jobs),
             metrics: Arc::new(Metrics::default()),
+            datasets,
         };
         let router = router(state, &config);
         let listener = TcpListener::bind(config.bind)

@@ -90,6 +90,7 @@ pub enum InvalidKind {
     Method,
     Limit,
     Spec,
+    Dataset,
 }
 
 impl InvalidKind {
@@ -101,6 +102,7 @@ impl InvalidKind {
             InvalidKind::Method => ("invalid-method", "invalid method"),
             InvalidKind::Limit => ("limit-exceeded", "request exceeds a configured limit"),
             InvalidKind::Spec => ("invalid-spec", "invalid specification"),
+            InvalidKind::Dataset => ("invalid-dataset", "invalid dataset"),
         }
     }
 }

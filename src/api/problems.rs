@@ -262,7 +262,7 @@ impl IntoResponses for JobConflict {
     }
 }
 
-/// 404: no bundled dataset with the path's id.
+/// 404: no dataset with the path's id.
 #[derive(Debug)]
 pub struct DatasetNotFound;
 
@@ -271,6 +271,54 @@ impl IntoResponses for DatasetNotFound {
         let error =
             ApiError::NotFound("no dataset with id 'fountain-p12' (see GET /v1/datasets)".into());
         problem("no such dataset", &error, Vec::new())
+    }
+}
+
+/// 422 of a dataset upload: a field of `dataset.json` or `tracks.json` is invalid, or the
+/// dataset exceeds an upload limit.
+#[derive(Debug)]
+pub struct InvalidDataset;
+
+impl IntoResponses for InvalidDataset {
+    fn responses() -> Responses {
+        invalid(&ApiError::invalid(
+            InvalidKind::Dataset,
+            "/tracks/tracks/12/observations/1",
+            "view 9 out of range",
+        ))
+    }
+}
+
+/// 409: an upload whose id is that of a bundled or an uploaded dataset.
+#[derive(Debug)]
+pub struct DatasetExists;
+
+impl IntoResponses for DatasetExists {
+    fn responses() -> Responses {
+        let error =
+            ApiError::Conflict("dataset my-scene exists (uploaded): delete it first".into());
+        problem(
+            "a dataset with this id exists (bundled or uploaded)",
+            &error,
+            Vec::new(),
+        )
+    }
+}
+
+/// 409: deleting a bundled dataset.
+#[derive(Debug)]
+pub struct BundledDataset;
+
+impl IntoResponses for BundledDataset {
+    fn responses() -> Responses {
+        let error = ApiError::Conflict(
+            "dataset fountain-p11 is bundled with trilab and cannot be deleted".into(),
+        );
+        problem(
+            "the dataset is bundled with trilab (only uploaded ones can be deleted)",
+            &error,
+            Vec::new(),
+        )
     }
 }
 

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use super::config::Limits;
 use super::metrics::Metrics;
+use super::usecase::datasets::Datasets;
 use crate::jobs::JobService;
 
 /// What every handler can reach; cheap to clone.
@@ -12,4 +13,6 @@ pub struct AppState {
     pub limits: Limits,
     pub jobs: Arc<dyn JobService>,
     pub metrics: Arc<Metrics>,
+    /// The bundled and the uploaded datasets.
+    pub datasets: Datasets,
 }

@@ -13,6 +13,7 @@ pub mod known_scenes;
 pub mod scene;
 #[cfg(feature = "features")]
 pub mod scene_build;
+mod source;
 pub mod strecha_camera;
 pub mod strecha_folder;
 pub mod subsets;
@@ -25,5 +26,6 @@ pub use fountain::{FOUNTAIN_P11_ID, FOUNTAIN_P11_VIEWS};
 pub use herz_jesus::{HERZ_JESUS_P8_ID, HERZ_JESUS_P8_VIEWS};
 pub use known_scenes::{KNOWN_SCENE_IDS, known_scene};
 pub use scene::SceneDefinition;
+pub use source::{BundledDatasets, DatasetSource};
 pub use strecha_camera::{StrechaCamera, parse_strecha_camera};
 pub use subsets::{SubsetSample, all_subsets};

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::real_reconstruction::RealReconstructionSweep;
 use super::reconstruction::ReconstructionSweep;
 use super::{ExperimentError, ExperimentSpec, SpecError};
+use crate::datasets::BundledDatasets;
 use crate::geometry::Camera;
 use crate::sfm::{Reconstruction, ReconstructionOptions};
 use crate::triangulation::{Method, Track, TriangulationOptions, View, l2_multistart};
@@ -73,7 +74,7 @@ pub fn l2_optimality(spec: &ExperimentSpec) -> Result<L2Optimality, ExperimentEr
                 methods,
                 ..s.clone()
             };
-            let sweep = RealReconstructionSweep::new(&s)?;
+            let sweep = RealReconstructionSweep::new(&s, &BundledDatasets)?;
             (0..s.work() as usize)
                 .into_par_iter()
                 .map(|unit| {

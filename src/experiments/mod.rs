@@ -2,7 +2,9 @@
 //! specs run deterministically in parallel, with JSON results and SVG figures.
 //!
 //! [`run`] takes an [`ExperimentSpec`] (tagged by `kind`) and a [`Progress`] sink and
-//! returns an [`ExperimentResult`]; [`shards`], [`run_shard`] and [`assemble`] split the
+//! returns an [`ExperimentResult`] ([`run_with`] also takes the
+//! [`DatasetSource`](crate::datasets::DatasetSource) a real-data sweep reads, the bundled
+//! datasets by default); [`shards`], [`run_shard`] and [`assemble`] split the
 //! same run across processes with a byte-identical result; [`presets`] lists one spec per
 //! paper figure; [`figures`] draws a result as SVG.
 
@@ -44,13 +46,16 @@ pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label}
 pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
 pub use result::{ExperimentResult, PoseError, RunPose, RunSummary, SCHEMA_VERSION, Series};
 pub use robust_presets::{MSAC_SUFFIX, msac_options};
-pub use run::run;
+pub use run::{run, run_with};
 pub use scene::{
     CameraSpec, CustomRig, IntrinsicsSpec, PAPER_IMAGE_SIZE, PAPER_INTRINSICS, Region, Rig,
     RigCamera,
 };
 pub use sensitivity::metric_error;
-pub use shard::{MAX_SHARDS, ShardOutput, UNITS_PER_SHARD, assemble, run_shard, shards};
+pub use shard::{
+    MAX_SHARDS, ShardOutput, UNITS_PER_SHARD, assemble, assemble_with, run_shard, run_shard_with,
+    shards, shards_with,
+};
 pub use shard_key::ShardKey;
 pub use spec::{
     ExperimentSpec, MAX_CONFIGURATIONS, MAX_LEVELS, MAX_POINTS, Metric, ReconstructionSpec,

@@ -2,7 +2,7 @@
 //! correspondences of a real dataset, per subset of views and run, against the reference
 //! points triangulated with the ground-truth cameras.
 
-use std::borrow::Cow;
+use std::sync::Arc;
 
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -11,7 +11,7 @@ use super::spec_checks::{default_methods, parse_methods, validate_methods, valid
 use super::stream::trial_rng;
 use super::sweep::ReconstructionRun;
 use super::{ExperimentError, PoseError, RunPose, RunSummary, Series, SpecError, Statistics};
-use crate::datasets::{Dataset, FOUNTAIN_P11_ID, all_subsets, bundled};
+use crate::datasets::{BundledDatasets, Dataset, DatasetSource, FOUNTAIN_P11_ID, all_subsets};
 use crate::sfm::{
     GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions, SfmError, reconstruct,
 };
@@ -32,7 +32,8 @@ pub const MAX_VIEWS_PER_SUBSET: usize = 9;
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RealReconstructionSpec {
-    /// Bundled dataset id. Default `fountain-p11`.
+    /// Dataset id: a bundled dataset or, on the service, an uploaded one (`GET
+    /// /v1/datasets`). Default `fountain-p11`.
     pub dataset: String,
     /// Views per subset: 2 (fig 12, 13) or 3 (fig 14). Default 2.
     pub views_per_subset: usize,
@@ -76,11 +77,18 @@ impl Default for RealReconstructionSpec {
 }
 
 impl RealReconstructionSpec {
-    /// The spec with the subsets and methods made explicit.
+    /// The spec with the subsets and methods made explicit (on a bundled dataset).
     pub fn with_defaults(&self) -> Self {
+        self.with_defaults_with(&BundledDatasets)
+    }
+
+    /// The spec with the subsets and methods made explicit, the dataset from `datasets`.
+    pub fn with_defaults_with(&self, datasets: &dyn DatasetSource) -> Self {
         let mut spec = self.clone();
-        if let (true, Ok(dataset)) = (spec.subsets.is_empty(), bundled(&spec.dataset)) {
-            spec.subsets = all_subsets(dataset.cameras.len(), spec.views_per_subset);
+        if spec.subsets.is_empty() {
+            if let Ok(dataset) = datasets.dataset(&spec.dataset) {
+                spec.subsets = all_subsets(dataset.cameras.len(), spec.views_per_subset);
+            }
         }
         if spec.methods.is_empty() {
             spec.methods = default_methods(&[spec.views_per_subset]);
@@ -88,9 +96,16 @@ impl RealReconstructionSpec {
         spec
     }
 
+    /// Checks every field against a bundled dataset.
     pub fn validate(&self) -> Result<(), SpecError> {
-        let dataset =
-            bundled(&self.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
+        self.validate_with(&BundledDatasets)
+    }
+
+    /// Checks every field against the dataset `datasets` gives for `dataset`.
+    pub fn validate_with(&self, datasets: &dyn DatasetSource) -> Result<(), SpecError> {
+        let dataset = datasets
+            .dataset(&self.dataset)
+            .map_err(|e| SpecError::new("/dataset", e.to_string()))?;
         if !(2..=MAX_VIEWS_PER_SUBSET.min(dataset.cameras.len())).contains(&self.views_per_subset) {
             return Err(SpecError::new(
                 "/views_per_subset",
@@ -198,22 +213,26 @@ pub fn subset_label(dataset: &Dataset, views: &[usize]) -> String {
 #[derive(Debug)]
 pub(super) struct RealReconstructionSweep<'a> {
     spec: &'a RealReconstructionSpec,
-    /// The bundled dataset, or a copy with its reference points recomputed.
-    dataset: Cow<'static, Dataset>,
+    /// The named dataset, or a copy with its reference points recomputed.
+    dataset: Arc<Dataset>,
     methods: Vec<Method>,
 }
 
 impl<'a> RealReconstructionSweep<'a> {
-    pub(super) fn new(spec: &'a RealReconstructionSpec) -> Result<Self, ExperimentError> {
-        let stored =
-            bundled(&spec.dataset).map_err(|e| SpecError::new("/dataset", e.to_string()))?;
+    pub(super) fn new(
+        spec: &'a RealReconstructionSpec,
+        datasets: &dyn DatasetSource,
+    ) -> Result<Self, ExperimentError> {
+        let stored = datasets
+            .dataset(&spec.dataset)
+            .map_err(|e| SpecError::new("/dataset", e.to_string()))?;
         let dataset = match &spec.reference_method {
-            None => Cow::Borrowed(stored),
+            None => stored,
             Some(id) => {
                 let method: Method = id.parse().map_err(|e: UnknownMethod| {
                     SpecError::new("/reference_method", e.to_string())
                 })?;
-                Cow::Owned(
+                Arc::new(
                     stored
                         .with_reference_method(method)
                         .map_err(|e| SpecError::new("/reference_method", e.to_string()))?,

@@ -5,6 +5,7 @@ use rayon::prelude::*;
 use super::shard::{assemble_planned, plan, run_planned};
 use super::sweep::Sweep;
 use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress};
+use crate::datasets::{BundledDatasets, DatasetSource};
 
 /// Validates and runs an experiment, reporting progress and honouring cancellation.
 ///
@@ -21,10 +22,22 @@ pub fn run(
     spec: &ExperimentSpec,
     progress: &dyn Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
-    spec.validate()?;
-    let spec = spec.with_defaults();
+    run_with(spec, &BundledDatasets, progress)
+}
+
+/// [`run`] with the real datasets of `datasets` (looked up on the calling thread).
+///
+/// # Errors
+/// As [`run`]; a dataset that `datasets` cannot give is an invalid spec (`/dataset`).
+pub fn run_with(
+    spec: &ExperimentSpec,
+    datasets: &dyn DatasetSource,
+    progress: &dyn Progress,
+) -> Result<ExperimentResult, ExperimentError> {
+    spec.validate_with(datasets)?;
+    let spec = spec.with_defaults_with(datasets);
     progress.set_total(spec.work());
-    let sweep = Sweep::new(&spec)?;
+    let sweep = Sweep::new(&spec, datasets)?;
     let plan = plan(&spec);
     let outputs = plan
         .par_iter()

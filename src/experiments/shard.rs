@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::sweep::{Outcomes, Sweep};
 use super::{ExperimentError, ExperimentResult, ExperimentSpec, Progress, ShardKey};
+use crate::datasets::{BundledDatasets, DatasetSource};
 
 /// Work units per shard, by kind: (sensitivity trials, synthetic_reconstruction runs,
 /// real_reconstruction runs); see the module documentation.
@@ -51,8 +52,19 @@ pub struct ShardOutput {
 /// # Errors
 /// [`ExperimentError::InvalidSpec`].
 pub fn shards(spec: &ExperimentSpec) -> Result<Vec<ShardKey>, ExperimentError> {
-    spec.validate()?;
-    Ok(plan(&spec.with_defaults()))
+    shards_with(spec, &BundledDatasets)
+}
+
+/// [`shards`] with the real datasets of `datasets`.
+///
+/// # Errors
+/// [`ExperimentError::InvalidSpec`].
+pub fn shards_with(
+    spec: &ExperimentSpec,
+    datasets: &dyn DatasetSource,
+) -> Result<Vec<ShardKey>, ExperimentError> {
+    spec.validate_with(datasets)?;
+    Ok(plan(&spec.with_defaults_with(datasets)))
 }
 
 /// Runs one shard of `spec` on rayon's current pool.
@@ -69,8 +81,21 @@ pub fn run_shard(
     key: &ShardKey,
     progress: &dyn Progress,
 ) -> Result<ShardOutput, ExperimentError> {
-    spec.validate()?;
-    let spec = spec.with_defaults();
+    run_shard_with(spec, &BundledDatasets, key, progress)
+}
+
+/// [`run_shard`] with the real datasets of `datasets`.
+///
+/// # Errors
+/// As [`run_shard`].
+pub fn run_shard_with(
+    spec: &ExperimentSpec,
+    datasets: &dyn DatasetSource,
+    key: &ShardKey,
+    progress: &dyn Progress,
+) -> Result<ShardOutput, ExperimentError> {
+    spec.validate_with(datasets)?;
+    let spec = spec.with_defaults_with(datasets);
     let plan = plan(&spec);
     if plan.get(key.index) != Some(key) {
         return Err(ExperimentError::UnknownShard {
@@ -78,7 +103,7 @@ pub fn run_shard(
             shards: plan.len(),
         });
     }
-    run_planned(&Sweep::new(&spec)?, key, progress)
+    run_planned(&Sweep::new(&spec, datasets)?, key, progress)
 }
 
 /// The result of `spec` from the outputs of all of its shards, given in any order:
@@ -92,9 +117,21 @@ pub fn assemble(
     spec: &ExperimentSpec,
     outputs: Vec<ShardOutput>,
 ) -> Result<ExperimentResult, ExperimentError> {
-    spec.validate()?;
-    let spec = spec.with_defaults();
-    assemble_planned(&Sweep::new(&spec)?, &plan(&spec), outputs)
+    assemble_with(spec, &BundledDatasets, outputs)
+}
+
+/// [`assemble`] with the real datasets of `datasets`.
+///
+/// # Errors
+/// As [`assemble`].
+pub fn assemble_with(
+    spec: &ExperimentSpec,
+    datasets: &dyn DatasetSource,
+    outputs: Vec<ShardOutput>,
+) -> Result<ExperimentResult, ExperimentError> {
+    spec.validate_with(datasets)?;
+    let spec = spec.with_defaults_with(datasets);
+    assemble_planned(&Sweep::new(&spec, datasets)?, &plan(&spec), outputs)
 }
 
 /// The shards of a spec with its defaults filled in.

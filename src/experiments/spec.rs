@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::spec_checks::{default_methods, validate_methods, validate_trials};
 use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError};
+use crate::datasets::{BundledDatasets, DatasetSource};
 use crate::sfm::ReconstructionOptions;
 
 /// Most noise levels of one sensitivity spec.
@@ -252,17 +253,28 @@ impl ExperimentSpec {
         }
     }
 
-    /// Checks every field; the error's pointer is relative to the spec object.
+    /// Checks every field; the error's pointer is relative to the spec object. A
+    /// `real_reconstruction` spec must name a bundled dataset.
     pub fn validate(&self) -> Result<(), SpecError> {
+        self.validate_with(&BundledDatasets)
+    }
+
+    /// [`Self::validate`] with the datasets of `datasets`.
+    pub fn validate_with(&self, datasets: &dyn DatasetSource) -> Result<(), SpecError> {
         match self {
             ExperimentSpec::Sensitivity(spec) => spec.validate(),
             ExperimentSpec::SyntheticReconstruction(spec) => spec.validate(),
-            ExperimentSpec::RealReconstruction(spec) => spec.validate(),
+            ExperimentSpec::RealReconstruction(spec) => spec.validate_with(datasets),
         }
     }
 
     /// The spec with its defaults made explicit (the method list filled in).
     pub fn with_defaults(&self) -> ExperimentSpec {
+        self.with_defaults_with(&BundledDatasets)
+    }
+
+    /// [`Self::with_defaults`] with the datasets of `datasets` (a real dataset's subsets).
+    pub fn with_defaults_with(&self, datasets: &dyn DatasetSource) -> ExperimentSpec {
         match self {
             ExperimentSpec::Sensitivity(spec) => {
                 let mut spec = spec.clone();
@@ -280,7 +292,7 @@ impl ExperimentSpec {
                 ExperimentSpec::SyntheticReconstruction(spec)
             }
             ExperimentSpec::RealReconstruction(spec) => {
-                ExperimentSpec::RealReconstruction(spec.with_defaults())
+                ExperimentSpec::RealReconstruction(spec.with_defaults_with(datasets))
             }
         }
     }
@@ -309,6 +321,18 @@ impl ExperimentSpec {
     /// # Errors
     /// An override this kind has no field for, or a spec that no longer validates.
     pub fn with_overrides(&self, overrides: &SpecOverrides) -> Result<ExperimentSpec, SpecError> {
+        self.with_overrides_with(overrides, &BundledDatasets)
+    }
+
+    /// [`Self::with_overrides`], validated with the datasets of `datasets`.
+    ///
+    /// # Errors
+    /// As [`Self::with_overrides`].
+    pub fn with_overrides_with(
+        &self,
+        overrides: &SpecOverrides,
+        datasets: &dyn DatasetSource,
+    ) -> Result<ExperimentSpec, SpecError> {
         let mut spec = self.clone();
         match &mut spec {
             ExperimentSpec::Sensitivity(s) => {
@@ -361,7 +385,7 @@ impl ExperimentSpec {
                 }
             }
         }
-        spec.validate()?;
+        spec.validate_with(datasets)?;
         Ok(spec)
     }
 }

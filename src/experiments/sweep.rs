@@ -24,6 +24,7 @@ use super::{
     ExperimentError, ExperimentResult, ExperimentSpec, PoseError, Progress, RealReconstructionSpec,
     ReconstructionSpec, RunSummary, SensitivitySpec,
 };
+use crate::datasets::DatasetSource;
 
 /// The outcomes of consecutive work units, each with one entry per method of the spec.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,18 +105,22 @@ enum KindSweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    /// Prepares `spec`, which must be validated and have its defaults filled in.
+    /// Prepares `spec`, which must be validated and have its defaults filled in, a real
+    /// dataset from `datasets`.
     ///
     /// # Errors
-    /// Those of building a custom rig's cameras or re-referencing a dataset.
-    pub(super) fn new(spec: &'a ExperimentSpec) -> Result<Self, ExperimentError> {
+    /// Those of building a custom rig's cameras or of loading or re-referencing a dataset.
+    pub(super) fn new(
+        spec: &'a ExperimentSpec,
+        datasets: &dyn DatasetSource,
+    ) -> Result<Self, ExperimentError> {
         let kind = match spec {
             ExperimentSpec::Sensitivity(s) => KindSweep::Sensitivity(s, SensitivitySweep::new(s)?),
             ExperimentSpec::SyntheticReconstruction(s) => {
                 KindSweep::Synthetic(s, ReconstructionSweep::new(s)?)
             }
             ExperimentSpec::RealReconstruction(s) => {
-                KindSweep::Real(s, Box::new(RealReconstructionSweep::new(s)?))
+                KindSweep::Real(s, Box::new(RealReconstructionSweep::new(s, datasets)?))
             }
         };
         Ok(Self { spec, kind })

@@ -1,7 +1,8 @@
 //! The embedded job store: JSON files in a data directory, written atomically.
 //!
 //! Layout: `<data_dir>/jobs/<id>/job.json` (the record), `input.json`, `result.json` and
-//! `figures/<name>.svg`. Every file is written to a temporary file in the same directory,
+//! `figures/<name>.svg`; uploaded datasets in `<data_dir>/datasets/<id>/` (see
+//! [`super::file_datasets`]). Every file is written to a temporary file in the same directory,
 //! flushed to disk and renamed over the target, so a crash leaves either the old or the new
 //! version, never a torn one. The records are also kept in memory for listings.
 
@@ -9,7 +10,7 @@ use std::collections::HashMap;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, MutexGuard, RwLock};
 
 use futures::FutureExt;
 use futures::future::BoxFuture;
@@ -28,9 +29,12 @@ pub struct FileStore {
 struct Inner {
     jobs_dir: PathBuf,
     index: RwLock<HashMap<Uuid, JobRecord>>,
+    datasets_dir: PathBuf,
+    /// Held while a dataset is inserted or deleted (one process owns the directory).
+    datasets_lock: Mutex<()>,
 }
 
-fn io(error: std::io::Error, path: &Path) -> StoreError {
+pub(super) fn io(error: std::io::Error, path: &Path) -> StoreError {
     StoreError::Io(format!("{}: {error}", path.display()))
 }
 
@@ -58,10 +62,12 @@ impl FileStore {
     /// Opens (creating if needed) the store in `data_dir` and loads every job record.
     ///
     /// A job directory without a readable record (a crash during submission) is skipped
-    /// with a warning.
+    /// with a warning; what an interrupted dataset upload or deletion left is removed.
     pub fn open(data_dir: &Path) -> StoreResult<Self> {
         let jobs_dir = data_dir.join("jobs");
         fs::create_dir_all(&jobs_dir).map_err(|e| io(e, &jobs_dir))?;
+        let datasets_dir = data_dir.join("datasets");
+        fs::create_dir_all(&datasets_dir).map_err(|e| io(e, &datasets_dir))?;
         let mut index = HashMap::new();
         for entry in fs::read_dir(&jobs_dir).map_err(|e| io(e, &jobs_dir))? {
             let entry = entry.map_err(|e| io(e, &jobs_dir))?;
@@ -77,12 +83,29 @@ impl FileStore {
                 Err(error) => tracing::warn!(path = %path.display(), %error, "skipping a job"),
             }
         }
-        Ok(Self {
+        let store = Self {
             inner: Arc::new(Inner {
                 jobs_dir,
                 index: RwLock::new(index),
+                datasets_dir,
+                datasets_lock: Mutex::new(()),
             }),
-        })
+        };
+        store.clear_dataset_leftovers()?;
+        Ok(store)
+    }
+
+    /// `<data_dir>/datasets`.
+    pub(super) fn datasets_dir(&self) -> &Path {
+        &self.inner.datasets_dir
+    }
+
+    /// Serialises the inserts and deletions of datasets.
+    pub(super) fn lock_datasets(&self) -> MutexGuard<'_, ()> {
+        self.inner
+            .datasets_lock
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
     }
 
     fn job_dir(&self, id: Uuid) -> PathBuf {
@@ -106,7 +129,7 @@ impl FileStore {
     }
 
     /// Runs blocking file work on tokio's blocking pool.
-    fn blocking<T: Send + 'static>(
+    pub(super) fn blocking<T: Send + 'static>(
         &self,
         work: impl FnOnce(FileStore) -> StoreResult<T> + Send + 'static,
     ) -> BoxFuture<'static, StoreResult<T>> {
@@ -117,7 +140,7 @@ impl FileStore {
     }
 }
 
-fn read_optional(path: &Path) -> StoreResult<Option<Vec<u8>>> {
+pub(super) fn read_optional(path: &Path) -> StoreResult<Option<Vec<u8>>> {
     match fs::read(path) {
         Ok(bytes) => Ok(Some(bytes)),
         Err(error) if error.kind() == std::io::ErrorKind::NotFound => Ok(None),

@@ -1,13 +1,17 @@
 //! Asynchronous jobs: records, the store trait with its file and PostgreSQL implementations,
-//! the one-process queue and the queue shared by replicas on PostgreSQL.
+//! the one-process queue and the queue shared by replicas on PostgreSQL; and, in the same
+//! stores, the uploaded documents a job may name ([`DatasetStore`]).
 //!
 //! The queue is generic over the job kind ([`JobKind`]): experiments, reconstructions and
 //! batch triangulations plug in as implementations registered by the API.
 
+mod dataset_store;
 mod error;
+mod file_datasets;
 mod file_store;
 mod kind;
 mod pg_claims;
+mod pg_datasets;
 mod pg_store;
 mod progress;
 mod queue;
@@ -17,6 +21,9 @@ mod service;
 mod shared_queue;
 mod store;
 
+pub use dataset_store::{
+    DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, StoredDataset, is_valid_dataset_id,
+};
 pub use error::QueueError;
 pub use file_store::{FileStore, write_atomically};
 pub use kind::{

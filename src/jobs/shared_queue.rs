@@ -118,10 +118,17 @@ impl SharedQueue {
         kind: &str,
         input: serde_json::Value,
     ) -> Result<JobRecord, QueueError> {
-        let job_kind = self.core.kind(kind)?;
+        let job_kind = Arc::clone(self.core.kind(kind)?);
         let mut record = JobRecord::new(kind);
-        // A kind that cannot plan this input runs it whole (and reports the error there).
-        let plan = job_kind.sharded().and_then(|s| match s.plan(&input) {
+        // Planning validates the input (and may read what it names): off the runtime. A kind
+        // that cannot plan this input runs it whole (and reports the error there).
+        let (plan, input) = tokio::task::spawn_blocking(move || {
+            let plan = job_kind.sharded().map(|s| s.plan(&input));
+            (plan, input)
+        })
+        .await
+        .map_err(|e| QueueError::Store(StoreError::Io(format!("planning a job: {e}"))))?;
+        let plan = plan.and_then(|plan| match plan {
             Ok(plan) => Some(plan),
             Err(error) => {
                 tracing::warn!(kind, %error, "cannot shard a job, it runs whole");

@@ -1,11 +1,23 @@
-//! The bundled datasets as `GET /v1/datasets` and `GET /v1/datasets/{id}` show them.
+//! The datasets as `GET /v1/datasets` and `GET /v1/datasets/{id}` show them, and the
+//! body of `POST /v1/datasets` (the two files of the dataset format).
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::camera::IntrinsicsDto;
+use crate::api::extract::JsonBody;
 use crate::datasets::format::{Provenance, ViewRecord};
-use crate::datasets::{Dataset, DatasetSummary};
+use crate::datasets::{Dataset, DatasetFile, DatasetSummary, TrackRecord, TracksFile};
+use crate::geometry::Intrinsics;
+
+/// Where a dataset comes from: bundled with trilab (cannot be deleted) or uploaded with
+/// `POST /v1/datasets`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DatasetOrigin {
+    Bundled,
+    Uploaded,
+}
 
 /// A dataset in the listing; `href` describes it in full.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -13,11 +25,15 @@ use crate::datasets::{Dataset, DatasetSummary};
     "id": "fountain-p11", "name": "Fountain-P11",
     "citation": "C. Strecha, W. von Hansen, L. Van Gool, P. Fua, U. Thoennessen, \"On benchmarking camera calibration and multi-view stereo for high resolution imagery\", CVPR 2008",
     "view_count": 9, "track_count": 6484, "image_size": [3072, 2048],
+    "origin": "bundled", "uploaded_at": null,
     "href": "/v1/datasets/fountain-p11"
 }))]
 pub struct DatasetSummaryDto {
     /// Stable id, as used by `real_reconstruction` sweeps.
     pub id: String,
+    pub origin: DatasetOrigin,
+    /// When it was uploaded (RFC 3339); null for a bundled dataset.
+    pub uploaded_at: Option<String>,
     pub name: String,
     /// Whom to cite when results on it are shown.
     pub citation: String,
@@ -109,10 +125,14 @@ impl From<Provenance> for ProvenanceDto {
                    "verification": "signed Sampson residual under the ground-truth fundamental matrix within 2 px",
                    "tracks": "union-find over the verified matches",
                    "reference_points": "method l2 over every view of the track with the ground-truth cameras",
-                   "built_by": "trilab 0.1.0", "report": {"views": 9}}
+                   "built_by": "trilab 0.1.0", "report": {"views": 9}},
+    "origin": "bundled", "uploaded_at": null
 }))]
 pub struct DatasetDto {
     pub id: String,
+    pub origin: DatasetOrigin,
+    /// When it was uploaded (RFC 3339); null for a bundled dataset.
+    pub uploaded_at: Option<String>,
     pub name: String,
     /// The scene and what the files hold.
     pub description: String,
@@ -141,6 +161,8 @@ impl From<&Dataset> for DatasetDto {
         } = dataset.summary();
         Self {
             id,
+            origin: DatasetOrigin::Bundled,
+            uploaded_at: None,
             name,
             description,
             citation,
@@ -158,16 +180,174 @@ impl From<&Dataset> for DatasetDto {
     }
 }
 
+impl DatasetDto {
+    /// The listing entry of this dataset.
+    pub fn summary(&self) -> DatasetSummaryDto {
+        DatasetSummaryDto {
+            id: self.id.clone(),
+            origin: self.origin,
+            uploaded_at: self.uploaded_at.clone(),
+            name: self.name.clone(),
+            citation: self.citation.clone(),
+            view_count: self.views.len(),
+            track_count: self.track_count,
+            image_size: self.image_size,
+            href: format!("/v1/datasets/{}", self.id),
+        }
+    }
+}
+
 impl From<&Dataset> for DatasetSummaryDto {
     fn from(dataset: &Dataset) -> Self {
         Self {
             id: dataset.info.id.clone(),
+            origin: DatasetOrigin::Bundled,
+            uploaded_at: None,
             name: dataset.info.name.clone(),
             citation: dataset.info.citation.clone(),
             view_count: dataset.cameras.len(),
             track_count: dataset.tracks.len(),
             image_size: dataset.info.image_size,
             href: format!("/v1/datasets/{}", dataset.info.id),
+        }
+    }
+}
+
+/// `POST /v1/datasets`: a dataset as `trilab dataset build` writes it, its `dataset.json`
+/// and its `tracks.json` (whose `dataset` is the same id).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "dataset": {
+        "format": "trilab-dataset/1", "id": "toy-pair", "name": "Toy pair",
+        "description": "two cameras one unit apart looking down +z", "citation": "none",
+        "provenance": {"source": "made up", "detector": "none", "matching": "none",
+                       "verification": "none", "tracks": "none",
+                       "reference_points": "exact", "built_by": "hand", "report": {}},
+        "image_size": [100, 80],
+        "views": [
+            {"name": "left", "intrinsics": {"fx": 100, "fy": 100, "cx": 50, "cy": 40},
+             "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+             "translation": [0, 0, 0], "center": [0, 0, 0]},
+            {"name": "right", "intrinsics": {"fx": 100, "fy": 100, "cx": 50, "cy": 40},
+             "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+             "translation": [-1, 0, 0], "center": [1, 0, 0]}]},
+    "tracks": {"format": "trilab-dataset/1", "dataset": "toy-pair",
+               "tracks": [{"point": [0.5, 0, 10], "observations": [[0, 55, 40], [1, 45, 40]]}]}
+}))]
+pub struct DatasetUploadDto {
+    pub dataset: DatasetFileDto,
+    pub tracks: TracksFileDto,
+}
+
+impl JsonBody for DatasetUploadDto {}
+
+/// `dataset.json`: what the dataset is and its ground-truth cameras
+/// (`docs/real-data.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetFileDto {
+    /// `trilab-dataset/1`.
+    pub format: String,
+    /// Lowercase letters, digits and `-`, starting and ending with a letter or digit, at
+    /// most 64 characters; not the id of another dataset.
+    pub id: String,
+    pub name: String,
+    pub description: String,
+    /// Whom to cite when results on it are shown.
+    pub citation: String,
+    pub provenance: ProvenanceDto,
+    /// `[width, height]` in pixels, shared by every view.
+    pub image_size: [usize; 2],
+    /// The ground-truth cameras, in view order.
+    pub views: Vec<DatasetViewDto>,
+}
+
+/// `tracks.json`: every track with its reference point and pixel observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TracksFileDto {
+    /// `trilab-dataset/1`.
+    pub format: String,
+    /// The id of the dataset whose views the observations index.
+    pub dataset: String,
+    pub tracks: Vec<TrackRecordDto>,
+}
+
+/// One track: the reference point and `[view, u, v]` per observing view, views increasing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrackRecordDto {
+    /// Reference 3D point in world coordinates.
+    pub point: [f64; 3],
+    /// `[view index, u, v]`: the view index into `views`, the pixel in full resolution
+    /// (pixel (0, 0) is the centre of the top-left pixel).
+    #[schema(value_type = Vec<Vec<f64>>, example = json!([[0, 55.0, 40.0], [1, 45.0, 40.0]]))]
+    pub observations: Vec<(usize, f64, f64)>,
+}
+
+impl From<ProvenanceDto> for Provenance {
+    fn from(p: ProvenanceDto) -> Self {
+        Self {
+            source: p.source,
+            detector: p.detector,
+            matching: p.matching,
+            verification: p.verification,
+            tracks: p.tracks,
+            reference_points: p.reference_points,
+            built_by: p.built_by,
+            report: p.report,
+        }
+    }
+}
+
+impl From<DatasetViewDto> for ViewRecord {
+    fn from(v: DatasetViewDto) -> Self {
+        let k = v.intrinsics;
+        Self {
+            name: v.name,
+            intrinsics: Intrinsics {
+                fx: k.fx,
+                fy: k.fy,
+                cx: k.cx,
+                cy: k.cy,
+                skew: k.skew,
+            },
+            rotation: v.rotation,
+            translation: v.translation,
+            center: v.center,
+        }
+    }
+}
+
+impl From<DatasetFileDto> for DatasetFile {
+    fn from(d: DatasetFileDto) -> Self {
+        Self {
+            format: d.format,
+            id: d.id,
+            name: d.name,
+            description: d.description,
+            citation: d.citation,
+            provenance: d.provenance.into(),
+            image_size: d.image_size,
+            views: d.views.into_iter().map(ViewRecord::from).collect(),
+        }
+    }
+}
+
+impl From<TracksFileDto> for TracksFile {
+    fn from(t: TracksFileDto) -> Self {
+        Self {
+            format: t.format,
+            dataset: t.dataset,
+            tracks: t
+                .tracks
+                .into_iter()
+                .map(|r| TrackRecord {
+                    point: r.point,
+                    observations: r.observations,
+                })
+                .collect(),
         }
     }
 }

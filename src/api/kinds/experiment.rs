@@ -1,16 +1,21 @@
 //! Experiment sweeps as jobs: a resolved [`ExperimentSpec`] in, the
 //! [`crate::experiments::ExperimentResult`] document and its SVG figures out. On a queue
 //! shared by replicas the sweep runs as its shards ([`experiments::shards`]), assembled into
-//! the same document.
+//! the same document. A real dataset is read from the service's datasets (bundled or
+//! uploaded, [`Datasets`]) wherever the job, a shard or the assembly runs.
 
+use crate::api::usecase::datasets::{Datasets, StoredDatasets};
+use crate::datasets::{DatasetError, DatasetSource};
 use crate::experiments::{
     self, ExperimentError, ExperimentResult, ExperimentSpec, Progress, ShardKey, ShardOutput,
 };
 use crate::jobs::{Figure, JobFailure, JobKind, JobOutput, JobProgress, ShardPlan, ShardedKind};
 
 /// The `experiment` job kind.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ExperimentJob;
+#[derive(Debug, Clone)]
+pub struct ExperimentJob {
+    pub datasets: Datasets,
+}
 
 impl ExperimentJob {
     pub const NAME: &'static str = "experiment";
@@ -41,8 +46,8 @@ impl JobKind for ExperimentJob {
         input: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<JobOutput, JobFailure> {
-        let spec = parse(input)?;
-        output(experiments::run(&spec, &Adapter(progress)).map_err(failure)?)
+        let (spec, datasets) = self.parse(input)?;
+        output(experiments::run_with(&spec, &datasets, &Adapter(progress)).map_err(failure)?)
     }
 
     fn sharded(&self) -> Option<&dyn ShardedKind> {
@@ -50,9 +55,30 @@ impl JobKind for ExperimentJob {
     }
 }
 
-fn parse(input: &serde_json::Value) -> Result<ExperimentSpec, JobFailure> {
-    serde_json::from_value(input.clone())
-        .map_err(|e| JobFailure::Failed(format!("stored spec does not parse: {e}")))
+impl ExperimentJob {
+    /// The stored spec and the datasets to run it on; fails when the uploaded dataset it
+    /// names was deleted since the job was submitted.
+    fn parse(
+        &self,
+        input: &serde_json::Value,
+    ) -> Result<(ExperimentSpec, StoredDatasets), JobFailure> {
+        let spec: ExperimentSpec = serde_json::from_value(input.clone())
+            .map_err(|e| JobFailure::Failed(format!("stored spec does not parse: {e}")))?;
+        let datasets = self.datasets.source();
+        if let ExperimentSpec::RealReconstruction(real) = &spec {
+            match datasets.dataset(&real.dataset) {
+                Err(DatasetError::Unknown(id)) => {
+                    return Err(JobFailure::Failed(format!(
+                        "dataset {id} no longer exists: it was deleted after the job was \
+                         submitted"
+                    )));
+                }
+                Err(other) => return Err(JobFailure::Failed(other.to_string())),
+                Ok(_) => {}
+            }
+        }
+        Ok((spec, datasets))
+    }
 }
 
 fn failure(error: ExperimentError) -> JobFailure {
@@ -78,15 +104,15 @@ fn output(result: ExperimentResult) -> Result<JobOutput, JobFailure> {
 /// Shard keys, shard outputs and assembly of [`crate::experiments::shards`] as JSON.
 impl ShardedKind for ExperimentJob {
     fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure> {
-        let spec = parse(input)?;
-        let keys = experiments::shards(&spec).map_err(failure)?;
+        let (spec, datasets) = self.parse(input)?;
+        let keys = experiments::shards_with(&spec, &datasets).map_err(failure)?;
         let keys = keys
             .iter()
             .map(|k| serde_json::to_value(k).map_err(|e| JobFailure::Failed(e.to_string())))
             .collect::<Result<_, _>>()?;
         Ok(ShardPlan {
             keys,
-            total: spec.with_defaults().work(),
+            total: spec.with_defaults_with(&datasets).work(),
         })
     }
 
@@ -96,10 +122,11 @@ impl ShardedKind for ExperimentJob {
         key: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<String, JobFailure> {
-        let spec = parse(input)?;
+        let (spec, datasets) = self.parse(input)?;
         let key: ShardKey = serde_json::from_value(key.clone())
             .map_err(|e| JobFailure::Failed(format!("stored shard key does not parse: {e}")))?;
-        let output = experiments::run_shard(&spec, &key, &Adapter(progress)).map_err(failure)?;
+        let output = experiments::run_shard_with(&spec, &datasets, &key, &Adapter(progress))
+            .map_err(failure)?;
         serde_json::to_string(&output).map_err(|e| JobFailure::Failed(e.to_string()))
     }
 
@@ -108,12 +135,12 @@ impl ShardedKind for ExperimentJob {
         input: &serde_json::Value,
         outputs: Vec<String>,
     ) -> Result<JobOutput, JobFailure> {
-        let spec = parse(input)?;
+        let (spec, datasets) = self.parse(input)?;
         let outputs = outputs
             .iter()
             .map(|o| serde_json::from_str::<ShardOutput>(o))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| JobFailure::Failed(format!("stored shard output does not parse: {e}")))?;
-        output(experiments::assemble(&spec, outputs).map_err(failure)?)
+        output(experiments::assemble_with(&spec, &datasets, outputs).map_err(failure)?)
     }
 }

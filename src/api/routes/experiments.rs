@@ -12,6 +12,7 @@ use crate::api::extract::{ApiJson, JsonBody};
 use crate::api::kinds::experiment::ExperimentJob;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::datasets::DatasetSource;
 use crate::experiments::{ExperimentSpec, Preset, SpecOverrides, preset, presets};
 
 /// A sweep to run: exactly one of `preset` (an id of `GET /v1/experiments/presets`) or
@@ -34,8 +35,9 @@ pub struct ExperimentRequest {
 impl JsonBody for ExperimentRequest {}
 
 impl ExperimentRequest {
-    /// The spec to run, overrides applied and validated; errors point into the request.
-    pub fn resolve(&self) -> Result<ExperimentSpec, ApiError> {
+    /// The spec to run, overrides applied and validated (a real dataset from `datasets`);
+    /// errors point into the request.
+    pub fn resolve(&self, datasets: &dyn DatasetSource) -> Result<ExperimentSpec, ApiError> {
         let spec_error = |e: crate::experiments::SpecError, under: &str| {
             ApiError::invalid(InvalidKind::Spec, format!("{under}{}", e.pointer), e.reason)
         };
@@ -65,10 +67,21 @@ impl ExperimentRequest {
             levels: self.levels.clone(),
             methods: self.methods.clone(),
         };
+        // An error at an override's field points at the override, others into the spec.
+        let overridden = |pointer: &str| match pointer {
+            "/trials" | "/runs" => self.trials.is_some(),
+            "/seed" => self.seed.is_some(),
+            "/levels" => self.levels.is_some(),
+            p => p.starts_with("/methods") && self.methods.is_some(),
+        };
         let spec = spec
-            .with_overrides(&overrides)
-            .map_err(|e| spec_error(e, ""))?;
-        spec.validate().map_err(|e| spec_error(e, base))?;
+            .with_overrides_with(&overrides, datasets)
+            .map_err(|e| {
+                let under = if overridden(&e.pointer) { "" } else { base };
+                spec_error(e, under)
+            })?;
+        spec.validate_with(datasets)
+            .map_err(|e| spec_error(e, base))?;
         Ok(spec)
     }
 }
@@ -115,8 +128,9 @@ pub async fn submit_experiment(
     ApiJson(request): ApiJson<ExperimentRequest>,
 ) -> Result<axum::response::Response, ApiError> {
     let limits = state.limits;
+    let datasets = state.datasets.clone();
     submit_checked(&state, ExperimentJob::NAME, move || {
-        let spec = request.resolve()?;
+        let spec = request.resolve(&datasets.source())?;
         check_trials(&request, &spec, &limits)?;
         Ok(spec)
     })

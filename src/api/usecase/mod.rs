@@ -1,5 +1,6 @@
 //! What the service does, each use case once, for the handlers and the job kinds to share.
 
+pub mod datasets;
 pub mod export;
 pub mod export_colmap;
 pub mod exported;
