@@ -13,6 +13,8 @@ mod common;
 
 #[path = "api/datasets.rs"]
 mod datasets;
+#[path = "api/datasets_upload.rs"]
+mod datasets_upload;
 #[path = "api/errors.rs"]
 mod errors;
 #[path = "api/formats.rs"]

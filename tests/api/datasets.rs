@@ -90,7 +90,7 @@ async fn an_unknown_dataset_is_a_404_problem(store: Store) {
     );
     problem(app.get_dataset("%FF").await, 404).await;
     let wrong_method = app
-        .request(reqwest::Method::POST, "/v1/datasets", None)
+        .request(reqwest::Method::PUT, "/v1/datasets", None)
         .await;
     problem(wrong_method, 405).await;
 }

@@ -287,6 +287,15 @@ impl TestApp {
             .await
     }
 
+    pub async fn post_dataset(&self, body: &Value) -> Response {
+        self.request(Method::POST, "/v1/datasets", Some(body)).await
+    }
+
+    pub async fn delete_dataset(&self, id: &str) -> Response {
+        self.request(Method::DELETE, &format!("/v1/datasets/{id}"), None)
+            .await
+    }
+
     /// `GET /v1/jobs?<query>` (query without the `?`).
     pub async fn get_jobs(&self, query: &str) -> Response {
         self.request(Method::GET, &format!("/v1/jobs?{query}"), None)
