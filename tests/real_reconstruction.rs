@@ -1,10 +1,16 @@
 //! The `real_reconstruction` sweep on the bundled Fountain-P11 data: presets run, results
-//! are complete and deterministic across thread counts, figures name every method, and bad
-//! specs are rejected with a pointer to the field.
+//! are complete and deterministic across thread counts, figures name every method, bad
+//! specs are rejected with a pointer to the field, and a dataset of another source runs as
+//! the bundled one.
 
+use std::sync::Arc;
+
+use trilab::datasets::{
+    BundledDatasets, Dataset, DatasetError, DatasetSource, FOUNTAIN_P11_ID, bundled,
+};
 use trilab::experiments::{
-    ALL_SUBSETS, ExperimentSpec, NoProgress, RealReconstructionSpec, SpecOverrides, figures,
-    preset, run,
+    ALL_SUBSETS, ExperimentSpec, NoProgress, RealReconstructionSpec, SpecOverrides, assemble_with,
+    figures, preset, run, run_shard_with, run_with, shards_with,
 };
 
 fn with_runs(id: &str, runs: usize) -> ExperimentSpec {
@@ -171,4 +177,58 @@ fn bad_real_specs_point_at_the_field() {
             .unwrap_err()
             .to_string();
     assert!(err.contains("fewer than correspondences (100000)"), "{err}");
+}
+
+/// The bundled Fountain-P11 under another id, and nothing else.
+struct Renamed;
+
+impl DatasetSource for Renamed {
+    fn dataset(&self, id: &str) -> Result<Arc<Dataset>, DatasetError> {
+        if id != "my-fountain" {
+            return Err(DatasetError::Unknown(id.to_owned()));
+        }
+        let mut dataset = bundled(FOUNTAIN_P11_ID)?.clone();
+        dataset.info.id = id.to_owned();
+        Ok(Arc::new(dataset))
+    }
+}
+
+#[test]
+fn a_sweep_runs_on_the_dataset_its_source_gives_as_on_the_bundled_one() {
+    let spec = |dataset: &str| {
+        ExperimentSpec::RealReconstruction(RealReconstructionSpec {
+            dataset: dataset.to_owned(),
+            subsets: vec![vec![0, 1], vec![2, 5]],
+            runs: 2,
+            methods: vec!["midpoint".into(), "l2".into()],
+            ..RealReconstructionSpec::default()
+        })
+    };
+    let mine = run_with(&spec("my-fountain"), &Renamed, &NoProgress).unwrap();
+    let mut expected = run(&spec(FOUNTAIN_P11_ID), &NoProgress).unwrap();
+    expected.spec = mine.spec.clone();
+    assert_eq!(
+        serde_json::to_string(&mine).unwrap(),
+        serde_json::to_string(&expected).unwrap()
+    );
+    let keys = shards_with(&spec("my-fountain"), &Renamed).unwrap();
+    let outputs = keys
+        .iter()
+        .map(|k| run_shard_with(&spec("my-fountain"), &Renamed, k, &NoProgress).unwrap())
+        .collect();
+    assert_eq!(
+        assemble_with(&spec("my-fountain"), &Renamed, outputs).unwrap(),
+        mine
+    );
+    let unknown = run_with(&spec("my-fountain"), &BundledDatasets, &NoProgress).unwrap_err();
+    assert_eq!(
+        unknown.to_string(),
+        "invalid spec: /dataset: no dataset with id my-fountain"
+    );
+    assert_eq!(
+        spec("my-fountain")
+            .validate_with(&Renamed)
+            .map_err(|e| e.to_string()),
+        Ok(())
+    );
 }

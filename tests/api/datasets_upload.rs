@@ -16,6 +16,7 @@ crate::on_each_store!(
     a_sweep_naming_no_known_dataset_is_a_422_at_its_dataset,
     an_upload_and_its_queued_sweep_survive_a_restart,
     a_queued_sweep_whose_dataset_is_deleted_fails_saying_so,
+    the_documented_example_uploads_and_answers_match_the_published_schemas,
 );
 
 /// The id the bundled Fountain-P11 files are uploaded under.
@@ -313,4 +314,36 @@ async fn a_queued_sweep_whose_dataset_is_deleted_fails_saying_so(store: Store) {
         job["error"],
         "dataset my-fountain no longer exists: it was deleted after the job was submitted"
     );
+}
+
+/// A validator of the OpenAPI component `name`.
+fn validator(openapi: &Value, name: &str) -> jsonschema::Validator {
+    let schema = json!({
+        "$ref": format!("#/components/schemas/{name}"),
+        "components": openapi["components"],
+    });
+    jsonschema::validator_for(&schema).expect("the schema compiles")
+}
+
+async fn the_documented_example_uploads_and_answers_match_the_published_schemas(store: Store) {
+    let app = TestApp::spawn(store).await;
+    let openapi: Value = app.get_openapi().await.json().await.unwrap();
+    let example = &openapi["components"]["schemas"]["DatasetUploadDto"]["example"];
+    let created = upload(&app, example).await;
+    assert_eq!(created["id"], "toy-pair");
+    let dataset = validator(&openapi, "DatasetDto");
+    assert!(dataset.is_valid(&created), "{created}");
+    let listed: Value = app.get_datasets().await.json().await.unwrap();
+    let summary = validator(&openapi, "DatasetSummaryDto");
+    for entry in listed.as_array().unwrap() {
+        assert!(summary.is_valid(entry), "{entry}");
+    }
+    let documented = &openapi["paths"]["/v1/datasets"]["post"]["responses"]["409"]["content"]
+        ["application/problem+json"]["example"];
+    let mut again = example.clone();
+    again["dataset"]["id"] = json!("my-scene");
+    again["tracks"]["dataset"] = json!("my-scene");
+    upload(&app, &again).await;
+    let conflict = problem(app.post_dataset(&again).await, 409).await;
+    assert_eq!(&conflict, documented);
 }
