@@ -85,10 +85,10 @@ impl RealReconstructionSpec {
     /// The spec with the subsets and methods made explicit, the dataset from `datasets`.
     pub fn with_defaults_with(&self, datasets: &dyn DatasetSource) -> Self {
         let mut spec = self.clone();
-        if spec.subsets.is_empty() {
-            if let Ok(dataset) = datasets.dataset(&spec.dataset) {
-                spec.subsets = all_subsets(dataset.cameras.len(), spec.views_per_subset);
-            }
+        if spec.subsets.is_empty()
+            && let Ok(dataset) = datasets.dataset(&spec.dataset)
+        {
+            spec.subsets = all_subsets(dataset.cameras.len(), spec.views_per_subset);
         }
         if spec.methods.is_empty() {
             spec.methods = default_methods(&[spec.views_per_subset]);

@@ -100,7 +100,12 @@ async fn an_uploaded_dataset_is_listed_described_and_sweeps_as_the_bundled_one(s
     let bundled: Value = app.get_dataset(FOUNTAIN_P11_ID).await.json().await.unwrap();
     assert_eq!(bundled["origin"], "bundled");
     assert_eq!(bundled["uploaded_at"], Value::Null);
-    for field in ["views", "track_count", "track_length_histogram", "provenance"] {
+    for field in [
+        "views",
+        "track_count",
+        "track_length_histogram",
+        "provenance",
+    ] {
         assert_eq!(created[field], bundled[field], "{field}");
     }
 
@@ -135,8 +140,15 @@ async fn an_upload_whose_id_exists_is_a_409(store: Store) {
     let app = TestApp::spawn(store).await;
     upload(&app, &toy_upload("toy", 2)).await;
     let again = problem(app.post_dataset(&toy_upload("toy", 2)).await, 409).await;
-    assert_eq!(again["detail"], "dataset toy exists (uploaded): delete it first");
-    let bundled = problem(app.post_dataset(&fountain_upload(FOUNTAIN_P11_ID)).await, 409).await;
+    assert_eq!(
+        again["detail"],
+        "dataset toy exists (uploaded): delete it first"
+    );
+    let bundled = problem(
+        app.post_dataset(&fountain_upload(FOUNTAIN_P11_ID)).await,
+        409,
+    )
+    .await;
     assert_eq!(
         bundled["detail"],
         "dataset fountain-p11 exists (bundled with trilab)"
@@ -338,8 +350,8 @@ async fn the_documented_example_uploads_and_answers_match_the_published_schemas(
     for entry in listed.as_array().unwrap() {
         assert!(summary.is_valid(entry), "{entry}");
     }
-    let documented = &openapi["paths"]["/v1/datasets"]["post"]["responses"]["409"]["content"]
-        ["application/problem+json"]["example"];
+    let documented = &openapi["paths"]["/v1/datasets"]["post"]["responses"]["409"]["content"]["application/problem+json"]
+        ["example"];
     let mut again = example.clone();
     again["dataset"]["id"] = json!("my-scene");
     again["tracks"]["dataset"] = json!("my-scene");
