@@ -103,3 +103,39 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
         "the result after the kill differs from the single-process one"
     );
 }
+
+#[tokio::test(flavor = "multi_thread")]
+async fn a_sweep_on_a_dataset_uploaded_to_one_replica_runs_on_the_other() {
+    let Some(backing) = database().await else {
+        return;
+    };
+    let a = Replica::spawn(&backing, 0);
+    let b = Replica::spawn(&backing, 1);
+    let mut dataset: Value =
+        serde_json::from_str(include_str!("../../data/fountain-p11/dataset.json")).unwrap();
+    let mut tracks: Value =
+        serde_json::from_str(include_str!("../../data/fountain-p11/tracks.json")).unwrap();
+    dataset["id"] = "my-fountain".into();
+    tracks["dataset"] = "my-fountain".into();
+    let upload = serde_json::json!({"dataset": dataset, "tracks": tracks});
+    assert_eq!(a.app.post_dataset(&upload).await.status(), 201);
+    // 2 subsets of 200 runs: 2 shards of real_reconstruction runs.
+    let sweep = |dataset: &str| {
+        serde_json::json!({"spec": {"kind": "real_reconstruction", "dataset": dataset,
+            "subsets": [[0, 1], [3, 4]], "runs": 200, "methods": ["midpoint", "l2"]}})
+    };
+    let id = submit(&a.app, &sweep("my-fountain")).await;
+    let job = b.app.wait_until_finished(&id).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["progress"]["total"], 400);
+
+    let mut on_b: Value = serde_json::from_slice(&result_bytes(&b.app, &id).await).unwrap();
+    assert_eq!(on_b["spec"]["dataset"], "my-fountain");
+    on_b["spec"]["dataset"] = "fountain-p11".into();
+    let bundled: Value =
+        serde_json::from_slice(&single_process_result(&sweep("fountain-p11")).await).unwrap();
+    assert_eq!(
+        on_b, bundled,
+        "the uploaded files sweep as the bundled ones"
+    );
+}
