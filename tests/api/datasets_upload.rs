@@ -218,11 +218,11 @@ async fn an_invalid_upload_is_a_422_naming_the_field(store: Store) {
             ),
         ),
         (
-            toy_upload("toy", 17),
+            toy_upload("toy", 21),
             "/problems/limit-exceeded",
             invalid(
                 "/dataset/views",
-                "an uploaded dataset has 2 to 16 views, got 17",
+                "an uploaded dataset has 2 to 20 views, got 21",
             ),
         ),
     ];

@@ -27,9 +27,10 @@ use crate::jobs::{
     DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, StoreError, StoredDataset, is_valid_dataset_id,
 };
 
-/// Most views of an uploaded dataset. A sweep's default subsets are every combination of
-/// `views_per_subset` views (at most 12870, for 8 of 16), each checked for shared tracks.
-pub const MAX_UPLOAD_VIEWS: usize = 16;
+/// Most views of an uploaded dataset: the largest bundled scene, castle-P19, has 19. A
+/// sweep's default subsets are every combination of `views_per_subset` views (as many as
+/// 167960, for 9 of 20), each checked for shared tracks.
+pub const MAX_UPLOAD_VIEWS: usize = 20;
 
 /// Most tracks of an uploaded dataset (Fountain-P11 has 6484).
 pub const MAX_UPLOAD_TRACKS: usize = 50_000;
