@@ -2,7 +2,7 @@
 //! Optimal", as the contrasts of [`super::claims`] that test them, over trilab's presets.
 
 use super::claims::{Claim, Contrast, EVERY_OTHER, Finding, PoseMeasure, PoseTertile};
-use super::{ALL_SUBSETS, ExperimentSpec, MSAC_SUFFIX, Preset};
+use super::{ALL_SUBSETS, ExperimentSpec, Preset};
 
 /// The sensitivity presets of figs 3 to 5 and their configurations.
 const SENSITIVITY: [&str; 3] = ["fig3-position", "fig4-distance", "fig5-angle"];
@@ -50,10 +50,6 @@ pub fn paper_claims(presets: &[Preset]) -> Vec<Claim> {
     let paper_summaries: Vec<&(String, String)> = summaries
         .iter()
         .filter(|(id, _)| presets.iter().any(|p| p.id == *id && p.paper))
-        .collect();
-    let robust: Vec<&(String, String)> = summaries
-        .iter()
-        .filter(|(id, _)| id.ends_with(MSAC_SUFFIX))
         .collect();
     let mut claims = vec![
         Claim {
@@ -126,7 +122,7 @@ pub fn paper_claims(presets: &[Preset]) -> Vec<Claim> {
         },
     ];
     let mut bins = Vec::new();
-    for (p, c) in paper_summaries.iter().chain(&robust) {
+    for (p, c) in &summaries {
         for by in [PoseMeasure::TranslationDirection, PoseMeasure::Rotation] {
             for index in 0..3 {
                 bins.push(Contrast {

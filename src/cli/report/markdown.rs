@@ -311,11 +311,26 @@ pub fn reproduction_md(
         );
     }
 
+    out.push_str(READING);
     out.push_str(&pose_answer(reproduction));
     out.push_str(&l2_optimality(reproduction));
     out.push_str(&figures(presets));
     out
 }
+
+/// Why the methods differ where they do: the argument behind the `noise-source` rows.
+const READING: &str = "\n## Reading the findings\n\n\
+Mid-point minimises the squared 3D distances to the rays: every ray counts the same, whatever \
+its depth. L2 reprojection and the angular methods weight ray `i` by about `1 / d_i^2` (a \
+pixel or an angle is a 3D distance divided by the depth). Under camera-centre noise the 3D \
+offset of a ray does not grow with depth, so equal weights are the maximum-likelihood choice \
+and mid-point should win; under rotation or pixel noise the offset grows with depth and \
+`1 / d^2` is right, so L2 should win. The rows of [`noise-source`](#noise-source) test this \
+split on fig 3's configurations, and the `uncertainty` method (docs/uncertainty.md) makes the \
+weighting explicit. In full reconstructions the pose noise comes from the pipeline: heavy-\
+tailed (a few runs with badly estimated poses dominate the means) and correlated with the \
+pixels the points are triangulated from, which is why the report compares medians as well as \
+means and bins the runs by their pose error.\n";
 
 /// The range of pose errors of one tertile, in degrees: `translation 0.1-0.8 deg`.
 fn tertile_label(
@@ -381,6 +396,30 @@ fn pose_answer(reproduction: &Reproduction) -> String {
         .map(|r| r.contrast.preset.as_str())
         .collect();
     presets.dedup();
+    let (mut only_worst, mut better_poses, mut nowhere) = (0, 0, 0);
+    for preset in &presets {
+        let leads: Vec<usize> = bins
+            .rows
+            .iter()
+            .filter(|r| r.contrast.preset == *preset && r.stable)
+            .filter(|r| r.finding == Finding::FirstBetter)
+            .filter_map(|r| r.contrast.pose_tertile.map(|t| t.index))
+            .collect();
+        if leads.is_empty() {
+            nowhere += 1;
+        } else if leads.iter().all(|&t| t == 2) {
+            only_worst += 1;
+        } else {
+            better_poses += 1;
+        }
+    }
+    let _ = write!(
+        out,
+        "**The answer, over {} reconstructions:** mid-point's stable lead over L2 is confined to \
+         the worst third of the poses in {only_worst}, reaches the better two thirds in \
+         {better_poses}, and appears in no tertile in {nowhere}.\n\n",
+        presets.len()
+    );
     for preset in presets {
         for (by, name) in [
             (PoseMeasure::TranslationDirection, "translation direction"),
@@ -414,7 +453,7 @@ fn pose_answer(reproduction: &Reproduction) -> String {
                 if same {
                     "the same in every tertile"
                 } else {
-                    "it depends on the pose quality"
+                    "the findings differ between tertiles"
                 }
             );
         }
