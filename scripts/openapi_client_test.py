@@ -166,12 +166,15 @@ def test_reconstruction(client):
 
 def test_datasets(client):
     datasets = list_datasets.sync(client=client)
-    check([d.id for d in datasets] == ["fountain-p11"], f"datasets: {datasets}")
+    bundled = ["fountain-p11", "herz-jesus-p8", "castle-p19"]
+    check([d.id for d in datasets] == bundled, f"datasets: {[d.id for d in datasets]}")
+    check(all(d.origin.value == "bundled" for d in datasets), f"origins: {datasets}")
     fountain = get_dataset.sync(id="fountain-p11", client=client)
     check(len(fountain.views) == 9 and fountain.track_count > 0, f"fountain: {fountain}")
     missing = get_dataset.sync(id="nope", client=client)
     check(isinstance(missing, Problem) and missing.status == 404, f"404: {missing}")
-    print(f"datasets: fountain-p11, {len(fountain.views)} views, {fountain.track_count} tracks")
+    print(f"datasets: {len(datasets)} bundled; fountain-p11 {len(fountain.views)} views, "
+          f"{fountain.track_count} tracks")
 
 
 def main():

@@ -67,17 +67,7 @@ impl<'a> ReconstructionSweep<'a> {
     }
 
     /// Run `run`'s tracks, options and pipeline output (every method but `uncertainty`).
-    pub(super) fn reconstruction(
-        &self,
-        run: usize,
-    ) -> Result<
-        (
-            ReconstructionInput,
-            ReconstructionOptions,
-            Result<Reconstruction, SfmError>,
-        ),
-        ExperimentError,
-    > {
+    pub(super) fn reconstruction(&self, run: usize) -> Result<Pipeline, ExperimentError> {
         reconstruct_run(self.spec, &self.cameras, &self.methods, run)
     }
 
@@ -115,6 +105,13 @@ impl<'a> ReconstructionSweep<'a> {
     }
 }
 
+/// A run's input, its options and what the pipeline made of them.
+pub(super) type Pipeline = (
+    ReconstructionInput,
+    ReconstructionOptions,
+    Result<Reconstruction, SfmError>,
+);
+
 /// One run's pipeline: the drawn tracks and truth, the options (the run's seed drawn),
 /// and the reconstruction of every method but `uncertainty`.
 pub(super) fn reconstruct_run(
@@ -122,14 +119,7 @@ pub(super) fn reconstruct_run(
     cameras: &[RigCamera],
     methods: &[Method],
     run: usize,
-) -> Result<
-    (
-        ReconstructionInput,
-        ReconstructionOptions,
-        Result<Reconstruction, SfmError>,
-    ),
-    ExperimentError,
-> {
+) -> Result<Pipeline, ExperimentError> {
     let mut rng = trial_rng(spec.seed, 0, 0, run);
     let (points, tracks) = draw_run(spec, cameras, &mut rng)?;
     let mut options = spec.options;
