@@ -282,16 +282,18 @@ pub fn reproduction_md(
             flipped.join("\n")
         );
     }
-    let mut degenerate: Vec<String> = reproduction
+    let degenerate: std::collections::BTreeSet<String> = reproduction
         .claims
         .iter()
         .flat_map(|c| &c.rows)
-        .filter(|r| !r.degenerate_levels.is_empty())
+        .filter(|r| !r.degenerate_levels.is_empty() && r.contrast.second != EVERY_OTHER)
         .map(|r| {
             format!(
-                "- {} {}: levels {}",
+                "- {} {} {} vs {}: levels {}",
                 r.contrast.preset,
                 r.contrast.configuration,
+                r.contrast.first,
+                r.contrast.second,
                 r.degenerate_levels
                     .iter()
                     .map(|l| format!("{l}"))
@@ -300,7 +302,7 @@ pub fn reproduction_md(
             )
         })
         .collect();
-    degenerate.dedup();
+    let degenerate: Vec<String> = degenerate.into_iter().collect();
     if degenerate.is_empty() {
         out.push_str("\nNo level was degenerate.\n");
     } else {
