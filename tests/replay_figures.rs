@@ -18,7 +18,7 @@ struct Replayed {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn every_paper_figure_replays_through_the_api_and_the_claims_hold_as_measured() {
+async fn every_contrasted_preset_replays_through_the_api_and_measures_the_reports_claims() {
     let app = TestApp::spawn(Store::File).await;
     let openapi: Value = app.get_openapi().await.json().await.expect("openapi json");
     let validator = result_validator(&openapi);
