@@ -14,6 +14,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
+use super::budget::PointBudget;
 use super::config::{Config, Limits};
 use super::error::{method_not_allowed, not_found};
 use super::extract::BodyLimit;
@@ -50,6 +51,7 @@ pub struct App {
     listener: TcpListener,
     router: Router,
     jobs: Arc<dyn JobService>,
+    budget: Arc<PointBudget>,
     address: SocketAddr,
 }
 
@@ -158,10 +160,12 @@ impl App {
     /// `config.bind`.
     pub async fn build(config: Config) -> Result<Self, BuildError> {
         let (jobs, datasets) = jobs(&config).await?;
+        let budget = Arc::new(PointBudget::new(config.limits.max_points_in_flight));
         let state = AppState {
             limits: config.limits,
             jobs: Arc::clone(&jobs),
             metrics: Arc::new(Metrics::default()),
+            budget: Arc::clone(&budget),
             datasets,
         };
         let router = router(state, &config);
@@ -179,6 +183,7 @@ impl App {
             listener,
             router,
             jobs,
+            budget,
             address,
         })
     }
@@ -189,6 +194,11 @@ impl App {
 
     pub fn address(&self) -> SocketAddr {
         self.address
+    }
+
+    /// The budget of points in flight of `POST /v1/triangulate`, shared with the handlers.
+    pub fn point_budget(&self) -> Arc<PointBudget> {
+        Arc::clone(&self.budget)
     }
 
     /// Serves until `signal` completes, then stops accepting connections, lets open requests
@@ -224,6 +234,10 @@ fn router(state: AppState, config: &Config) -> Router {
         ));
     }
     router
+        .layer(axum::middleware::from_fn_with_state(
+            config.limits.max_body_bytes,
+            super::body_limit::reject_declared_oversize,
+        ))
         .layer(axum::middleware::from_fn_with_state(
             metrics,
             metrics::track,

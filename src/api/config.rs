@@ -67,6 +67,9 @@ pub struct Limits {
     /// Cameras per reconstruction request (422 above). Every pair is estimated, so the work
     /// grows with the square of this. Default 64.
     pub max_reconstruction_cameras: usize,
+    /// Points of concurrent `POST /v1/triangulate` requests being computed at once (503
+    /// with `Retry-After` above; a single request above it is a 422). Default 2 000 000.
+    pub max_points_in_flight: usize,
 }
 
 impl Default for Limits {
@@ -78,6 +81,7 @@ impl Default for Limits {
             max_trials_per_sweep: 100_000,
             max_queued_jobs: 64,
             max_reconstruction_cameras: 64,
+            max_points_in_flight: 2_000_000,
         }
     }
 }

@@ -72,6 +72,15 @@ pub enum ApiError {
     NotMultipart,
     #[error("the job queue is full ({queued} jobs waiting), retry in {retry_after_s} s")]
     QueueFull { queued: usize, retry_after_s: u64 },
+    /// Concurrent `POST /v1/triangulate` requests hold the budget of points in flight.
+    #[error(
+        "{points} points would exceed the budget of {budget} points in flight, retry in {retry_after_s} s"
+    )]
+    Overloaded {
+        points: usize,
+        budget: usize,
+        retry_after_s: u64,
+    },
     /// A bug or an I/O failure; the cause is logged, never shown.
     #[error("internal server error")]
     Internal,
@@ -135,7 +144,9 @@ impl ApiError {
             }
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
-            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Unavailable(_) | ApiError::Overloaded { .. } => {
+                StatusCode::SERVICE_UNAVAILABLE
+            }
         }
     }
 
@@ -158,6 +169,7 @@ impl ApiError {
             ApiError::QueueFull { .. } => ("queue-full", "too many requests"),
             ApiError::Internal => ("internal", "internal server error"),
             ApiError::Unavailable(_) => ("unavailable", "service unavailable"),
+            ApiError::Overloaded { .. } => ("overloaded", "service overloaded"),
         };
         let (detail, pointer) = match self {
             ApiError::Invalid {
@@ -186,7 +198,8 @@ impl IntoResponse for ApiError {
         let headers = response.headers_mut();
         headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
         match &self {
-            ApiError::QueueFull { retry_after_s, .. } => {
+            ApiError::QueueFull { retry_after_s, .. }
+            | ApiError::Overloaded { retry_after_s, .. } => {
                 headers.insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
             ApiError::Unauthorized => {

@@ -9,6 +9,8 @@ use axum::extract::{MatchedPath, Request, State};
 use axum::middleware::Next;
 use axum::response::Response;
 
+use super::budget::PointBudget;
+
 /// Upper bounds of the latency buckets, seconds.
 const BUCKETS_S: [f64; 10] = [
     0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.1, 0.5, 2.5, 10.0,
@@ -52,8 +54,9 @@ impl Metrics {
         histogram.count += 1;
     }
 
-    /// Prometheus text exposition; `jobs` are (status, count) gauges.
-    pub fn render(&self, jobs: &[(&str, usize)]) -> String {
+    /// Prometheus text exposition; `jobs` are (status, count) gauges, `budget` gives the
+    /// points in flight of `POST /v1/triangulate` and the requests it rejected.
+    pub fn render(&self, jobs: &[(&str, usize)], budget: &PointBudget) -> String {
         let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
         let mut out = String::new();
         out.push_str(
@@ -96,6 +99,24 @@ impl Metrics {
         for (status, n) in jobs {
             let _ = writeln!(out, "trilab_jobs{{status=\"{status}\"}} {n}");
         }
+        out.push_str(
+            "# HELP trilab_triangulate_points_in_flight Points of POST /v1/triangulate requests being computed.\n",
+        );
+        out.push_str("# TYPE trilab_triangulate_points_in_flight gauge\n");
+        let _ = writeln!(
+            out,
+            "trilab_triangulate_points_in_flight {}",
+            budget.in_flight()
+        );
+        out.push_str(
+            "# HELP trilab_triangulate_overloaded_total POST /v1/triangulate requests rejected with 503: the budget of points in flight was spent.\n",
+        );
+        out.push_str("# TYPE trilab_triangulate_overloaded_total counter\n");
+        let _ = writeln!(
+            out,
+            "trilab_triangulate_overloaded_total {}",
+            budget.rejected()
+        );
         out
     }
 }
@@ -132,7 +153,7 @@ mod tests {
         let metrics = Metrics::default();
         metrics.record("GET", "/health", 200, 0.0007);
         metrics.record("GET", "/health", 200, 0.2);
-        let text = metrics.render(&[("queued", 3)]);
+        let text = metrics.render(&[("queued", 3)], &PointBudget::new(10));
         assert!(text.contains(
             "trilab_http_requests_total{method=\"GET\",route=\"/health\",status=\"200\"} 2"
         ));
@@ -140,5 +161,7 @@ mod tests {
         assert!(text.contains("le=\"0.001\"} 1"));
         assert!(text.contains("le=\"0.5\"} 2"));
         assert!(text.contains("trilab_jobs{status=\"queued\"} 3"));
+        assert!(text.contains("trilab_triangulate_points_in_flight 0\n"));
+        assert!(text.contains("trilab_triangulate_overloaded_total 0\n"));
     }
 }

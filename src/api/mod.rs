@@ -4,6 +4,8 @@
 
 mod app;
 mod auth;
+mod body_limit;
+pub mod budget;
 pub mod config;
 pub mod dto;
 pub mod error;
@@ -19,5 +21,6 @@ pub mod state;
 pub mod usecase;
 
 pub use app::{App, BuildError, openapi};
+pub use budget::PointBudget;
 pub use config::{Config, Limits};
 pub use error::{ApiError, Problem};

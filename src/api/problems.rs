@@ -12,6 +12,7 @@ use utoipa::openapi::response::{Response, ResponseBuilder};
 use utoipa::openapi::schema::{ObjectBuilder, Type};
 use utoipa::openapi::{Ref, RefOr};
 
+use super::budget::OVERLOADED_RETRY_AFTER_S;
 use super::config::Limits;
 use super::dto::job::MAX_PAGE;
 use super::error::{ApiError, InvalidKind, PROBLEM_JSON};
@@ -206,6 +207,33 @@ impl IntoResponses for QueueFull {
         };
         problem(
             "the job queue is full; retry after `Retry-After` seconds",
+            &error,
+            vec![("Retry-After", retry_after)],
+        )
+    }
+}
+
+/// 503 with `Retry-After`: `POST /v1/triangulate` while concurrent requests hold the budget
+/// of points in flight.
+#[derive(Debug)]
+pub struct Overloaded;
+
+impl IntoResponses for Overloaded {
+    fn responses() -> Responses {
+        let retry_after = HeaderBuilder::new()
+            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+            .description(Some("seconds to wait before retrying"))
+            .example(Some(json!(OVERLOADED_RETRY_AFTER_S)))
+            .build();
+        let budget = Limits::default().max_points_in_flight;
+        let error = ApiError::Overloaded {
+            points: 100_000,
+            budget,
+            retry_after_s: OVERLOADED_RETRY_AFTER_S,
+        };
+        problem(
+            "the requests in flight hold the budget of points (`--max-points-in-flight`); \
+             retry after `Retry-After` seconds, or submit a job",
             &error,
             vec![("Retry-After", retry_after)],
         )

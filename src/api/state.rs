@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use super::budget::PointBudget;
 use super::config::Limits;
 use super::metrics::Metrics;
 use super::usecase::datasets::Datasets;
@@ -13,6 +14,8 @@ pub struct AppState {
     pub limits: Limits,
     pub jobs: Arc<dyn JobService>,
     pub metrics: Arc<Metrics>,
+    /// Points in flight across `POST /v1/triangulate` requests.
+    pub budget: Arc<PointBudget>,
     /// The bundled and the uploaded datasets.
     pub datasets: Datasets,
 }

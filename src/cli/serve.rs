@@ -51,6 +51,9 @@ pub struct Args {
     /// Cameras per reconstruction request (every pair is estimated).
     #[arg(long, env = "TRILAB_MAX_RECONSTRUCTION_CAMERAS", default_value_t = Limits::default().max_reconstruction_cameras)]
     max_reconstruction_cameras: usize,
+    /// Points of concurrent synchronous triangulations computed at once (503 above).
+    #[arg(long, env = "TRILAB_MAX_POINTS_IN_FLIGHT", default_value_t = Limits::default().max_points_in_flight)]
+    max_points_in_flight: usize,
 }
 
 /// A lease of at least one second (renewals come several times per lease).
@@ -77,6 +80,7 @@ impl Args {
             max_trials_per_sweep: self.max_trials_per_sweep,
             max_queued_jobs: self.max_queued_jobs,
             max_reconstruction_cameras: self.max_reconstruction_cameras,
+            max_points_in_flight: self.max_points_in_flight,
         };
         config
     }

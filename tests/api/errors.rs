@@ -7,6 +7,7 @@ crate::on_each_store!(
     malformed_json_is_400,
     a_body_that_is_not_json_is_415,
     a_body_over_the_limit_is_413_naming_the_limit,
+    a_declared_length_over_the_limit_is_413_before_the_body_is_read,
     unknown_paths_and_jobs_are_404,
     a_wrong_method_is_405,
     a_bad_query_is_400,
@@ -51,6 +52,36 @@ async fn a_body_over_the_limit_is_413_naming_the_limit(store: Store) {
         body["detail"],
         "request body exceeds the limit of 1000 bytes"
     );
+}
+
+/// Only the headers are sent, announcing 2 GiB: the answer cannot wait for the body.
+async fn a_declared_length_over_the_limit_is_413_before_the_body_is_read(store: Store) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let app = TestApp::spawn_with(store, |c| c.limits.max_body_bytes = 1000).await;
+    let address = app.address.trim_start_matches("http://");
+    let mut stream = tokio::net::TcpStream::connect(address).await.unwrap();
+    let head = format!(
+        "POST /v1/triangulate HTTP/1.1\r\nHost: {address}\r\n\
+         Content-Type: application/json\r\nContent-Length: 2147483648\r\n\r\n"
+    );
+    stream.write_all(head.as_bytes()).await.unwrap();
+    let mut answer = Vec::new();
+    let read = async {
+        let mut chunk = [0u8; 4096];
+        loop {
+            let n = stream.read(&mut chunk).await.unwrap();
+            answer.extend_from_slice(&chunk[..n]);
+            if n == 0 || answer.windows(9).any(|w| w == b"\"status\":") {
+                break;
+            }
+        }
+    };
+    tokio::time::timeout(std::time::Duration::from_secs(10), read)
+        .await
+        .expect("the 413 comes without the body being sent");
+    let text = String::from_utf8_lossy(&answer);
+    assert!(text.starts_with("HTTP/1.1 413"), "{text}");
+    assert!(text.contains("/problems/payload-too-large"), "{text}");
 }
 
 async fn unknown_paths_and_jobs_are_404(store: Store) {

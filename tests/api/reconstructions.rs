@@ -326,6 +326,11 @@ async fn invalid_requests_are_422_with_the_field_pointer(store: Store) {
             "duplicate camera id 'c0'",
         ),
         (
+            with(&good, "/tracks", json!([])),
+            "/tracks",
+            "must hold at least one track",
+        ),
+        (
             with(&good, "/tracks/3/observations/1/camera", json!("nope")),
             "/tracks/3/observations/1/camera",
             "no camera with id 'nope'",

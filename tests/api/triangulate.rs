@@ -14,6 +14,8 @@ crate::on_each_store!(
     triangulate_rejects_a_rotation_with_negative_determinant,
     triangulate_points_at_the_offending_field,
     triangulate_enforces_the_configured_limits,
+    an_empty_point_list_is_422_at_points_on_both_endpoints,
+    triangulate_turns_away_requests_over_the_budget_of_points_in_flight,
     triangulate_points_at_the_offending_field_of_large_bodies,
     triangulate_large_bodies_like_their_points_one_by_one,
 );
@@ -184,6 +186,65 @@ async fn triangulate_enforces_the_configured_limits(store: Store) {
     body["cameras"] = json!([camera(0), camera(1), camera(2), camera(3)]);
     let problem_cameras = problem(app.post_triangulate(&body).await, 422).await;
     assert_eq!(problem_cameras["detail"], "4 cameras exceed the limit of 3");
+}
+
+async fn an_empty_point_list_is_422_at_points_on_both_endpoints(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
+    let mut body = two_view_request(1);
+    body["points"] = json!([]);
+    for response in [
+        app.post_triangulate(&body).await,
+        app.post_triangulations(&body).await,
+    ] {
+        let empty = problem(response, 422).await;
+        assert_eq!(empty["type"], "/problems/invalid-body");
+        assert_eq!(empty["pointer"], "/points");
+        assert_eq!(empty["detail"], "must hold at least one point");
+    }
+    let jobs: Value = app.get_jobs("").await.json().await.unwrap();
+    assert_eq!(jobs["total"], 0, "the empty request became no job");
+}
+
+/// A request in flight holds 6 of a budget of 10 points (held here through the app's budget,
+/// as its handler would, so that nothing depends on timing): a second request of 6 points
+/// is a 503 with `Retry-After`, counted in `/metrics`; one of 4 fits beside it; once the
+/// first ends the 6 fit again; 11 points could never fit and are a 422.
+async fn triangulate_turns_away_requests_over_the_budget_of_points_in_flight(store: Store) {
+    let app = TestApp::spawn_with(store, |c| c.limits.max_points_in_flight = 10).await;
+    let budget = app.budget.clone().unwrap();
+    let in_flight = budget.admit(6).unwrap();
+    let response = app.post_triangulate(&two_view_request(6)).await;
+    assert_eq!(response.headers()["retry-after"], "1");
+    let overloaded = problem(response, 503).await;
+    assert_eq!(overloaded["type"], "/problems/overloaded");
+    assert_eq!(
+        overloaded["detail"],
+        "6 points would exceed the budget of 10 points in flight, retry in 1 s"
+    );
+    assert_eq!(
+        app.post_triangulate(&two_view_request(4)).await.status(),
+        200
+    );
+    assert_eq!(
+        budget.in_flight(),
+        6,
+        "a finished request returns its points"
+    );
+    drop(in_flight);
+    assert_eq!(
+        app.post_triangulate(&two_view_request(6)).await.status(),
+        200
+    );
+    assert_eq!(budget.in_flight(), 0);
+    let whole = problem(app.post_triangulate(&two_view_request(11)).await, 422).await;
+    assert_eq!(whole["type"], "/problems/limit-exceeded");
+    assert_eq!(whole["pointer"], "/points");
+    let metrics = app.get_metrics().await.text().await.unwrap();
+    assert!(
+        metrics.contains("\ntrilab_triangulate_overloaded_total 1\n"),
+        "{metrics}"
+    );
+    assert!(metrics.contains("\ntrilab_triangulate_points_in_flight 0\n"));
 }
 
 /// The camera of an observation is an index or an id, nothing else; in a large body (parsed

@@ -12,7 +12,7 @@ use reqwest::{Method, Response};
 use serde_json::Value;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
-use trilab::api::{App, Config};
+use trilab::api::{App, Config, PointBudget};
 use trilab::jobs::{FileStore, JobStore, PgStore};
 
 use super::postgres;
@@ -114,6 +114,8 @@ pub struct TestApp {
     pub data_dir: PathBuf,
     /// Keeps the store alive across restarts.
     pub backing: Arc<Backing>,
+    /// The points in flight of `POST /v1/triangulate` (none for a service elsewhere).
+    pub budget: Option<Arc<PointBudget>>,
     stop: Option<oneshot::Sender<()>>,
     handle: Option<JoinHandle<std::io::Result<()>>>,
 }
@@ -139,6 +141,7 @@ impl TestApp {
         let token = config.api_token.clone();
         let app = App::build(config).await.expect("app builds");
         let address = format!("http://127.0.0.1:{}", app.port());
+        let budget = Some(app.point_budget());
         let (stop, stopped) = oneshot::channel::<()>();
         let handle = tokio::spawn(app.run_until(async move {
             let _ = stopped.await;
@@ -149,6 +152,7 @@ impl TestApp {
             token,
             data_dir,
             backing,
+            budget,
             stop: Some(stop),
             handle: Some(handle),
         }
@@ -162,6 +166,7 @@ impl TestApp {
             token: None,
             data_dir: backing.temp.path().to_path_buf(),
             backing,
+            budget: None,
             stop: None,
             handle: None,
         }

@@ -120,7 +120,8 @@ pub struct PointDto {
 }
 
 /// Tracks with camera references resolved to indices; errors point at the observation
-/// under `base` (`/points` in a triangulation, `/tracks` in a reconstruction).
+/// under `base` (`/points` in a triangulation, `/tracks` in a reconstruction), or at `base`
+/// itself for an empty list or one over `max_points`.
 pub fn convert_points(
     points: &[PointDto],
     base: &str,
@@ -128,6 +129,14 @@ pub fn convert_points(
     ids: &HashMap<String, usize>,
     limits: &Limits,
 ) -> Result<Vec<Track>, ApiError> {
+    if points.is_empty() {
+        let one = base.trim_start_matches('/').trim_end_matches('s');
+        return Err(ApiError::invalid(
+            InvalidKind::Schema,
+            base,
+            format!("must hold at least one {one}"),
+        ));
+    }
     if points.len() > limits.max_points {
         return Err(ApiError::invalid(
             InvalidKind::Limit,

@@ -221,7 +221,9 @@ pub struct ReconstructionRequest {
     /// Two or more.
     #[schema(min_items = 2)]
     pub cameras: Vec<ReconstructionCameraDto>,
-    /// Each track: the pixels of one 3D point, in two or more distinct cameras.
+    /// One or more (an empty list is a 422 at `/tracks`); each track: the pixels of one 3D
+    /// point, in two or more distinct cameras.
+    #[schema(min_items = 1)]
     pub tracks: Vec<PointDto>,
     /// Default `["midpoint"]`; may be empty (cameras only).
     #[serde(default = "default_methods")]

@@ -29,6 +29,8 @@ use crate::triangulation::{PointResult, Status};
 }))]
 pub struct TriangulateRequest {
     pub cameras: Vec<CameraDto>,
+    /// One or more (an empty list is a 422 at `/points`).
+    #[schema(min_items = 1)]
     pub points: Vec<PointDto>,
     /// Default `["midpoint"]`.
     #[serde(default = "default_methods")]

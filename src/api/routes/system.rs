@@ -63,6 +63,6 @@ pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
     let jobs = state.jobs.counts_by_status().await;
     (
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        state.metrics.render(&jobs),
+        state.metrics.render(&jobs, &state.budget),
     )
 }

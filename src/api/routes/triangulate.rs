@@ -24,7 +24,9 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 /// `format` gives the result as JSON (default), or one method's points as CSV, PLY or a
 /// COLMAP model (docs/api.md, Output formats). Large requests are computed and serialised
 /// on the blocking pool (rayon inside), so the runtime keeps answering other requests
-/// meanwhile.
+/// meanwhile. Concurrent requests share a budget of points in flight
+/// (`--max-points-in-flight`): one that would exceed it is a 503 `/problems/overloaded`
+/// with `Retry-After`, one larger than the whole budget a 422 at `/points`.
 #[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
     request_body = TriangulateRequest, params(ExportQuery),
     responses((status = 200, description = "one result per method (json), or one method's \
@@ -33,7 +35,8 @@ use crate::triangulation::PARALLEL_THRESHOLD;
                        (String = "text/csv; charset=utf-8", example = csv_example),
                        (String = "application/x-ply", example = ply_example),
                        (String = "application/zip", example = zip_example))),
-        problems::RejectedTriangulation, problems::Unauthorized, problems::Internal),
+        problems::RejectedTriangulation, problems::Overloaded, problems::Unauthorized,
+        problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn triangulate(
     State(state): State<AppState>,
@@ -41,6 +44,7 @@ pub async fn triangulate(
     ApiJson(request): ApiJson<TriangulateRequest>,
 ) -> Result<Response, ApiError> {
     let format = query.format()?;
+    let held = state.budget.admit(request.points.len())?;
     let limits = state.limits;
     let respond =
         move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Response), ApiError> {
@@ -66,7 +70,9 @@ pub async fn triangulate(
         let (_, reply) = respond(&request)?;
         return Ok(reply);
     }
+    // The points stay held until the work ends, even if the client goes away meanwhile.
     tokio::task::spawn_blocking(move || {
+        let _held = held;
         let (response, reply) = respond(&request)?;
         // Freeing a large request and response takes a while: not on the response's path.
         rayon::spawn(move || drop((request, response)));
