@@ -39,8 +39,10 @@ fi
 nginx=$(command -v nginx || echo /usr/sbin/nginx)
 
 # Not under /tmp: the namespaces below mount a private tmpfs there, for what nginx writes.
-# Everything they read is copied here first, so the checkout may live anywhere (under /tmp
-# too, which the tmpfs hides).
+# Everything they read is copied here first, and they run with this as their working
+# directory (a command that resolves its working directory by path, such as a pyenv shim,
+# would otherwise fail in a checkout the tmpfs hides), so the checkout may live anywhere,
+# under /tmp too.
 work=$(mktemp -d /var/tmp/trilab-replicas-config.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 cp "$docker_dir/check_nginx_proxy.py" "$work/check_nginx_proxy.py"
@@ -69,7 +71,8 @@ for name in yaml.safe_load(open(sys.argv[1]))["services"]:
 
 log "== nginx -t"
 unshare --mount --net sh -c '
-    mount --bind "$1/hosts" /etc/hosts && mount -t tmpfs tmpfs /tmp && ip link set lo up &&
+    cd "$1" && mount --bind "$1/hosts" /etc/hosts && mount -t tmpfs tmpfs /tmp &&
+    ip link set lo up &&
     "$2" -t -q -c "$1/nginx.conf" -p "$1"' sh "$work" "$nginx" ||
     fail "nginx -t rejects nginx.conf"
 log "nginx.conf passes nginx -t ($("$nginx" -v 2>&1 | sed 's/.*: //'))"
@@ -78,7 +81,8 @@ log "== nginx in front of stand-in replicas"
 sed 's/listen 8080;/listen 127.0.0.1:18080;/' "$docker_dir/nginx.conf" >"$work/nginx-run.conf"
 grep -q 'listen 127.0.0.1:18080;' "$work/nginx-run.conf" || fail "no 'listen 8080;' in nginx.conf"
 unshare --mount --net sh -c '
-    mount --bind "$1/hosts" /etc/hosts && mount -t tmpfs tmpfs /tmp && ip link set lo up &&
+    cd "$1" && mount --bind "$1/hosts" /etc/hosts && mount -t tmpfs tmpfs /tmp &&
+    ip link set lo up &&
     exec python3 "$2" "$1" "$3"' \
     sh "$work" "$work/check_nginx_proxy.py" "$nginx" ||
     fail "nginx does not proxy as configured"
