@@ -22,6 +22,21 @@ where
     T: DeserializeOwned,
     E: DeserializeOwned + Send,
 {
+    parse_split_in_runs(bytes, field, RUN, put)
+}
+
+/// [`parse_split`] with `per_run` elements to a rayon task (small in tests, so that short
+/// bodies cross run boundaries).
+pub fn parse_split_in_runs<T, E>(
+    bytes: &[u8],
+    field: &str,
+    per_run: usize,
+    put: impl FnOnce(&mut T, Vec<E>),
+) -> Option<T>
+where
+    T: DeserializeOwned,
+    E: DeserializeOwned + Send,
+{
     let array = find_array(bytes, field.as_bytes())?;
     let mut rest = Vec::with_capacity(bytes.len() - (array.end - array.start) + 2);
     rest.extend_from_slice(&bytes[..array.start]);
@@ -29,7 +44,7 @@ where
     rest.extend_from_slice(&bytes[array.end..]);
     let mut value: T = serde_json::from_slice(&rest).ok()?;
     let runs: Vec<Vec<E>> = array
-        .runs(RUN)
+        .runs(per_run)
         .par_iter()
         .map(|run| {
             let mut json = Vec::with_capacity(run.len() + 2);
@@ -172,13 +187,16 @@ impl<'a> Scanner<'a> {
                 }
             }
             _ => {
+                let start = self.at;
                 while !matches!(
                     self.bytes.get(self.at),
                     None | Some(b',' | b']' | b'}' | b' ' | b'\t' | b'\n' | b'\r')
                 ) {
                     self.at += 1;
                 }
-                Some(())
+                // A value has at least one byte. An empty element (`[1,]`, `[1,,2]`) that
+                // ends up a run of its own would otherwise parse as `[]` and vanish.
+                (self.at > start).then_some(())
             }
         }
     }
@@ -274,6 +292,34 @@ mod tests {
             r#"{"items": [1]} trailing"#.to_owned(),
         ] {
             assert_eq!(split(&json), None, "{json}");
+        }
+    }
+
+    #[test]
+    fn an_empty_element_at_a_run_boundary_is_left_to_the_whole_parse() {
+        let full_run = vec!["1"; RUN].join(",");
+        for json in [
+            format!(r#"{{"items": [{full_run},]}}"#),
+            format!(r#"{{"items": [{full_run}, ]}}"#),
+            format!(r#"{{"items": [{full_run},,2]}}"#),
+        ] {
+            assert!(serde_json::from_str::<Body>(&json).is_err());
+            assert_eq!(split(&json), None, "{json}");
+        }
+        for json in [
+            r#"{"items": [1,]}"#,
+            r#"{"items": [1,,2]}"#,
+            r#"{"items": [,]}"#,
+        ] {
+            for per_run in 1..=3 {
+                let split: Option<Body> = parse_split_in_runs(
+                    json.as_bytes(),
+                    "items",
+                    per_run,
+                    |b: &mut Body, items| b.items = items,
+                );
+                assert_eq!(split, None, "{json} in runs of {per_run}");
+            }
         }
     }
 
