@@ -15,6 +15,8 @@ mod openapi;
 mod problems;
 pub mod routes;
 mod split_json;
+#[cfg(test)]
+mod split_json_fuzz;
 pub mod state;
 pub mod usecase;
 
