@@ -353,17 +353,7 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
 /// Which runs of a reconstruction configuration fall in the tertile (runs without a pose
 /// estimate fall in none).
 fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTertile) -> Vec<bool> {
-    let poses: Vec<Option<f64>> = result
-        .poses
-        .iter()
-        .filter(|p| configuration == super::ALL_SUBSETS || p.configuration == configuration)
-        .map(|p| {
-            p.pose_error.map(|e| match tertile.by {
-                PoseMeasure::Rotation => e.rotation_error_deg,
-                PoseMeasure::TranslationDirection => e.translation_direction_error_deg,
-            })
-        })
-        .collect();
+    let poses = pose_values(result, configuration, tertile.by);
     // Rank-based tertiles: the run of rank r (0-based, ties by run order) falls in
     // tertile floor(3 r / n).
     let mut order: Vec<usize> = (0..poses.len()).filter(|&i| poses[i].is_some()).collect();
@@ -378,6 +368,44 @@ fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTer
         mask[i] = 3 * rank / n.max(1) == tertile.index;
     }
     mask
+}
+
+/// Every run's pose error of one measure in a configuration (`None` without a pose).
+fn pose_values(
+    result: &ExperimentResult,
+    configuration: &str,
+    by: PoseMeasure,
+) -> Vec<Option<f64>> {
+    result
+        .poses
+        .iter()
+        .filter(|p| configuration == super::ALL_SUBSETS || p.configuration == configuration)
+        .map(|p| {
+            p.pose_error.map(|e| match by {
+                PoseMeasure::Rotation => e.rotation_error_deg,
+                PoseMeasure::TranslationDirection => e.translation_direction_error_deg,
+            })
+        })
+        .collect()
+}
+
+/// The smallest and largest pose error (degrees) of the runs in a tertile; `None` when
+/// it holds no run.
+pub fn tertile_range(
+    result: &ExperimentResult,
+    configuration: &str,
+    tertile: PoseTertile,
+) -> Option<(f64, f64)> {
+    let values = pose_values(result, configuration, tertile.by);
+    let inside = tertile_mask(result, configuration, tertile);
+    values
+        .iter()
+        .zip(inside)
+        .filter_map(|(v, keep)| v.filter(|_| keep))
+        .fold(None, |range, v| match range {
+            None => Some((v, v)),
+            Some((low, high)) => Some((f64::min(low, v), f64::max(high, v))),
+        })
 }
 
 /// A stable seed for a contrast's bootstrap: FNV-1a of its description and the seed.

@@ -338,13 +338,7 @@ fn one_run(
     run: usize,
 ) -> ReconstructionRun {
     let failed = |error: String| ReconstructionRun {
-        methods: vec![
-            RunSummary {
-                statistics: Statistics::of(&vec![None; spec.correspondences]),
-                error: Some(error),
-            };
-            methods.len()
-        ],
+        methods: vec![RunSummary::failed(spec.correspondences, error); methods.len()],
         pose_error: None,
     };
     let reconstruction = match reconstruct_run(dataset, views, spec, methods, subset, run) {
@@ -361,14 +355,12 @@ fn one_run(
                         statistics: Statistics::of(&evaluation.errors),
                         error: None,
                     },
-                    None => RunSummary {
-                        statistics: Statistics::of(&vec![None; spec.correspondences]),
-                        error: Some(
-                            m.evaluation_error
-                                .clone()
-                                .unwrap_or_else(|| "no evaluation".to_owned()),
-                        ),
-                    },
+                    None => RunSummary::failed(
+                        spec.correspondences,
+                        m.evaluation_error
+                            .clone()
+                            .unwrap_or_else(|| "no evaluation".to_owned()),
+                    ),
                 })
                 .collect(),
             pose_error: reconstruction

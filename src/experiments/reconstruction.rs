@@ -151,10 +151,7 @@ fn run_once(
     run: usize,
 ) -> Result<ReconstructionRun, ExperimentError> {
     let (input, options, reconstruction) = reconstruct_run(spec, cameras, methods, run)?;
-    let failed = |error: String| RunSummary {
-        statistics: Statistics::of(&vec![None; spec.num_points]),
-        error: Some(error),
-    };
+    let failed = |error: String| RunSummary::failed(spec.num_points, error);
     let reconstruction = match reconstruction {
         Err(error) => {
             return Ok(ReconstructionRun {

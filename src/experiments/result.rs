@@ -126,6 +126,14 @@ impl PoseError {
 }
 
 impl RunSummary {
+    /// A run that failed for the method before any of its `points` had an error.
+    pub fn failed(points: usize, error: String) -> Self {
+        Self {
+            statistics: Statistics::of(&vec![None; points]),
+            error: Some(error),
+        }
+    }
+
     /// The run's value in its series: the mean point error, `None` when the run failed
     /// (a pipeline error, or any point left untriangulated).
     pub fn value(&self) -> Option<f64> {

@@ -4,8 +4,8 @@
 use std::fmt::Write as _;
 
 use trilab::experiments::claims::{
-    CHANCE_ANGLE_ERROR_DEG, ClaimOutcome, EVERY_OTHER, Finding, PoseMeasure, Results, RowOutcome,
-    STABLE_SEEDS,
+    CHANCE_ANGLE_ERROR_DEG, ClaimOutcome, EVERY_OTHER, Finding, PoseMeasure, PoseTertile, Results,
+    RowOutcome, STABLE_SEEDS, tertile_range,
 };
 use trilab::experiments::comparison::{
     BOOTSTRAP_RESAMPLES, Comparison, EQUIVALENCE_MARGIN, SIGNIFICANCE,
@@ -345,34 +345,13 @@ fn tertile_label(
     let Some(result) = results.get(&(contrast.preset.clone(), seed)) else {
         return String::new();
     };
-    let mut errors: Vec<f64> = result
-        .poses
-        .iter()
-        .filter(|p| {
-            contrast.configuration == trilab::experiments::ALL_SUBSETS
-                || p.configuration == contrast.configuration
-        })
-        .filter_map(|p| p.pose_error)
-        .map(|e| match by {
-            PoseMeasure::Rotation => e.rotation_error_deg,
-            PoseMeasure::TranslationDirection => e.translation_direction_error_deg,
-        })
-        .collect();
-    errors.sort_by(f64::total_cmp);
-    let n = errors.len();
-    let in_tertile: Vec<f64> = errors
-        .iter()
-        .enumerate()
-        .filter(|(rank, _)| 3 * rank / n.max(1) == index)
-        .map(|(_, e)| *e)
-        .collect();
     let name = match by {
         PoseMeasure::Rotation => "rotation",
         PoseMeasure::TranslationDirection => "translation",
     };
-    match (in_tertile.first(), in_tertile.last()) {
-        (Some(low), Some(high)) => format!("{name} {low:.2}-{high:.2} deg"),
-        _ => format!("{name} tertile {} (empty)", index + 1),
+    match tertile_range(result, &contrast.configuration, PoseTertile { by, index }) {
+        Some((low, high)) => format!("{name} {low:.2}-{high:.2} deg"),
+        None => format!("{name} tertile {} (empty)", index + 1),
     }
 }
 
