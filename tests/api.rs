@@ -11,6 +11,8 @@
 #[allow(clippy::collapsible_if)]
 mod common;
 
+#[path = "api/connections.rs"]
+mod connections;
 #[path = "api/datasets.rs"]
 mod datasets;
 #[path = "api/datasets_upload.rs"]

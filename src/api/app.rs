@@ -8,6 +8,7 @@ use std::sync::Arc;
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
 use tokio::net::TcpListener;
+use tower_http::timeout::RequestBodyDeadlineLayer;
 use tower_http::trace::TraceLayer;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
@@ -15,9 +16,9 @@ use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
 use super::budget::PointBudget;
-use super::config::{Config, Limits};
+use super::config::{Config, ConnectionLimits, Limits};
 use super::error::{method_not_allowed, not_found};
-use super::extract::BodyLimit;
+use super::extract::{BodyLimit, BodyReadTimeout};
 use super::kinds::experiment::ExperimentJob;
 use super::kinds::reconstruction::ReconstructionJob;
 use super::kinds::triangulation::TriangulationJob;
@@ -26,6 +27,7 @@ use super::openapi::{ApiDoc, name_experiment_variants};
 use super::routes::{
     datasets, experiments, imports, jobs, methods, reconstructions, system, triangulate,
 };
+use super::server;
 use super::state::AppState;
 use super::usecase::datasets::Datasets;
 use crate::jobs::{
@@ -52,6 +54,8 @@ pub struct App {
     router: Router,
     jobs: Arc<dyn JobService>,
     budget: Arc<PointBudget>,
+    metrics: Arc<Metrics>,
+    connections: ConnectionLimits,
     address: SocketAddr,
 }
 
@@ -161,10 +165,11 @@ impl App {
     pub async fn build(config: Config) -> Result<Self, BuildError> {
         let (jobs, datasets) = jobs(&config).await?;
         let budget = Arc::new(PointBudget::new(config.limits.max_points_in_flight));
+        let metrics = Arc::new(Metrics::default());
         let state = AppState {
             limits: config.limits,
             jobs: Arc::clone(&jobs),
-            metrics: Arc::new(Metrics::default()),
+            metrics: Arc::clone(&metrics),
             budget: Arc::clone(&budget),
             datasets,
         };
@@ -184,6 +189,8 @@ impl App {
             router,
             jobs,
             budget,
+            metrics,
+            connections: config.connections,
             address,
         })
     }
@@ -208,12 +215,11 @@ impl App {
         signal: impl Future<Output = ()> + Send + 'static,
     ) -> std::io::Result<()> {
         tracing::info!(address = %self.address, "listening");
-        let served = axum::serve(self.listener, self.router)
-            .with_graceful_shutdown(signal)
-            .await;
+        let stats = Arc::clone(&self.metrics.connections);
+        server::serve(self.listener, self.router, self.connections, stats, signal).await;
         tracing::info!("stopping job workers");
         self.jobs.shutdown().await;
-        served
+        Ok(())
     }
 }
 
@@ -244,6 +250,12 @@ fn router(state: AppState, config: &Config) -> Router {
         ))
         .layer(DefaultBodyLimit::max(config.limits.max_body_bytes))
         .layer(axum::Extension(BodyLimit(config.limits.max_body_bytes)))
+        .layer(RequestBodyDeadlineLayer::new(
+            config.connections.body_read_timeout,
+        ))
+        .layer(axum::Extension(BodyReadTimeout(
+            config.connections.body_read_timeout,
+        )))
         .layer(TraceLayer::new_for_http())
 }
 

@@ -6,6 +6,8 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
+pub use super::server::ConnectionLimits;
+
 /// Everything [`super::App::build`] needs.
 #[derive(Debug, Clone)]
 pub struct Config {
@@ -25,6 +27,8 @@ pub struct Config {
     /// replica).
     pub workers: usize,
     pub limits: Limits,
+    /// Header and body read timeouts and the cap on open connections.
+    pub connections: ConnectionLimits,
 }
 
 impl Config {
@@ -38,6 +42,7 @@ impl Config {
             api_token: None,
             workers: default_workers(),
             limits: Limits::default(),
+            connections: ConnectionLimits::default(),
         }
     }
 }
@@ -70,6 +75,10 @@ pub struct Limits {
     /// Points of concurrent `POST /v1/triangulate` requests being computed at once (503
     /// with `Retry-After` above; a single request above it is a 422). Default 2 000 000.
     pub max_points_in_flight: usize,
+    /// Time a `POST /v1/triangulate` request may compute, counted from when its body was
+    /// parsed (503 `/problems/time-budget-exceeded` past it; the work stops within a chunk
+    /// of points). Default 60 s.
+    pub triangulate_time_budget: Duration,
 }
 
 impl Default for Limits {
@@ -82,6 +91,7 @@ impl Default for Limits {
             max_queued_jobs: 64,
             max_reconstruction_cameras: 64,
             max_points_in_flight: 2_000_000,
+            triangulate_time_budget: Duration::from_secs(60),
         }
     }
 }

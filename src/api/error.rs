@@ -81,6 +81,14 @@ pub enum ApiError {
         budget: usize,
         retry_after_s: u64,
     },
+    /// A `POST /v1/triangulate` request still computing when its time budget ran out.
+    #[error(
+        "the request was not computed within its time budget of {budget_s} s (the server may be busy): retry later or submit it as a job (POST /v1/triangulations)"
+    )]
+    TimeBudgetExceeded { budget_s: f64, retry_after_s: u64 },
+    /// The request body did not arrive within the body read timeout.
+    #[error("the request body did not arrive within {seconds} s")]
+    RequestTimeout { seconds: f64 },
     /// A bug or an I/O failure; the cause is logged, never shown.
     #[error("internal server error")]
     Internal,
@@ -144,9 +152,10 @@ impl ApiError {
             }
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
-            ApiError::Unavailable(_) | ApiError::Overloaded { .. } => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            ApiError::Unavailable(_)
+            | ApiError::Overloaded { .. }
+            | ApiError::TimeBudgetExceeded { .. } => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::RequestTimeout { .. } => StatusCode::REQUEST_TIMEOUT,
         }
     }
 
@@ -170,6 +179,8 @@ impl ApiError {
             ApiError::Internal => ("internal", "internal server error"),
             ApiError::Unavailable(_) => ("unavailable", "service unavailable"),
             ApiError::Overloaded { .. } => ("overloaded", "service overloaded"),
+            ApiError::TimeBudgetExceeded { .. } => ("time-budget-exceeded", "time budget exceeded"),
+            ApiError::RequestTimeout { .. } => ("request-timeout", "request timeout"),
         };
         let (detail, pointer) = match self {
             ApiError::Invalid {
@@ -199,8 +210,12 @@ impl IntoResponse for ApiError {
         headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
         match &self {
             ApiError::QueueFull { retry_after_s, .. }
-            | ApiError::Overloaded { retry_after_s, .. } => {
+            | ApiError::Overloaded { retry_after_s, .. }
+            | ApiError::TimeBudgetExceeded { retry_after_s, .. } => {
                 headers.insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
+            }
+            ApiError::RequestTimeout { .. } => {
+                headers.insert(header::CONNECTION, HeaderValue::from_static("close"));
             }
             ApiError::Unauthorized => {
                 headers.insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));

@@ -5,6 +5,8 @@
 //! above [`BLOCKING_PARSE_BYTES`] are parsed on the blocking pool so large requests do not
 //! stall the async runtime, their large arrays in parallel ([`JsonBody::parse_large`]).
 
+use std::time::Duration;
+
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{FromRequest, Request};
@@ -45,9 +47,10 @@ where
             .extensions()
             .get::<BodyLimit>()
             .map_or(0, |limit| limit.0);
+        let timeout = BodyReadTimeout::of(&request);
         let bytes = Bytes::from_request(request, state)
             .await
-            .map_err(|rejection| body_rejection(rejection, limit))?;
+            .map_err(|rejection| body_rejection(rejection, limit, timeout))?;
         if bytes.len() > BLOCKING_PARSE_BYTES {
             tokio::task::spawn_blocking(move || {
                 T::parse_large(&bytes).map_or_else(|| parse(&bytes), Ok)
@@ -83,9 +86,40 @@ fn is_json(headers: &axum::http::HeaderMap) -> bool {
 #[derive(Debug, Clone, Copy)]
 pub struct BodyLimit(pub usize);
 
-fn body_rejection(rejection: BytesRejection, limit: usize) -> ApiError {
+/// The configured body read timeout, put in the request extensions by the app so that a
+/// 408 can say what it is.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyReadTimeout(pub Duration);
+
+impl BodyReadTimeout {
+    pub fn of(request: &Request) -> Duration {
+        request
+            .extensions()
+            .get::<BodyReadTimeout>()
+            .map_or(Duration::ZERO, |timeout| timeout.0)
+    }
+}
+
+/// Whether reading a body failed because its deadline passed (the router's
+/// `RequestBodyDeadlineLayer`): the timeout is somewhere in the error's source chain.
+pub fn is_body_timeout(error: &(dyn std::error::Error + 'static)) -> bool {
+    let mut cause = Some(error);
+    while let Some(error) = cause {
+        if error.is::<tower_http::timeout::TimeoutError>() {
+            return true;
+        }
+        cause = error.source();
+    }
+    false
+}
+
+fn body_rejection(rejection: BytesRejection, limit: usize, timeout: Duration) -> ApiError {
     if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
         ApiError::PayloadTooLarge { limit }
+    } else if is_body_timeout(&rejection) {
+        ApiError::RequestTimeout {
+            seconds: timeout.as_secs_f64(),
+        }
     } else {
         ApiError::MalformedJson(rejection.body_text())
     }

@@ -2,7 +2,8 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use axum::extract::{MatchedPath, Request, State};
@@ -10,6 +11,7 @@ use axum::middleware::Next;
 use axum::response::Response;
 
 use super::budget::PointBudget;
+use super::server::ConnectionStats;
 
 /// Upper bounds of the latency buckets, seconds.
 const BUCKETS_S: [f64; 10] = [
@@ -35,9 +37,17 @@ struct Inner {
 #[derive(Debug, Default)]
 pub struct Metrics {
     inner: Mutex<Inner>,
+    /// Open and accepted connections, kept by the accept loop.
+    pub connections: Arc<ConnectionStats>,
+    time_budget_exceeded: AtomicU64,
 }
 
 impl Metrics {
+    /// Counts a `POST /v1/triangulate` request stopped by its time budget.
+    pub fn count_time_budget_exceeded(&self) {
+        self.time_budget_exceeded.fetch_add(1, Ordering::Relaxed);
+    }
+
     fn record(&self, method: &str, route: &str, status: u16, seconds: f64) {
         let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
         *inner
@@ -117,6 +127,38 @@ impl Metrics {
             "trilab_triangulate_overloaded_total {}",
             budget.rejected()
         );
+        let counters = [
+            (
+                "trilab_triangulate_time_budget_exceeded_total",
+                "counter",
+                "POST /v1/triangulate requests stopped with 503: still computing at the end of their time budget.",
+                self.time_budget_exceeded.load(Ordering::Relaxed) as f64,
+            ),
+            (
+                "trilab_http_connections_open",
+                "gauge",
+                "HTTP connections open.",
+                self.connections.open() as f64,
+            ),
+            (
+                "trilab_http_connections_accepted_total",
+                "counter",
+                "HTTP connections accepted.",
+                self.connections.accepted() as f64,
+            ),
+            (
+                "trilab_http_header_timeouts_total",
+                "counter",
+                "HTTP connections closed because a request's headers did not arrive within the header read timeout.",
+                self.connections.header_timeouts() as f64,
+            ),
+        ];
+        for (name, kind, help, value) in counters {
+            let _ = writeln!(
+                out,
+                "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {value}"
+            );
+        }
         out
     }
 }

@@ -16,6 +16,7 @@ mod multipart;
 mod openapi;
 mod problems;
 pub mod routes;
+mod server;
 mod split_json;
 #[cfg(test)]
 mod split_json_fuzz;

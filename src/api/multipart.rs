@@ -1,12 +1,14 @@
 //! The `multipart/form-data` body of `POST /v1/imports/colmap`: the three files of a
 //! COLMAP model, each a named part, each rejection an [`ApiError`].
 
+use std::time::Duration;
+
 use axum::extract::multipart::MultipartError;
 use axum::extract::{FromRequest, Multipart, Request};
 use axum::http::{StatusCode, header};
 
 use super::error::{ApiError, InvalidKind};
-use super::extract::BodyLimit;
+use super::extract::{BodyLimit, BodyReadTimeout, is_body_timeout};
 use crate::io::colmap::looks_like_text;
 
 /// One uploaded file: the name errors call it by, and its bytes.
@@ -38,6 +40,7 @@ impl<S: Send + Sync> FromRequest<S> for ColmapUpload {
             .extensions()
             .get::<BodyLimit>()
             .map_or(0, |limit| limit.0);
+        let timeout = BodyReadTimeout::of(&request);
         let mut multipart = Multipart::from_request(request, state)
             .await
             .map_err(|rejection| ApiError::MalformedMultipart(rejection.body_text()))?;
@@ -45,7 +48,7 @@ impl<S: Send + Sync> FromRequest<S> for ColmapUpload {
         while let Some(field) = multipart
             .next_field()
             .await
-            .map_err(|e| multipart_error(e, limit))?
+            .map_err(|e| multipart_error(e, limit, timeout))?
         {
             let part = field.name().unwrap_or("").to_owned();
             let Some(slot) = PARTS.iter().position(|p| *p == part) else {
@@ -64,7 +67,7 @@ impl<S: Send + Sync> FromRequest<S> for ColmapUpload {
             let bytes = field
                 .bytes()
                 .await
-                .map_err(|e| multipart_error(e, limit))?
+                .map_err(|e| multipart_error(e, limit, timeout))?
                 .to_vec();
             let name = file_name.unwrap_or_else(|| {
                 let ext = if looks_like_text(&bytes) {
@@ -102,9 +105,13 @@ fn part_error(part: &str, reason: String) -> ApiError {
     ApiError::invalid(InvalidKind::Schema, format!("/{part}"), reason)
 }
 
-fn multipart_error(error: MultipartError, limit: usize) -> ApiError {
+fn multipart_error(error: MultipartError, limit: usize, timeout: Duration) -> ApiError {
     if error.status() == StatusCode::PAYLOAD_TOO_LARGE {
         ApiError::PayloadTooLarge { limit }
+    } else if is_body_timeout(&error) {
+        ApiError::RequestTimeout {
+            seconds: timeout.as_secs_f64(),
+        }
     } else {
         ApiError::MalformedMultipart(error.body_text())
     }

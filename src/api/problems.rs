@@ -13,7 +13,7 @@ use utoipa::openapi::schema::{ObjectBuilder, Type};
 use utoipa::openapi::{Ref, RefOr};
 
 use super::budget::OVERLOADED_RETRY_AFTER_S;
-use super::config::Limits;
+use super::config::{ConnectionLimits, Limits};
 use super::dto::job::MAX_PAGE;
 use super::error::{ApiError, InvalidKind, PROBLEM_JSON};
 use crate::jobs::RETRY_AFTER_S;
@@ -73,7 +73,19 @@ impl IntoResponses for Unauthorized {
     }
 }
 
-/// 400, 413 and 415: a JSON body rejected before its fields are read.
+/// 408 with `Connection: close`: the body did not arrive within `--body-read-timeout`.
+fn body_timeout() -> Responses {
+    let error = ApiError::RequestTimeout {
+        seconds: ConnectionLimits::default().body_read_timeout.as_secs_f64(),
+    };
+    problem(
+        "the body did not arrive in time; the connection is closed",
+        &error,
+        Vec::new(),
+    )
+}
+
+/// 400, 408, 413 and 415: a JSON body rejected before its fields are read.
 #[derive(Debug)]
 pub struct RejectedBody;
 
@@ -95,11 +107,12 @@ impl IntoResponses for RejectedBody {
             &ApiError::UnsupportedMediaType,
             Vec::new(),
         ));
+        responses.extend(body_timeout());
         responses
     }
 }
 
-/// 400, 413 and 415: a `multipart/form-data` body rejected before its parts are read.
+/// 400, 408, 413 and 415: a `multipart/form-data` body rejected before its parts are read.
 #[derive(Debug)]
 pub struct RejectedMultipart;
 
@@ -121,6 +134,7 @@ impl IntoResponses for RejectedMultipart {
             &ApiError::NotMultipart,
             Vec::new(),
         ));
+        responses.extend(body_timeout());
         responses
     }
 }
@@ -232,8 +246,10 @@ impl IntoResponses for Overloaded {
             retry_after_s: OVERLOADED_RETRY_AFTER_S,
         };
         problem(
-            "the requests in flight hold the budget of points (`--max-points-in-flight`); \
-             retry after `Retry-After` seconds, or submit a job",
+            "the requests in flight hold the budget of points (`--max-points-in-flight`), or \
+             the request was still computing at the end of its time budget \
+             (`--triangulate-time-budget`, `/problems/time-budget-exceeded`); retry after \
+             `Retry-After` seconds, or submit a job",
             &error,
             vec![("Retry-After", retry_after)],
         )

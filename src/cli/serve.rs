@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use std::time::Duration;
 
-use trilab::api::config::DEFAULT_LEASE;
+use trilab::api::config::{ConnectionLimits, DEFAULT_LEASE};
 use trilab::api::{App, Config, Limits};
 
 use crate::cli::output::CliError;
@@ -54,6 +54,31 @@ pub struct Args {
     /// Points of concurrent synchronous triangulations computed at once (503 above).
     #[arg(long, env = "TRILAB_MAX_POINTS_IN_FLIGHT", default_value_t = Limits::default().max_points_in_flight)]
     max_points_in_flight: usize,
+    /// Seconds a synchronous triangulation may compute before a 503.
+    #[arg(long, env = "TRILAB_TRIANGULATE_TIME_BUDGET", value_parser = positive_seconds,
+          default_value_t = Limits::default().triangulate_time_budget.as_secs_f64())]
+    triangulate_time_budget: f64,
+    /// Seconds for a request's headers to arrive (also the idle time of a kept-alive
+    /// connection).
+    #[arg(long, env = "TRILAB_HEADER_READ_TIMEOUT", value_parser = positive_seconds,
+          default_value_t = ConnectionLimits::default().header_read_timeout.as_secs_f64())]
+    header_read_timeout: f64,
+    /// Seconds for a request's whole body to arrive (408 after).
+    #[arg(long, env = "TRILAB_BODY_READ_TIMEOUT", value_parser = positive_seconds,
+          default_value_t = ConnectionLimits::default().body_read_timeout.as_secs_f64())]
+    body_read_timeout: f64,
+    /// Connections open at once; more wait to be accepted.
+    #[arg(long, env = "TRILAB_MAX_CONNECTIONS", value_parser = clap::value_parser!(u32).range(1..),
+          default_value_t = ConnectionLimits::default().max_connections as u32)]
+    max_connections: u32,
+}
+
+/// A positive, finite number of seconds.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(seconds) if seconds.is_finite() && seconds > 0.0 && seconds < 1e9 => Ok(seconds),
+        _ => Err(format!("'{text}' is not a positive number of seconds")),
+    }
 }
 
 /// A lease of at least one second (renewals come several times per lease).
@@ -81,6 +106,12 @@ impl Args {
             max_queued_jobs: self.max_queued_jobs,
             max_reconstruction_cameras: self.max_reconstruction_cameras,
             max_points_in_flight: self.max_points_in_flight,
+            triangulate_time_budget: Duration::from_secs_f64(self.triangulate_time_budget),
+        };
+        config.connections = ConnectionLimits {
+            header_read_timeout: Duration::from_secs_f64(self.header_read_timeout),
+            body_read_timeout: Duration::from_secs_f64(self.body_read_timeout),
+            max_connections: self.max_connections as usize,
         };
         config
     }

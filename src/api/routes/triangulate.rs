@@ -1,5 +1,8 @@
 //! `POST /v1/triangulate`: synchronous triangulation.
 
+use std::sync::Arc;
+use std::time::Instant;
+
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::Response;
@@ -26,7 +29,9 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 /// on the blocking pool (rayon inside), so the runtime keeps answering other requests
 /// meanwhile. Concurrent requests share a budget of points in flight
 /// (`--max-points-in-flight`): one that would exceed it is a 503 `/problems/overloaded`
-/// with `Retry-After`, one larger than the whole budget a 422 at `/points`.
+/// with `Retry-After`, one larger than the whole budget a 422 at `/points`. A request
+/// still computing after `--triangulate-time-budget` seconds stops with a 503
+/// `/problems/time-budget-exceeded`.
 #[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
     request_body = TriangulateRequest, params(ExportQuery),
     responses((status = 200, description = "one result per method (json), or one method's \
@@ -46,9 +51,16 @@ pub async fn triangulate(
     let format = query.format()?;
     let held = state.budget.admit(request.points.len())?;
     let limits = state.limits;
+    let budget = limits.triangulate_time_budget;
+    let deadline = (Instant::now() + budget, budget);
+    let metrics = Arc::clone(&state.metrics);
     let respond =
         move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Response), ApiError> {
-            let response = run(request, &limits)?;
+            let response = run(request, &limits, Some(deadline)).inspect_err(|error| {
+                if matches!(error, ApiError::TimeBudgetExceeded { .. }) {
+                    metrics.count_time_budget_exceeded();
+                }
+            })?;
             let reply = if format == Format::Json {
                 let bytes = to_json(&response).map_err(|e| internal("serialising", e))?;
                 json_bytes(StatusCode::OK, bytes)

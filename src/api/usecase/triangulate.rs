@@ -7,6 +7,7 @@
 //! knows neither HTTP nor the job queue.
 
 use std::ops::Range;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -70,23 +71,53 @@ pub fn prepare<'r>(
     })
 }
 
-/// Runs the whole request: validation (422 with a pointer), then every method.
+/// Points triangulated between two looks at the deadline of [`triangulate`]: large enough
+/// that rayon's overhead per chunk stays negligible, small enough that a request stops
+/// within a fraction of a second of its deadline.
+const DEADLINE_CHUNK_POINTS: usize = 65_536;
+
+/// Runs the whole request: validation (422 with a pointer), then every method, in chunks of
+/// points; past `deadline` it stops at the next chunk with a 503
+/// `/problems/time-budget-exceeded` (`budget` is what the error reports).
 pub fn triangulate(
     request: &TriangulateRequest,
     limits: &Limits,
+    deadline: Option<(Instant, Duration)>,
 ) -> Result<TriangulateResponse, ApiError> {
     let prepared = prepare(request, limits)?;
-    let everything = 0..request.points.len();
+    let total = request.points.len();
     let results = request
         .methods
         .iter()
         .map(|&method| {
-            let points = prepared.points(method, everything.clone())?;
+            let mut points = Vec::new();
+            for start in (0..total).step_by(DEADLINE_CHUNK_POINTS) {
+                if let Some((at, budget)) = deadline
+                    && Instant::now() > at
+                {
+                    return Err(ApiError::TimeBudgetExceeded {
+                        budget_s: budget.as_secs_f64(),
+                        retry_after_s: TIME_BUDGET_RETRY_AFTER_S,
+                    });
+                }
+                let end = (start + DEADLINE_CHUNK_POINTS).min(total);
+                let chunk = prepared.points(method, start..end)?;
+                // The first chunk is kept as it is: no copy when it is the whole request.
+                if points.is_empty() {
+                    points = chunk;
+                } else {
+                    points.extend(chunk);
+                }
+            }
             Ok(MethodResultDto::new(method, points))
         })
         .collect::<Result<_, ApiError>>()?;
     Ok(TriangulateResponse { results })
 }
+
+/// Seconds a client whose request ran out of time is told to wait: the budget is usually
+/// spent by concurrent requests, whose work ends within about that long.
+pub const TIME_BUDGET_RETRY_AFTER_S: u64 = 5;
 
 /// The request's uncertainties, validated against its methods.
 fn check_uncertainties(
