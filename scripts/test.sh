@@ -11,7 +11,10 @@
 #      library without the service stack; trilab's file writers read back by pycolmap,
 #      plyfile and Python's csv module (scripts/io-roundtrip.sh);
 #   4. the running server against its own spec: schemathesis (seeded, bounded) and a client
-#      generated from openapi/openapi.json driving it.
+#      generated from openapi/openapi.json driving it;
+#   5. report pages in headless Chromium (scripts/browser-check.sh: installs Debian's
+#      chromium when missing, as root): no console error, no request to another origin,
+#      every figure shown; screenshots in target/ci-logs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -34,3 +37,4 @@ cargo build --all-features --locked --bin trilab
 TRILAB_BIN=target/debug/trilab scripts/io-roundtrip.sh
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
 TRILAB_BIN=target/debug/trilab scripts/openapi-client-test.sh
+TRILAB_BIN=target/debug/trilab scripts/browser-check.sh

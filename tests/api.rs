@@ -33,6 +33,8 @@ mod openapi;
 mod process;
 #[path = "api/reconstructions.rs"]
 mod reconstructions;
+#[path = "api/report_page.rs"]
+mod report_page;
 #[path = "api/restart.rs"]
 mod restart;
 #[path = "api/system.rs"]

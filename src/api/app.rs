@@ -79,6 +79,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::get_result))
         .routes(routes!(jobs::list_figures))
         .routes(routes!(jobs::get_figure))
+        .routes(routes!(jobs::get_report))
         .routes(routes!(jobs::job_events))
         .routes(routes!(jobs::cancel_job))
 }

@@ -21,6 +21,8 @@ use crate::api::problems;
 use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::usecase::export::export;
+use crate::api::usecase::report::job_page;
+use crate::io::report_page::REPORT_CSP;
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
 
 /// Maps queue errors to problems (store failures are logged and hidden).
@@ -243,6 +245,50 @@ pub async fn get_figure(
         .map_err(store_error)?
         .ok_or_else(missing)?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+}
+
+/// The job's report page: a self-contained HTML document (inline CSS and SVG, no script,
+/// nothing loaded from elsewhere, readable without JavaScript) with the job's status and
+/// timings, links to its JSON documents, each figure with its caption, the tables of its
+/// result (statistics, failures, verdicts against a reference method) and its input.
+/// Available in every status; the figures and tables appear once the job succeeded.
+#[utoipa::path(get, path = "/v1/jobs/{id}/report", tag = "jobs",
+    params(("id" = String, Path, description = "job id (UUID)")),
+    responses((status = 200, description = "the report page", body = String,
+               content_type = "text/html; charset=utf-8",
+               example = "<!DOCTYPE html><html lang=\"en\">...</html>"),
+        problems::JobNotFound, problems::Internal))]
+pub async fn get_report(
+    State(state): State<AppState>,
+    JobId(id): JobId,
+) -> Result<Response, ApiError> {
+    let job = record(&state, id).await?;
+    let store = state.jobs.store();
+    let input = store.input(id).await.map_err(store_error)?;
+    let result = if job.status == JobStatus::Succeeded {
+        store.result(id).await.map_err(store_error)?
+    } else {
+        None
+    };
+    let mut figures = Vec::new();
+    for name in &job.figures {
+        if let Some(svg) = store.figure(id, name.clone()).await.map_err(store_error)? {
+            figures.push((name.clone(), svg));
+        }
+    }
+    let html = tokio::task::spawn_blocking(move || {
+        job_page(&job, &input, result.as_deref(), figures).map(|page| page.render())
+    })
+    .await
+    .map_err(|e| internal("drawing a report page", e))??;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+            (header::CONTENT_SECURITY_POLICY, REPORT_CSP),
+        ],
+        html,
+    )
+        .into_response())
 }
 
 /// Server-sent events: a `progress` event with the job each time it changes, then one

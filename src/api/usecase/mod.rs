@@ -5,4 +5,5 @@ pub mod export;
 pub mod export_colmap;
 pub mod exported;
 pub mod import;
+pub mod report;
 pub mod triangulate;

@@ -3,6 +3,7 @@
 //! the committed files are current.
 
 mod markdown;
+mod pages;
 mod tables;
 
 use std::path::{Path, PathBuf};
@@ -75,8 +76,8 @@ fn write(path: &Path, content: &str) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Every preset's main figure (`ID.svg`, first seed), `results.md`, `claims.json` and the
-/// report page.
+/// Every preset's main figure (`ID.svg`, first seed) and page (`ID.html`), `index.html`,
+/// `results.md`, `claims.json` and the report page.
 fn generate() -> Result<Vec<(String, String)>, CliError> {
     let presets = presets();
     let results = run_presets(&presets, &REPORT_SEEDS)?;
@@ -98,7 +99,12 @@ fn generate() -> Result<Vec<(String, String)>, CliError> {
             .ok_or_else(|| format!("preset {} draws no figure", preset.id))?;
         files.push((format!("{}.svg", preset.id), figure.svg.clone()));
         tables.push_str(&tables::preset_tables(preset, result, seed));
+        files.push((
+            format!("{}.html", preset.id),
+            pages::preset_page(preset, result, seed),
+        ));
     }
+    files.push(("index.html".to_owned(), pages::index_page(&presets)));
     files.push(("results.md".to_owned(), tables));
     files.push((
         "claims.json".to_owned(),

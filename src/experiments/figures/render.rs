@@ -17,6 +17,9 @@ pub struct Figure {
     /// reconstruction job with ground-truth points.
     pub name: String,
     pub svg: String,
+    /// What the figure shows, in a sentence or two of plain text.
+    #[serde(default)]
+    pub caption: String,
 }
 
 /// Every figure of a result.
@@ -59,6 +62,7 @@ fn named(drawn: Vec<(&str, Result<String, DrawError>)>) -> Vec<Figure> {
         .map(|(name, svg)| Figure {
             name: name.to_owned(),
             svg: svg.unwrap_or_else(|error| error_svg(&error.to_string())),
+            caption: String::new(),
         })
         .collect()
 }
