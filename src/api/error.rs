@@ -87,6 +87,13 @@ pub enum ApiError {
     /// The store (data directory or database) cannot be written.
     #[error("{0}")]
     Unavailable(String),
+    /// The store has no space left for what the request would store (`ENOSPC`, `EDQUOT`, a
+    /// database out of disk); nothing was stored.
+    #[error("{what} could not be stored: the job store is full, retry in {retry_after_s} s")]
+    InsufficientStorage {
+        what: &'static str,
+        retry_after_s: u64,
+    },
 }
 
 /// What sort of semantic error a 422 is; gives the problem `type` and `title`.
@@ -147,6 +154,7 @@ impl ApiError {
             ApiError::Unavailable(_) | ApiError::Overloaded { .. } => {
                 StatusCode::SERVICE_UNAVAILABLE
             }
+            ApiError::InsufficientStorage { .. } => StatusCode::INSUFFICIENT_STORAGE,
         }
     }
 
@@ -170,6 +178,9 @@ impl ApiError {
             ApiError::Internal => ("internal", "internal server error"),
             ApiError::Unavailable(_) => ("unavailable", "service unavailable"),
             ApiError::Overloaded { .. } => ("overloaded", "service overloaded"),
+            ApiError::InsufficientStorage { .. } => {
+                ("insufficient-storage", "insufficient storage")
+            }
         };
         let (detail, pointer) = match self {
             ApiError::Invalid {
@@ -199,7 +210,8 @@ impl IntoResponse for ApiError {
         headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
         match &self {
             ApiError::QueueFull { retry_after_s, .. }
-            | ApiError::Overloaded { retry_after_s, .. } => {
+            | ApiError::Overloaded { retry_after_s, .. }
+            | ApiError::InsufficientStorage { retry_after_s, .. } => {
                 headers.insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
             ApiError::Unauthorized => {
@@ -246,6 +258,25 @@ mod tests {
             error.to_string(),
             "/cameras/1/rotation: not a rotation: det = -1.000"
         );
+    }
+
+    #[test]
+    fn a_full_store_is_507_with_retry_after() {
+        let error = ApiError::InsufficientStorage {
+            what: "the job",
+            retry_after_s: 10,
+        };
+        let problem = error.problem();
+        assert_eq!(
+            (problem.status, problem.problem_type.as_str()),
+            (507, "/problems/insufficient-storage")
+        );
+        assert_eq!(
+            problem.detail,
+            "the job could not be stored: the job store is full, retry in 10 s"
+        );
+        let response = error.into_response();
+        assert_eq!(response.headers()[header::RETRY_AFTER], "10");
     }
 
     #[test]

@@ -16,7 +16,7 @@ use super::budget::OVERLOADED_RETRY_AFTER_S;
 use super::config::Limits;
 use super::dto::job::MAX_PAGE;
 use super::error::{ApiError, InvalidKind, PROBLEM_JSON};
-use crate::jobs::RETRY_AFTER_S;
+use crate::jobs::{RETRY_AFTER_S, STORAGE_RETRY_S};
 
 /// The job id of the examples.
 const JOB: &str = "3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11";
@@ -358,6 +358,31 @@ impl IntoResponses for Unavailable {
     fn responses() -> Responses {
         let error = ApiError::Unavailable("job store is not writable".to_owned());
         problem("the store cannot be written", &error, Vec::new())
+    }
+}
+
+/// 507 with `Retry-After`: the store has no space left for the job or dataset; nothing was
+/// stored.
+#[derive(Debug)]
+pub struct InsufficientStorage;
+
+impl IntoResponses for InsufficientStorage {
+    fn responses() -> Responses {
+        let retry_after = HeaderBuilder::new()
+            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+            .description(Some("seconds to wait before retrying"))
+            .example(Some(json!(STORAGE_RETRY_S)))
+            .build();
+        let error = ApiError::InsufficientStorage {
+            what: "the job",
+            retry_after_s: STORAGE_RETRY_S,
+        };
+        problem(
+            "the store has no space left (device or quota full); nothing was stored, retry \
+             after `Retry-After` seconds",
+            &error,
+            vec![("Retry-After", retry_after)],
+        )
     }
 }
 

@@ -15,7 +15,7 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 use super::dataset_store::{DatasetEntry, DatasetStore, StoredDataset, is_valid_dataset_id};
-use super::file_store::{io, read_optional};
+use super::file_store::{io, read_optional, sync_dir};
 use super::{FileStore, StoreError, StoreResult, write_atomically};
 
 const ENTRY: &str = "entry.json";
@@ -112,7 +112,8 @@ impl DatasetStore for FileStore {
                 let entry =
                     serde_json::to_vec(&entry).map_err(|e| StoreError::Corrupt(e.to_string()))?;
                 write_atomically(&staging.join(ENTRY), &entry)?;
-                fs::rename(&staging, &target).map_err(|e| io(e, &target))
+                fs::rename(&staging, &target).map_err(|e| io(e, &target))?;
+                sync_dir(store.datasets_dir())
             })();
             if written.is_err() {
                 let _ = fs::remove_dir_all(&staging);
@@ -175,6 +176,7 @@ impl DatasetStore for FileStore {
             }
             let doomed = hidden(store.datasets_dir(), &id, "deleted");
             fs::rename(&dir, &doomed).map_err(|e| io(e, &dir))?;
+            sync_dir(store.datasets_dir())?;
             fs::remove_dir_all(&doomed).map_err(|e| io(e, &doomed))?;
             Ok(true)
         })

@@ -2,9 +2,13 @@
 //!
 //! Layout: `<data_dir>/jobs/<id>/job.json` (the record), `input.json`, `result.json` and
 //! `figures/<name>.svg`; uploaded datasets in `<data_dir>/datasets/<id>/` (see
-//! [`super::file_datasets`]). Every file is written to a temporary file in the same directory,
-//! flushed to disk and renamed over the target, so a crash leaves either the old or the new
-//! version, never a torn one. The records are also kept in memory for listings.
+//! [`super::file_datasets`]). Every file is written to a hidden temporary file in the same
+//! directory, flushed to disk, renamed over the target and the directory flushed, so a crash
+//! leaves either the old or the new version, never a torn one. A new job is assembled in a
+//! hidden directory renamed into place once its input and record are on disk, and a deleted
+//! one is renamed to a hidden name before its files go: a job appears and disappears whole.
+//! Whatever is hidden (a leading `.`) is never read as data and is removed at start-up.
+//! The records are also kept in memory for listings.
 
 use std::collections::HashMap;
 use std::fs;
@@ -16,7 +20,7 @@ use futures::FutureExt;
 use futures::future::BoxFuture;
 use uuid::Uuid;
 
-use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
+use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult, is_storage_full};
 use super::{Figure, JobRecord, JobStatus, is_valid_figure_name};
 
 /// A [`JobStore`] on a directory.
@@ -34,11 +38,64 @@ struct Inner {
     datasets_lock: Mutex<()>,
 }
 
+/// Bytes the readiness probe writes: less room than this left counts as full.
+const PROBE_BYTES: usize = 64 * 1024;
+
+/// A store error for an I/O error on `path`: [`StoreError::Full`] for a full device or quota.
 pub(super) fn io(error: std::io::Error, path: &Path) -> StoreError {
-    StoreError::Io(format!("{}: {error}", path.display()))
+    let message = format!("{}: {error}", path.display());
+    if is_storage_full(&error) {
+        StoreError::Full(message)
+    } else {
+        StoreError::Io(message)
+    }
 }
 
-/// Writes `bytes` to `path` atomically: temporary file in the same directory, fsync, rename.
+/// Flushes the entries of `dir` (a rename or removal in it) to disk.
+pub(super) fn sync_dir(dir: &Path) -> StoreResult<()> {
+    fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(|e| io(e, dir))
+}
+
+/// True for a name the store only writes before a rename or after a deletion.
+fn is_hidden(name: &std::ffi::OsStr) -> bool {
+    name.to_str().is_none_or(|n| n.starts_with('.'))
+}
+
+/// Removes the hidden files of `dir` (temporary files of interrupted writes).
+fn clear_temporary_files(dir: &Path) -> StoreResult<usize> {
+    let mut removed = 0;
+    let entries = match fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(error) => return Err(io(error, dir)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| io(e, dir))?;
+        if is_hidden(&entry.file_name()) && !entry.path().is_dir() {
+            fs::remove_file(entry.path()).map_err(|e| io(e, &entry.path()))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
+/// Removes a file or a directory tree.
+fn remove_any(path: &Path) -> StoreResult<()> {
+    let removed = if path.is_dir() {
+        fs::remove_dir_all(path)
+    } else {
+        fs::remove_file(path)
+    };
+    removed.map_err(|e| io(e, path))
+}
+
+/// Writes `bytes` to `path` atomically: a hidden temporary file in the same directory,
+/// fsync, rename over `path`, fsync of the directory.
+///
+/// # Errors
+/// [`StoreError::Full`] when the device or quota is full (the temporary file is removed).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> StoreResult<()> {
     let dir = path
         .parent()
@@ -55,33 +112,55 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> StoreResult<()> {
         let _ = fs::remove_file(&temporary);
         return Err(io(error, path));
     }
-    Ok(())
+    sync_dir(dir)
 }
 
 impl FileStore {
     /// Opens (creating if needed) the store in `data_dir` and loads every job record.
     ///
-    /// A job directory without a readable record (a crash during submission) is skipped
-    /// with a warning; what an interrupted dataset upload or deletion left is removed.
+    /// What an interrupted write left is removed first: hidden entries of the jobs
+    /// directory (a submission being assembled, a deletion under way, a readiness probe),
+    /// temporary files in the job directories, and job directories without a record
+    /// (never acknowledged). A record that does not parse is skipped with a warning; what an
+    /// interrupted dataset upload or deletion left is removed.
     pub fn open(data_dir: &Path) -> StoreResult<Self> {
         let jobs_dir = data_dir.join("jobs");
         fs::create_dir_all(&jobs_dir).map_err(|e| io(e, &jobs_dir))?;
         let datasets_dir = data_dir.join("datasets");
         fs::create_dir_all(&datasets_dir).map_err(|e| io(e, &datasets_dir))?;
         let mut index = HashMap::new();
+        let mut cleared = 0;
         for entry in fs::read_dir(&jobs_dir).map_err(|e| io(e, &jobs_dir))? {
             let entry = entry.map_err(|e| io(e, &jobs_dir))?;
-            let path = entry.path().join("job.json");
-            match fs::read(&path)
-                .map_err(|e| e.to_string())
-                .and_then(|bytes| {
-                    serde_json::from_slice::<JobRecord>(&bytes).map_err(|e| e.to_string())
-                }) {
+            let dir = entry.path();
+            if is_hidden(&entry.file_name()) || !dir.is_dir() {
+                remove_any(&dir)?;
+                cleared += 1;
+                continue;
+            }
+            cleared += clear_temporary_files(&dir)? + clear_temporary_files(&dir.join("figures"))?;
+            let path = dir.join("job.json");
+            let bytes = match read_optional(&path)? {
+                Some(bytes) => bytes,
+                None => {
+                    remove_any(&dir)?;
+                    cleared += 1;
+                    continue;
+                }
+            };
+            match serde_json::from_slice::<JobRecord>(&bytes) {
                 Ok(record) => {
                     index.insert(record.id, record);
                 }
                 Err(error) => tracing::warn!(path = %path.display(), %error, "skipping a job"),
             }
+        }
+        if cleared > 0 {
+            sync_dir(&jobs_dir)?;
+            tracing::info!(
+                entries = cleared,
+                "removed what interrupted writes left in the job store"
+            );
         }
         let store = Self {
             inner: Arc::new(Inner {
@@ -155,13 +234,33 @@ impl JobStore for FileStore {
         input: serde_json::Value,
     ) -> BoxFuture<'_, StoreResult<()>> {
         self.blocking(move |store| {
-            let dir = store.job_dir(record.id);
-            fs::create_dir_all(&dir).map_err(|e| io(e, &dir))?;
-            let bytes =
+            let input =
                 serde_json::to_vec(&input).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-            write_atomically(&dir.join("input.json"), &bytes)?;
-            // The record last: a job is listed only once its input is on disk.
-            store.write_record(&record)
+            let bytes = serde_json::to_vec_pretty(&record)
+                .map_err(|e| StoreError::Corrupt(e.to_string()))?;
+            let jobs_dir = &store.inner.jobs_dir;
+            let staging = jobs_dir.join(format!(".{}.{}.new", record.id, Uuid::new_v4().simple()));
+            let dir = store.job_dir(record.id);
+            // Assembled aside and renamed into place: the job exists whole or not at all.
+            let written = (|| {
+                fs::create_dir(&staging).map_err(|e| io(e, &staging))?;
+                write_atomically(&staging.join("input.json"), &input)?;
+                write_atomically(&staging.join("job.json"), &bytes)?;
+                fs::rename(&staging, &dir).map_err(|e| io(e, &dir))?;
+                sync_dir(jobs_dir)
+            })();
+            if let Err(error) = written {
+                let _ = fs::remove_dir_all(&staging);
+                let _ = fs::remove_dir_all(&dir);
+                return Err(error);
+            }
+            store
+                .inner
+                .index
+                .write()
+                .unwrap_or_else(|e| e.into_inner())
+                .insert(record.id, record);
+            Ok(())
         })
     }
 
@@ -275,6 +374,19 @@ impl JobStore for FileStore {
 
     fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>> {
         self.blocking(move |store| {
+            if !store.read_index().contains_key(&id) {
+                return Ok(false);
+            }
+            let dir = store.job_dir(id);
+            let jobs_dir = &store.inner.jobs_dir;
+            // Renamed to a hidden name first: a crash mid-way leaves no job with part of
+            // its files, and the start-up removes the rest.
+            let doomed = jobs_dir.join(format!(".{id}.{}.deleted", Uuid::new_v4().simple()));
+            match fs::rename(&dir, &doomed) {
+                Ok(()) => {}
+                Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(false),
+                Err(error) => return Err(io(error, &dir)),
+            }
             let removed = store
                 .inner
                 .index
@@ -282,13 +394,8 @@ impl JobStore for FileStore {
                 .unwrap_or_else(|e| e.into_inner())
                 .remove(&id)
                 .is_some();
-            if removed {
-                let dir = store.job_dir(id);
-                // Remove the record first so a crash mid-way never leaves a listed job
-                // without its files.
-                let _ = fs::remove_file(dir.join("job.json"));
-                fs::remove_dir_all(&dir).map_err(|e| io(e, &dir))?;
-            }
+            sync_dir(jobs_dir)?;
+            fs::remove_dir_all(&doomed).map_err(|e| io(e, &doomed))?;
             Ok(removed)
         })
     }
@@ -296,8 +403,9 @@ impl JobStore for FileStore {
     fn check_writable(&self) -> BoxFuture<'_, StoreResult<()>> {
         self.blocking(|store| {
             let probe = store.inner.jobs_dir.join(".ready-probe");
-            write_atomically(&probe, b"ok")?;
-            fs::remove_file(&probe).map_err(|e| io(e, &probe))
+            let written = write_atomically(&probe, &[b'.'; PROBE_BYTES]);
+            let _ = fs::remove_file(&probe);
+            written
         })
     }
 }

@@ -31,8 +31,8 @@ pub use kind::{
     is_valid_figure_name,
 };
 pub use pg_store::PgStore;
-pub use queue::{JobQueue, PERSIST_EVERY, RETRY_AFTER_S, TICK};
+pub use queue::{JobQueue, PERSIST_EVERY, RETRY_AFTER_S, STORAGE_RETRY_S, TICK};
 pub use record::{JobRecord, JobStatus, Progress};
 pub use service::JobService;
 pub use shared_queue::{SharedQueue, SharedQueueConfig};
-pub use store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
+pub use store::{JobFilter, JobPage, JobStore, StoreError, StoreResult, is_storage_full};

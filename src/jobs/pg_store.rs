@@ -30,7 +30,15 @@ pub struct PgStore {
     pool: PgPool,
 }
 
+/// SQLSTATE of a database server out of disk space.
+const DISK_FULL: &str = "53100";
+
 pub(crate) fn db(error: sqlx::Error) -> StoreError {
+    if let sqlx::Error::Database(database) = &error
+        && database.code().as_deref() == Some(DISK_FULL)
+    {
+        return StoreError::Full(format!("database: {error}"));
+    }
     match error {
         sqlx::Error::ColumnDecode { .. } | sqlx::Error::Decode(_) => {
             StoreError::Corrupt(error.to_string())

@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use time::OffsetDateTime;
-use tokio::sync::watch;
+use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
 use uuid::Uuid;
 
@@ -37,6 +37,9 @@ pub const PERSIST_EVERY: u32 = 10;
 const START_WAIT: Duration = Duration::from_secs(5);
 /// `Retry-After` of a full queue, seconds.
 pub const RETRY_AFTER_S: u64 = 5;
+/// `Retry-After` of a full store, seconds; a job whose outcome could not be stored for
+/// want of space is run again after this long.
+pub const STORAGE_RETRY_S: u64 = 10;
 
 /// A job that is waiting or running in this process.
 #[derive(Debug)]
@@ -242,14 +245,34 @@ impl JobQueue {
             }
             let next = self.lock().waiting.pop_front();
             match next {
-                Some(id) => {
-                    if let Err(error) = self.run(id).await {
-                        tracing::error!(%id, %error, "running a job");
+                Some(id) => match self.run(id).await {
+                    Ok(()) => {}
+                    Err(QueueError::Store(StoreError::Full(error))) => {
+                        tracing::warn!(%id, %error, "job store full: the job runs again later");
+                        Arc::clone(&self).retry_later(id);
                     }
-                }
+                    Err(error) => tracing::error!(%id, %error, "running a job"),
+                },
                 None => notified.await,
             }
         }
+    }
+
+    /// Queues `id` again after [`STORAGE_RETRY_S`]: its outcome could not be stored, and it
+    /// stays unfinished in the store (a restart runs it again too).
+    fn retry_later(self: Arc<Self>, id: Uuid) {
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_secs(STORAGE_RETRY_S)).await;
+            if self.core.is_shutting_down() {
+                return;
+            }
+            let mut state = self.lock();
+            if state.live.contains_key(&id) && !state.waiting.contains(&id) {
+                state.waiting.push_back(id);
+                drop(state);
+                self.core.wake_one();
+            }
+        });
     }
 
     async fn run(&self, id: Uuid) -> Result<(), QueueError> {
@@ -284,11 +307,15 @@ impl JobQueue {
 
         let input = self.store().input(id).await?;
         let progress = self.core.progress(&cancel);
-        let ticker = self.spawn_ticker(record.clone(), Arc::clone(&progress), updates);
+        let (stop_ticker, ticker) =
+            self.spawn_ticker(record.clone(), Arc::clone(&progress), updates);
         let worker_progress = Arc::clone(&progress);
         let outcome =
             tokio::task::spawn_blocking(move || kind.run(&input, &*worker_progress)).await;
-        ticker.abort();
+        // Stopped and awaited, not aborted: a progress write under way must not land after
+        // the final record.
+        let _ = stop_ticker.send(());
+        let _ = ticker.await;
 
         record.progress = progress.snapshot();
         let cancelled = cancel.load(Ordering::SeqCst);
@@ -302,7 +329,12 @@ impl JobQueue {
                 }
                 Err(error) => {
                     tracing::error!(%id, %error, "storing a job's result");
-                    record.error = Some("the result could not be stored".to_owned());
+                    record.error = Some(match error {
+                        StoreError::Full(_) => {
+                            "the result could not be stored: the job store is full".to_owned()
+                        }
+                        _ => "the result could not be stored".to_owned(),
+                    });
                     JobStatus::Failed
                 }
             },
@@ -333,18 +365,23 @@ impl JobQueue {
         Ok(names)
     }
 
+    /// Samples and publishes progress until the returned sender fires (or is dropped).
     fn spawn_ticker(
         &self,
         mut record: JobRecord,
         progress: Arc<SharedProgress>,
         updates: watch::Sender<JobRecord>,
-    ) -> JoinHandle<()> {
+    ) -> (oneshot::Sender<()>, JoinHandle<()>) {
         let store = Arc::clone(self.store());
-        tokio::spawn(async move {
+        let (stop, mut stopped) = oneshot::channel::<()>();
+        let handle = tokio::spawn(async move {
             let mut interval = tokio::time::interval(TICK);
             let mut ticks = 0u32;
             loop {
-                interval.tick().await;
+                tokio::select! {
+                    _ = interval.tick() => {}
+                    _ = &mut stopped => return,
+                }
                 ticks += 1;
                 let now = progress.snapshot();
                 if now == record.progress {
@@ -359,7 +396,8 @@ impl JobQueue {
                     }
                 }
             }
-        })
+        });
+        (stop, handle)
     }
 }
 

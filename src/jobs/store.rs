@@ -8,11 +8,15 @@ use uuid::Uuid;
 
 use super::{Figure, JobRecord, JobStatus};
 
-/// A store operation failed (I/O, corrupt data, lost connection).
+/// A store operation failed (I/O, no space left, corrupt data, lost connection).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StoreError {
     #[error("job store i/o: {0}")]
     Io(String),
+    /// The device or the quota of the data directory (or the database's disk) is full:
+    /// nothing was written, and the operation may succeed once space is freed.
+    #[error("job store is full: {0}")]
+    Full(String),
     #[error("job store data is corrupt: {0}")]
     Corrupt(String),
     #[error("no job with id {0}")]
@@ -20,6 +24,18 @@ pub enum StoreError {
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
+
+/// True for the I/O errors of a full device or quota (`ENOSPC`, `EDQUOT`).
+pub fn is_storage_full(error: &std::io::Error) -> bool {
+    use std::io::ErrorKind;
+    /// `ENOSPC` and `EDQUOT` on Linux, for errors built from a raw code.
+    const ENOSPC: i32 = 28;
+    const EDQUOT: i32 = 122;
+    matches!(
+        error.kind(),
+        ErrorKind::StorageFull | ErrorKind::QuotaExceeded
+    ) || matches!(error.raw_os_error(), Some(ENOSPC | EDQUOT))
+}
 
 /// Which jobs to list, newest first.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]

@@ -29,13 +29,18 @@ pub struct Replica {
 impl Replica {
     /// `trilab serve` on `backing` with `workers` workers.
     pub fn spawn(backing: &Arc<Backing>, workers: usize) -> Self {
+        Self::spawn_with_lease(backing, workers, LEASE_SECONDS)
+    }
+
+    /// `trilab serve` on `backing` with `workers` workers and a lease of `lease_seconds`.
+    pub fn spawn_with_lease(backing: &Arc<Backing>, workers: usize, lease_seconds: &str) -> Self {
         let mut child = Command::new(BINARY)
             .args([
                 "serve",
                 "--bind",
                 "127.0.0.1:0",
                 "--lease-seconds",
-                LEASE_SECONDS,
+                lease_seconds,
             ])
             .args(["--workers", &workers.to_string()])
             .args(backing.serve_args())
@@ -67,6 +72,11 @@ impl Replica {
             child,
             app: TestApp::attach(format!("http://{address}"), Arc::clone(backing)),
         }
+    }
+
+    /// The process id (for a SIGKILL sent from another thread).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
 
     /// SIGKILL: no shutdown, no lease given back.

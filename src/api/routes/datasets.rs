@@ -53,7 +53,7 @@ pub async fn get_dataset(
     responses((status = 201, description = "the dataset is stored", body = DatasetDto,
                headers(("Location" = String, description = "/v1/datasets/{id}"))),
         problems::RejectedBody, problems::InvalidDataset, problems::DatasetExists,
-        problems::Unauthorized, problems::Internal),
+        problems::Unauthorized, problems::InsufficientStorage, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn upload_dataset(
     State(state): State<AppState>,

@@ -21,7 +21,9 @@ use crate::api::problems;
 use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::usecase::export::export;
-use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
+use crate::jobs::{
+    JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, STORAGE_RETRY_S, StoreError,
+};
 
 /// Maps queue errors to problems (store failures are logged and hidden).
 pub fn queue_error(error: QueueError) -> ApiError {
@@ -39,6 +41,13 @@ pub fn queue_error(error: QueueError) -> ApiError {
         }
         QueueError::Store(StoreError::NotFound(id)) => {
             ApiError::NotFound(format!("no job with id {id}"))
+        }
+        QueueError::Store(StoreError::Full(cause)) => {
+            tracing::warn!(%cause, "job store full");
+            ApiError::InsufficientStorage {
+                what: "the job",
+                retry_after_s: STORAGE_RETRY_S,
+            }
         }
         other => internal("job queue", other),
     }

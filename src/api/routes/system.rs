@@ -10,6 +10,7 @@ use crate::api::error::ApiError;
 use crate::api::extract::ApiJsonResponse;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::jobs::StoreError;
 
 /// Liveness and readiness answer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -34,7 +35,11 @@ pub async fn health() -> ApiJsonResponse<HealthDto> {
     ApiJsonResponse(ok())
 }
 
-/// Readiness: the job store can be written.
+/// The readiness detail while the store has no room.
+pub const STORE_FULL: &str = "job store is full: no room for a 64 KiB write";
+
+/// Readiness: the job store can be written (and, on the file store, has room for a 64 KiB
+/// write).
 #[utoipa::path(get, path = "/ready", tag = "system",
     responses(
         (status = 200, description = "the store is writable", body = HealthDto),
@@ -44,6 +49,10 @@ pub async fn health() -> ApiJsonResponse<HealthDto> {
 pub async fn ready(State(state): State<AppState>) -> Result<ApiJsonResponse<HealthDto>, ApiError> {
     match state.jobs.store().check_writable().await {
         Ok(()) => Ok(ApiJsonResponse(ok())),
+        Err(StoreError::Full(error)) => {
+            tracing::warn!(%error, "readiness check failed");
+            Err(ApiError::Unavailable(STORE_FULL.to_owned()))
+        }
         Err(error) => {
             tracing::warn!(%error, "readiness check failed");
             Err(ApiError::Unavailable(

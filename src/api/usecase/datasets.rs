@@ -24,7 +24,8 @@ use crate::datasets::{
     bundled_ids,
 };
 use crate::jobs::{
-    DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, StoreError, StoredDataset, is_valid_dataset_id,
+    DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, STORAGE_RETRY_S, StoreError, StoredDataset,
+    is_valid_dataset_id,
 };
 
 /// Most views of an uploaded dataset: the largest bundled scene, castle-P19, has 19. A
@@ -55,7 +56,16 @@ fn not_found(id: &str) -> ApiError {
 }
 
 fn store_error(error: StoreError) -> ApiError {
-    internal("dataset store", error)
+    match error {
+        StoreError::Full(cause) => {
+            tracing::warn!(%cause, "dataset store full");
+            ApiError::InsufficientStorage {
+                what: "the dataset",
+                retry_after_s: STORAGE_RETRY_S,
+            }
+        }
+        other => internal("dataset store", other),
+    }
 }
 
 fn is_bundled(id: &str) -> bool {
