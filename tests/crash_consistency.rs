@@ -326,6 +326,7 @@ struct Figures {
     lost_submissions_stored: usize,
     deleted: usize,
     files_scanned: usize,
+    rows_scanned: usize,
     leftovers_after_kill: usize,
 }
 
@@ -366,7 +367,7 @@ async fn run(backing: Arc<Backing>, label: &str) {
         replica = Replica::spawn_with_lease(&backing, 2, LEASE_SECONDS);
         let address = base(&replica);
         let jobs = settled_jobs(&address).await;
-        for (id, index) in ledger.acked.clone() {
+        for id in ledger.acked.keys().cloned().collect::<Vec<_>>() {
             if ledger.deleted.contains(&id) {
                 assert!(
                     !jobs.contains_key(&id),
@@ -382,7 +383,6 @@ async fn run(backing: Arc<Backing>, label: &str) {
                     "round {round}: acknowledged job {id} is gone"
                 );
             }
-            let _ = index;
         }
         for (id, job) in &jobs {
             let bytes = outcome(&address, id, job).await;
@@ -412,6 +412,7 @@ async fn run(backing: Arc<Backing>, label: &str) {
         match &backing.database_url {
             Some(url) => {
                 let rows = scan_database(url).await;
+                figures.rows_scanned += rows;
                 assert_eq!(rows, jobs.len(), "round {round}: rows and listed jobs");
             }
             None => {
@@ -427,11 +428,18 @@ async fn run(backing: Arc<Backing>, label: &str) {
     drop(replica);
     figures.acknowledged = ledger.acked.len();
     figures.deleted = ledger.deleted.len();
+    let scanned = match &backing.database_url {
+        Some(_) => format!("{} rows read", figures.rows_scanned),
+        None => format!(
+            "{} files parsed, {} temporary files or record-less job directories found right \
+             after a kill and gone after the restart",
+            figures.files_scanned, figures.leftovers_after_kill
+        ),
+    };
     println!(
         "crash consistency on the {label} store (seed {}): {} kills survived, {} job checks \
          ({} jobs acknowledged, {} deleted with 204; {} submissions lost to a kill, {} of them \
-         stored), {} files parsed, {} temporary files or record-less job directories found \
-         right after a kill and gone after the restart, {:.1} s",
+         stored), {scanned}, {:.1} s",
         seed(),
         figures.kills,
         figures.jobs_checked,
@@ -439,8 +447,6 @@ async fn run(backing: Arc<Backing>, label: &str) {
         figures.deleted,
         figures.lost_submissions,
         figures.lost_submissions_stored,
-        figures.files_scanned,
-        figures.leftovers_after_kill,
         started.elapsed().as_secs_f64()
     );
     assert!(figures.kills >= KILLS);

@@ -114,18 +114,6 @@ fn toy_upload(id: &str) -> Value {
     })
 }
 
-async fn wait_running(app: &TestApp, id: &str) {
-    let job = app
-        .wait_for_job(id, Duration::from_secs(60), |j| {
-            j["status"] != "queued" || j["progress"]["done"].as_u64() > Some(0)
-        })
-        .await;
-    assert_eq!(
-        job["status"], "running",
-        "the long job must be in flight: {job}"
-    );
-}
-
 async fn assert_insufficient_storage(response: reqwest::Response, what: &str) {
     let retry_after = response
         .headers()
@@ -177,6 +165,14 @@ fn scan(dir: &Path) -> usize {
     files
 }
 
+/// Stores a job of `body` with a server that runs nothing, so that the next server runs it.
+async fn stored_unrun(backing: &Arc<Backing>, body: &Value) -> String {
+    let replica = Replica::spawn(backing, 0);
+    let id = submit(&replica.app, body).await;
+    drop(replica);
+    id
+}
+
 #[tokio::test(flavor = "multi_thread")]
 async fn a_full_data_directory_is_507_and_503_and_loses_nothing() {
     if !is_root() {
@@ -188,36 +184,43 @@ async fn a_full_data_directory_is_507_and_503_and_loses_nothing() {
         database_url: None,
     });
     let tmpfs = Tmpfs::mount(backing.temp.path());
-    let replica = Replica::spawn(&backing, 1);
-    let app = &replica.app;
 
     // Stored before the disk fills: three jobs and a dataset.
+    let replica = Replica::spawn(&backing, 1);
     let mut before = Vec::new();
     for seed in 1..=3 {
-        let id = submit(app, &sweep(2, seed)).await;
-        assert_eq!(app.wait_until_finished(&id).await["status"], "succeeded");
-        before.push((id.clone(), result_bytes(app, &id).await));
+        let id = submit(&replica.app, &sweep(2, seed)).await;
+        assert_eq!(
+            replica.app.wait_until_finished(&id).await["status"],
+            "succeeded"
+        );
+        before.push((id.clone(), result_bytes(&replica.app, &id).await));
     }
-    assert_eq!(app.post_dataset(&toy_upload("kept")).await.status(), 201);
+    assert_eq!(
+        replica.app.post_dataset(&toy_upload("kept")).await.status(),
+        201
+    );
+    drop(replica);
 
-    // A job running while only HEADROOM is left: its result does not fit, its failure does.
-    let long = sweep(150, 11);
-    let failed = submit(app, &long).await;
-    wait_running(app, &failed).await;
+    // A job run while only HEADROOM is left: its result does not fit, its failure does.
+    let failed = stored_unrun(&backing, &sweep(3, 11)).await;
     tmpfs.fill("filler-1", HEADROOM);
-    let job = app.wait_until_finished(&failed).await;
+    let replica = Replica::spawn(&backing, 1);
+    let job = replica.app.wait_until_finished(&failed).await;
     assert_eq!(job["status"], "failed", "{job}");
     assert_eq!(
         job["error"],
         "the result could not be stored: the job store is full"
     );
+    drop(replica);
     tmpfs.free("filler-1");
 
-    // A job running when the device fills up entirely: neither its result nor its failure
-    // can be written, so it stays unfinished.
-    let stuck = submit(app, &long).await;
-    wait_running(app, &stuck).await;
+    // A job run on a full device: neither its start, its result nor its failure can be
+    // written, so it stays unfinished; the server starts all the same.
+    let stuck = stored_unrun(&backing, &sweep(3, 12)).await;
     tmpfs.fill("filler-2", 0);
+    let replica = Replica::spawn(&backing, 1);
+    let app = &replica.app;
     let (_, ready) = wait_ready(app, 503, Duration::from_secs(10)).await;
     assert_eq!(
         ready["detail"],
@@ -230,8 +233,7 @@ async fn a_full_data_directory_is_507_and_503_and_loses_nothing() {
         "the dataset",
     )
     .await;
-    // Give the stuck job time to finish computing and fail to store its outcome.
-    tokio::time::sleep(Duration::from_secs(4)).await;
+    tokio::time::sleep(Duration::from_secs(2)).await;
     let job: Value = app.get_job(&stuck).await.json().await.unwrap();
     assert!(
         matches!(job["status"].as_str(), Some("running" | "queued")),
@@ -247,13 +249,15 @@ async fn a_full_data_directory_is_507_and_503_and_loses_nothing() {
     let after = submit(app, &sweep(2, 4)).await;
     assert_eq!(app.wait_until_finished(&after).await["status"], "succeeded");
     assert_eq!(app.post_dataset(&toy_upload("later")).await.status(), 201);
+    let completed = Instant::now();
     let job = app
-        .wait_for_job(&stuck, Duration::from_secs(90), |j| {
+        .wait_for_job(&stuck, Duration::from_secs(60), |j| {
             j["status"] == "succeeded" || j["status"] == "failed"
         })
         .await;
+    let completed = completed.elapsed() + recovery;
     assert_eq!(job["status"], "succeeded", "{job}");
-    let again = submit(app, &long).await;
+    let again = submit(app, &sweep(3, 12)).await;
     assert_eq!(app.wait_until_finished(&again).await["status"], "succeeded");
     assert_eq!(
         result_bytes(app, &stuck).await,
@@ -288,9 +292,10 @@ async fn a_full_data_directory_is_507_and_503_and_loses_nothing() {
     assert_eq!(replica.app.get_dataset("kept").await.status(), 200);
     println!(
         "disk full on a {TMPFS_SIZE} tmpfs: 507 for a job and a dataset, 503 from /ready, \
-         /ready 200 {:.2} s after space returned, the job cut by the full device completed, \
-         {} files parsed",
+         /ready 200 {:.2} s after space returned, the job cut by the full device succeeded \
+         {:.1} s after, {} files parsed",
         recovery.as_secs_f64(),
+        completed.as_secs_f64(),
         files
     );
     drop(replica);

@@ -87,6 +87,9 @@ pub enum ApiError {
     /// The store (data directory or database) cannot be written.
     #[error("{0}")]
     Unavailable(String),
+    /// The store cannot be reached (the database is down); nothing was done.
+    #[error("the job store is unavailable, retry in {retry_after_s} s")]
+    StoreUnavailable { retry_after_s: u64 },
     /// The store has no space left for what the request would store (`ENOSPC`, `EDQUOT`, a
     /// database out of disk); nothing was stored.
     #[error("{what} could not be stored: the job store is full, retry in {retry_after_s} s")]
@@ -151,9 +154,9 @@ impl ApiError {
             }
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
-            ApiError::Unavailable(_) | ApiError::Overloaded { .. } => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            ApiError::Unavailable(_)
+            | ApiError::Overloaded { .. }
+            | ApiError::StoreUnavailable { .. } => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::InsufficientStorage { .. } => StatusCode::INSUFFICIENT_STORAGE,
         }
     }
@@ -176,7 +179,9 @@ impl ApiError {
             }
             ApiError::QueueFull { .. } => ("queue-full", "too many requests"),
             ApiError::Internal => ("internal", "internal server error"),
-            ApiError::Unavailable(_) => ("unavailable", "service unavailable"),
+            ApiError::Unavailable(_) | ApiError::StoreUnavailable { .. } => {
+                ("unavailable", "service unavailable")
+            }
             ApiError::Overloaded { .. } => ("overloaded", "service overloaded"),
             ApiError::InsufficientStorage { .. } => {
                 ("insufficient-storage", "insufficient storage")
@@ -211,7 +216,8 @@ impl IntoResponse for ApiError {
         match &self {
             ApiError::QueueFull { retry_after_s, .. }
             | ApiError::Overloaded { retry_after_s, .. }
-            | ApiError::InsufficientStorage { retry_after_s, .. } => {
+            | ApiError::InsufficientStorage { retry_after_s, .. }
+            | ApiError::StoreUnavailable { retry_after_s } => {
                 headers.insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
             ApiError::Unauthorized => {

@@ -361,6 +361,29 @@ impl IntoResponses for Unavailable {
     }
 }
 
+/// 503 with `Retry-After`: the store (the database) cannot be reached; nothing was done.
+#[derive(Debug)]
+pub struct StoreUnavailable;
+
+impl IntoResponses for StoreUnavailable {
+    fn responses() -> Responses {
+        let retry_after = HeaderBuilder::new()
+            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+            .description(Some("seconds to wait before retrying"))
+            .example(Some(json!(RETRY_AFTER_S)))
+            .build();
+        let error = ApiError::StoreUnavailable {
+            retry_after_s: RETRY_AFTER_S,
+        };
+        problem(
+            "the store cannot be reached (the database is down); answered within the \
+             connection timeout, retry after `Retry-After` seconds",
+            &error,
+            vec![("Retry-After", retry_after)],
+        )
+    }
+}
+
 /// 507 with `Retry-After`: the store has no space left for the job or dataset; nothing was
 /// stored.
 #[derive(Debug)]

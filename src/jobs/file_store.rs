@@ -334,20 +334,27 @@ impl JobStore for FileStore {
         self.blocking(move |store| {
             let dir = store.job_dir(id);
             let figures_dir = dir.join("figures");
-            fs::create_dir_all(&figures_dir).map_err(|e| io(e, &figures_dir))?;
-            for figure in &figures {
-                if !is_valid_figure_name(&figure.name) {
-                    return Err(StoreError::Corrupt(format!(
-                        "invalid figure name '{}'",
-                        figure.name
-                    )));
+            let written = (|| {
+                fs::create_dir_all(&figures_dir).map_err(|e| io(e, &figures_dir))?;
+                for figure in &figures {
+                    if !is_valid_figure_name(&figure.name) {
+                        return Err(StoreError::Corrupt(format!(
+                            "invalid figure name '{}'",
+                            figure.name
+                        )));
+                    }
+                    write_atomically(
+                        &figures_dir.join(format!("{}.svg", figure.name)),
+                        figure.svg.as_bytes(),
+                    )?;
                 }
-                write_atomically(
-                    &figures_dir.join(format!("{}.svg", figure.name)),
-                    figure.svg.as_bytes(),
-                )?;
+                write_atomically(&dir.join("result.json"), &result)
+            })();
+            if written.is_err() {
+                // No half of an output: the figures go with the result that failed.
+                let _ = fs::remove_dir_all(&figures_dir);
             }
-            write_atomically(&dir.join("result.json"), &result)
+            written
         })
     }
 
@@ -466,6 +473,56 @@ mod tests {
                 .unwrap(),
             None
         );
+    }
+
+    #[tokio::test]
+    async fn opening_removes_what_interrupted_writes_left_and_keeps_every_job() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = FileStore::open(dir.path()).unwrap();
+        let record = JobRecord::new("triangulation");
+        store
+            .insert(record.clone(), serde_json::json!({}))
+            .await
+            .unwrap();
+        let jobs = dir.path().join("jobs");
+        let job = jobs.join(record.id.to_string());
+        fs::write(job.join(".job.json.0123.tmp"), b"{\"id\":").unwrap();
+        fs::create_dir_all(job.join("figures")).unwrap();
+        fs::write(job.join("figures").join(".a.svg.0123.tmp"), b"<sv").unwrap();
+        fs::create_dir(jobs.join(".staged.new")).unwrap();
+        fs::write(jobs.join(".staged.new").join("input.json"), b"{}").unwrap();
+        fs::write(jobs.join(".ready-probe"), b"..").unwrap();
+        let unacknowledged = jobs.join(Uuid::new_v4().to_string());
+        fs::create_dir(&unacknowledged).unwrap();
+        fs::write(unacknowledged.join("input.json"), b"{}").unwrap();
+
+        let reopened = FileStore::open(dir.path()).unwrap();
+        assert_eq!(reopened.get(record.id).await.unwrap(), Some(record));
+        let mut left: Vec<String> = fs::read_dir(&jobs)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, vec![job.file_name().unwrap().to_string_lossy()]);
+        let mut files: Vec<String> = fs::read_dir(&job)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        files.sort();
+        assert_eq!(files, ["figures", "input.json", "job.json"]);
+        assert_eq!(fs::read_dir(job.join("figures")).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_full_device_or_quota_is_a_full_store() {
+        for code in [28, 122] {
+            let error = io(std::io::Error::from_raw_os_error(code), Path::new("x"));
+            assert!(matches!(error, StoreError::Full(_)), "{code}: {error}");
+        }
+        let error = io(std::io::ErrorKind::StorageFull.into(), Path::new("x"));
+        assert!(matches!(error, StoreError::Full(_)));
+        let error = io(std::io::ErrorKind::PermissionDenied.into(), Path::new("x"));
+        assert!(matches!(error, StoreError::Io(_)));
     }
 
     #[test]

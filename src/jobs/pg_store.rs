@@ -33,13 +33,31 @@ pub struct PgStore {
 /// SQLSTATE of a database server out of disk space.
 const DISK_FULL: &str = "53100";
 
+/// SQLSTATEs of a server that is going away or not accepting connections yet (class 08 is
+/// every connection exception).
+fn is_unavailable_code(code: &str) -> bool {
+    code.starts_with("08") || matches!(code, "57P01" | "57P02" | "57P03")
+}
+
+/// A store error for a database error: [`StoreError::Full`] for a full disk,
+/// [`StoreError::Unavailable`] for a server that cannot be reached.
 pub(crate) fn db(error: sqlx::Error) -> StoreError {
     if let sqlx::Error::Database(database) = &error
-        && database.code().as_deref() == Some(DISK_FULL)
+        && let Some(code) = database.code()
     {
-        return StoreError::Full(format!("database: {error}"));
+        if code == DISK_FULL {
+            return StoreError::Full(format!("database: {error}"));
+        }
+        if is_unavailable_code(&code) {
+            return StoreError::Unavailable(format!("database: {error}"));
+        }
     }
     match error {
+        sqlx::Error::PoolTimedOut
+        | sqlx::Error::PoolClosed
+        | sqlx::Error::Io(_)
+        | sqlx::Error::Tls(_)
+        | sqlx::Error::WorkerCrashed => StoreError::Unavailable(format!("database: {error}")),
         sqlx::Error::ColumnDecode { .. } | sqlx::Error::Decode(_) => {
             StoreError::Corrupt(error.to_string())
         }

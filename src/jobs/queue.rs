@@ -74,7 +74,7 @@ impl std::fmt::Debug for JobQueue {
 
 impl JobQueue {
     /// Re-queues every unfinished job of `store` and starts `workers` workers (0: jobs are
-    /// accepted and stored but not run here).
+    /// accepted and stored but not run here). A full store does not keep it from starting.
     pub async fn start(
         store: Arc<dyn JobStore>,
         kinds: Vec<Arc<dyn JobKind>>,
@@ -93,7 +93,14 @@ impl JobQueue {
             record.status = JobStatus::Queued;
             record.progress = Progress::default();
             record.started_at = None;
-            queue.store().update(record.clone()).await?;
+            match queue.store().update(record.clone()).await {
+                Ok(()) => {}
+                // Unfinished either way: it is queued here and stored once there is room.
+                Err(StoreError::Full(error)) => {
+                    tracing::warn!(id = %record.id, %error, "job store full: re-queueing a job without storing it");
+                }
+                Err(error) => return Err(error),
+            }
             let mut state = queue.lock();
             state.waiting.push_back(record.id);
             state.live.insert(record.id, Live::new(record));

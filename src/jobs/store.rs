@@ -17,6 +17,10 @@ pub enum StoreError {
     /// nothing was written, and the operation may succeed once space is freed.
     #[error("job store is full: {0}")]
     Full(String),
+    /// The store cannot be reached (the database is down or refuses connections, no
+    /// connection within the pool's acquire timeout); the operation may succeed later.
+    #[error("job store is unavailable: {0}")]
+    Unavailable(String),
     #[error("job store data is corrupt: {0}")]
     Corrupt(String),
     #[error("no job with id {0}")]

@@ -25,7 +25,7 @@ fn dataset_id(params: Result<RawPathParams, RawPathParamsRejection>) -> Result<S
 #[utoipa::path(get, path = "/v1/datasets", tag = "datasets",
     responses((status = 200, description = "the bundled datasets, then the uploaded ones by id",
                body = Vec<DatasetSummaryDto>),
-        problems::Internal))]
+        problems::StoreUnavailable, problems::Internal))]
 pub async fn list_datasets(
     State(state): State<AppState>,
 ) -> Result<ApiJsonResponse<Vec<DatasetSummaryDto>>, ApiError> {
@@ -36,7 +36,7 @@ pub async fn list_datasets(
 #[utoipa::path(get, path = "/v1/datasets/{id}", tag = "datasets",
     params(("id" = String, Path, description = "dataset id (see GET /v1/datasets)")),
     responses((status = 200, description = "the dataset", body = DatasetDto),
-        problems::DatasetNotFound, problems::Internal))]
+        problems::DatasetNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn get_dataset(
     State(state): State<AppState>,
     params: Result<RawPathParams, RawPathParamsRejection>,
@@ -53,7 +53,8 @@ pub async fn get_dataset(
     responses((status = 201, description = "the dataset is stored", body = DatasetDto,
                headers(("Location" = String, description = "/v1/datasets/{id}"))),
         problems::RejectedBody, problems::InvalidDataset, problems::DatasetExists,
-        problems::Unauthorized, problems::InsufficientStorage, problems::Internal),
+        problems::Unauthorized, problems::InsufficientStorage, problems::StoreUnavailable,
+        problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn upload_dataset(
     State(state): State<AppState>,
@@ -73,7 +74,7 @@ pub async fn upload_dataset(
     params(("id" = String, Path, description = "dataset id (see GET /v1/datasets)")),
     responses((status = 204, description = "the dataset is deleted"),
         problems::DatasetNotFound, problems::BundledDataset, problems::Unauthorized,
-        problems::Internal),
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn delete_dataset(
     State(state): State<AppState>,

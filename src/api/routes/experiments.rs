@@ -121,7 +121,8 @@ fn check_trials(
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
                headers(("Location" = String, description = "/v1/jobs/{id}"))),
         problems::RejectedBody, problems::InvalidExperiment, problems::Unauthorized,
-        problems::QueueFull, problems::InsufficientStorage, problems::Internal),
+        problems::QueueFull, problems::InsufficientStorage,
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn submit_experiment(
     State(state): State<AppState>,

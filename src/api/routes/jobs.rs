@@ -49,6 +49,12 @@ pub fn queue_error(error: QueueError) -> ApiError {
                 retry_after_s: STORAGE_RETRY_S,
             }
         }
+        QueueError::Store(StoreError::Unavailable(cause)) => {
+            tracing::warn!(%cause, "job store unavailable");
+            ApiError::StoreUnavailable {
+                retry_after_s: RETRY_AFTER_S,
+            }
+        }
         other => internal("job queue", other),
     }
 }
@@ -102,7 +108,7 @@ pub async fn submit(
 /// Jobs, newest first, filtered by kind and status, paginated.
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobQuery),
     responses((status = 200, description = "one page of jobs", body = JobListDto),
-        problems::InvalidQuery, problems::Internal))]
+        problems::InvalidQuery, problems::StoreUnavailable, problems::Internal))]
 pub async fn list_jobs(
     State(state): State<AppState>,
     ApiQuery(query): ApiQuery<JobQuery>,
@@ -132,7 +138,7 @@ pub async fn list_jobs(
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 200, description = "the job", body = JobDto),
-        problems::JobNotFound, problems::Internal))]
+        problems::JobNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn get_job(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -152,7 +158,7 @@ pub async fn get_job(
                        (String = "application/x-ply", example = ply_example),
                        (String = "application/zip", example = zip_example))),
         problems::InvalidDownload, problems::JobNotFound, problems::JobConflict,
-        problems::Internal))]
+        problems::StoreUnavailable, problems::Internal))]
 pub async fn get_result(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -207,7 +213,7 @@ pub async fn get_result(
 #[utoipa::path(get, path = "/v1/jobs/{id}/figures", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 200, description = "names and links of the SVG figures", body = Vec<FigureLinkDto>),
-        problems::JobNotFound, problems::Internal))]
+        problems::JobNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn list_figures(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -230,7 +236,7 @@ pub async fn list_figures(
            ("file" = String, Path, description = "`<name>.svg`, a name from the figure list")),
     responses((status = 200, description = "the figure", body = String, content_type = "image/svg+xml",
                example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"),
-        problems::FigureNotFound, problems::Internal))]
+        problems::FigureNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn get_figure(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -261,7 +267,7 @@ pub async fn get_figure(
     responses((status = 200, description = "an event stream (the schema is that of one event)",
                content_type = "text/event-stream", body = crate::api::dto::job::JobEventDto,
                example = json!({"event": "progress", "data": "{\"id\":\"3f8e1f2a-7c55-4a53-9a53-2b3f0f8d9c11\",\"kind\":\"experiment\",\"status\":\"running\",\"progress\":{\"done\":10,\"total\":100}}"})),
-        problems::JobNotFound, problems::Internal))]
+        problems::JobNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn job_events(
     State(state): State<AppState>,
     JobId(id): JobId,
@@ -300,7 +306,7 @@ pub async fn job_events(
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 202, description = "cancelled, or asked to stop", body = JobDto),
         problems::Unauthorized, problems::JobNotFound, problems::JobConflict,
-        problems::Internal),
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn cancel_job(
     State(state): State<AppState>,
@@ -315,7 +321,7 @@ pub async fn cancel_job(
     params(("id" = String, Path, description = "job id (UUID)")),
     responses((status = 204, description = "deleted"),
         problems::Unauthorized, problems::JobNotFound, problems::JobConflict,
-        problems::Internal),
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn delete_job(
     State(state): State<AppState>,

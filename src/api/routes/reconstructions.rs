@@ -25,7 +25,8 @@ use crate::api::state::AppState;
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
                headers(("Location" = String, description = "/v1/jobs/{id}"))),
         problems::RejectedBody, problems::InvalidReconstruction, problems::Unauthorized,
-        problems::QueueFull, problems::InsufficientStorage, problems::Internal),
+        problems::QueueFull, problems::InsufficientStorage,
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn submit_reconstruction(
     State(state): State<AppState>,

@@ -89,7 +89,8 @@ pub async fn triangulate(
     responses((status = 202, description = "job accepted", body = crate::api::dto::job::JobDto,
                headers(("Location" = String, description = "/v1/jobs/{id}"))),
         problems::RejectedBody, problems::InvalidTriangulation, problems::Unauthorized,
-        problems::QueueFull, problems::InsufficientStorage, problems::Internal),
+        problems::QueueFull, problems::InsufficientStorage,
+        problems::StoreUnavailable, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn submit_triangulation(
     State(state): State<AppState>,

@@ -24,8 +24,8 @@ use crate::datasets::{
     bundled_ids,
 };
 use crate::jobs::{
-    DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, STORAGE_RETRY_S, StoreError, StoredDataset,
-    is_valid_dataset_id,
+    DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, RETRY_AFTER_S, STORAGE_RETRY_S, StoreError,
+    StoredDataset, is_valid_dataset_id,
 };
 
 /// Most views of an uploaded dataset: the largest bundled scene, castle-P19, has 19. A
@@ -62,6 +62,12 @@ fn store_error(error: StoreError) -> ApiError {
             ApiError::InsufficientStorage {
                 what: "the dataset",
                 retry_after_s: STORAGE_RETRY_S,
+            }
+        }
+        StoreError::Unavailable(cause) => {
+            tracing::warn!(%cause, "dataset store unavailable");
+            ApiError::StoreUnavailable {
+                retry_after_s: RETRY_AFTER_S,
             }
         }
         other => internal("dataset store", other),
