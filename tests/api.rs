@@ -21,6 +21,8 @@ mod datasets_upload;
 mod errors;
 #[path = "api/formats.rs"]
 mod formats;
+#[path = "api/fuzz.rs"]
+mod fuzz;
 #[path = "api/imports.rs"]
 mod imports;
 #[path = "api/jobs.rs"]
