@@ -2,6 +2,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use trilab::experiments::figures::figure_png;
 use trilab::experiments::{self, ExperimentSpec, Progress, SpecOverrides, figures, preset};
 
 use crate::cli::output::CliError;
@@ -13,12 +14,17 @@ pub struct Args {
     /// Where to write the result JSON.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Where to write the experiment's main figure (SVG).
+    /// Where to write the experiment's main figure: PNG when the path ends in `.png`,
+    /// SVG otherwise.
     #[arg(long)]
     figure: Option<PathBuf>,
-    /// A directory to write every figure of the result into, as NAME.svg.
+    /// A directory to write every figure of the result into, as NAME.svg (and NAME.png
+    /// with `--png`).
     #[arg(long)]
     figures_dir: Option<PathBuf>,
+    /// With `--figures-dir`: write a PNG of every figure beside its SVG.
+    #[arg(long, requires = "figures_dir")]
+    png: bool,
     /// Replace the number of trials (or runs).
     #[arg(long)]
     trials: Option<usize>,
@@ -83,12 +89,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .and_then(|name| drawn.iter().find(|f| f.name == name))
             .or(drawn.first())
             .ok_or("this experiment draws no figure")?;
-        std::fs::write(path, &figure.svg)?;
+        write_figure(path, &figure.svg)?;
     }
     if let Some(dir) = &args.figures_dir {
         std::fs::create_dir_all(dir)?;
         for figure in &drawn {
             std::fs::write(dir.join(format!("{}.svg", figure.name)), &figure.svg)?;
+            if args.png {
+                write_figure(&dir.join(format!("{}.png", figure.name)), &figure.svg)?;
+            }
         }
     }
     if !args.quiet {
@@ -101,6 +110,20 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     if args.out.is_none() && args.figure.is_none() && args.figures_dir.is_none() {
         super::output::print_stdout(&(serde_json::to_string_pretty(&result)? + "\n"))?;
+    }
+    Ok(())
+}
+
+/// Writes a figure to `path`: rasterised when the extension is `png`, the SVG otherwise.
+fn write_figure(path: &Path, svg: &str) -> Result<(), CliError> {
+    let is_png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        let png = figure_png(svg).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(path, png)?;
+    } else {
+        std::fs::write(path, svg)?;
     }
     Ok(())
 }

@@ -283,32 +283,84 @@ fn measure_seed(
 
 /// The comparison of one pairwise contrast on one result.
 fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result<Measured, String> {
+    let keep = pair
+        .pose_tertile
+        .map(|t| tertile_mask(result, &pair.configuration, t));
+    let paired = paired_levels(
+        result,
+        &pair.preset,
+        &pair.configuration,
+        (&pair.first, &pair.second),
+        keep.as_deref(),
+    )?;
+    let comparison = (!paired.levels.is_empty()).then(|| {
+        compare(
+            &pair.first,
+            &pair.second,
+            &paired.borrowed(),
+            bootstrap_seed(pair, seed),
+        )
+    });
+    Ok(Measured {
+        comparison,
+        degenerate_levels: paired.degenerate_levels,
+    })
+}
+
+/// The trial values of two methods level by level, as a contrast compares them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairedLevels {
+    /// Per kept level: the first method's values and the second's, trial by trial.
+    pub levels: Vec<[Vec<Option<f64>>; 2]>,
+    /// The levels left out because both methods' errors are past [`degenerate_scale`].
+    pub degenerate_levels: Vec<f64>,
+}
+
+impl PairedLevels {
+    /// The levels as [`compare`] takes them.
+    pub fn borrowed(&self) -> Vec<Level<'_>> {
+        self.levels
+            .iter()
+            .map(|[a, b]| (a.as_slice(), b.as_slice()))
+            .collect()
+    }
+}
+
+/// The levels of `first` and `second` in one configuration of `result`, a level left out
+/// when the smaller of the two medians is past [`degenerate_scale`]; with `keep`, only the
+/// trials it marks. `preset` names the result in errors.
+///
+/// # Errors
+/// A method without series in the configuration, or lacking a level of the other.
+pub fn paired_levels(
+    result: &ExperimentResult,
+    preset: &str,
+    configuration: &str,
+    (first, second): (&str, &str),
+    keep: Option<&[bool]>,
+) -> Result<PairedLevels, String> {
     let series = |method: &str| -> Result<Vec<&Series>, String> {
         let found: Vec<&Series> = result
             .series
             .iter()
-            .filter(|s| s.configuration == pair.configuration && s.method == method)
+            .filter(|s| s.configuration == configuration && s.method == method)
             .collect();
         if found.is_empty() {
             return Err(format!(
-                "preset {} has no series of method {method} in configuration {}",
-                pair.preset, pair.configuration
+                "preset {preset} has no series of method {method} in configuration {configuration}"
             ));
         }
         Ok(found)
     };
-    let (first, second) = (series(&pair.first)?, series(&pair.second)?);
+    let (first_series, second_series) = (series(first)?, series(second)?);
     let scale = degenerate_scale(result);
-    let keep = pair
-        .pose_tertile
-        .map(|t| tertile_mask(result, &pair.configuration, t));
     let mut degenerate_levels = Vec::new();
     let mut levels: Vec<[Vec<Option<f64>>; 2]> = Vec::new();
-    for a in &first {
-        let b = second
+    for a in &first_series {
+        let b = second_series
             .iter()
             .find(|b| b.level == a.level)
-            .ok_or_else(|| format!("method {} lacks level {}", pair.second, a.level))?;
+            .ok_or_else(|| format!("method {second} lacks level {}", a.level))?;
         let smaller_median = match (a.statistics.median, b.statistics.median) {
             (Some(x), Some(y)) => Some(x.min(y)),
             _ => None,
@@ -320,7 +372,7 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
             continue;
         }
         let masked = |values: &[Option<f64>]| -> Vec<Option<f64>> {
-            match &keep {
+            match keep {
                 None => values.to_vec(),
                 Some(mask) => values
                     .iter()
@@ -332,20 +384,8 @@ fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result
         };
         levels.push([masked(&a.values), masked(&b.values)]);
     }
-    let comparison = (!levels.is_empty()).then(|| {
-        let borrowed: Vec<Level<'_>> = levels
-            .iter()
-            .map(|[a, b]| (a.as_slice(), b.as_slice()))
-            .collect();
-        compare(
-            &pair.first,
-            &pair.second,
-            &borrowed,
-            bootstrap_seed(pair, seed),
-        )
-    });
-    Ok(Measured {
-        comparison,
+    Ok(PairedLevels {
+        levels,
         degenerate_levels,
     })
 }

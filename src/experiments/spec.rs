@@ -94,6 +94,10 @@ pub struct SensitivitySpec {
     pub trials: usize,
     /// Method ids. Default (empty): every method that takes the rigs' view counts.
     pub methods: Vec<String>,
+    /// The method the figures compare every other method with (one of `methods`).
+    /// Default (absent): `midpoint`, or the first method when midpoint is not run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_method: Option<String>,
     /// Seed of the random streams. Default 1.
     pub seed: u64,
 }
@@ -109,6 +113,7 @@ impl Default for SensitivitySpec {
             uncertainty_noise: None,
             trials: 100,
             methods: Vec::new(),
+            reference_method: None,
             seed: 1,
         }
     }
@@ -424,7 +429,31 @@ impl SensitivitySpec {
             told.validate().map_err(|e| e.under("/uncertainty_noise"))?;
         }
         validate_trials("/trials", self.trials)?;
-        validate_methods(&self.methods, &self.view_counts())
+        validate_methods(&self.methods, &self.view_counts())?;
+        self.validate_reference()
+    }
+
+    /// The reference method, when named, must be one of the methods run.
+    fn validate_reference(&self) -> Result<(), SpecError> {
+        let Some(reference) = &self.reference_method else {
+            return Ok(());
+        };
+        let run = if self.methods.is_empty() {
+            default_methods(&self.view_counts())
+        } else {
+            self.methods.clone()
+        };
+        if run.contains(reference) {
+            return Ok(());
+        }
+        let reason = match reference.parse::<crate::triangulation::Method>() {
+            Err(e) => e.to_string(),
+            Ok(_) => format!(
+                "method {reference} is not one of the methods run ({})",
+                run.join(", ")
+            ),
+        };
+        Err(SpecError::new("/reference_method", reason))
     }
 }
 
@@ -647,5 +676,31 @@ mod tests {
             spec.validate().unwrap_err().to_string(),
             format!("/methods/1: method {two_view} takes exactly 2 views, but a rig has 3 cameras")
         );
+    }
+
+    #[test]
+    fn the_reference_method_must_be_one_of_the_methods_run() {
+        let with = |reference: &str, methods: &[&str]| SensitivitySpec {
+            reference_method: Some(reference.to_owned()),
+            methods: methods.iter().map(|m| (*m).to_owned()).collect(),
+            ..SensitivitySpec::default()
+        };
+        assert_eq!(with("l2", &[]).validate(), Ok(()));
+        assert_eq!(with("l1", &["midpoint", "l1"]).validate(), Ok(()));
+        let error = with("l2", &["midpoint", "l1"]).validate().unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "/reference_method: method l2 is not one of the methods run (midpoint, l1)"
+        );
+        let error = with("nope", &[]).validate().unwrap_err().to_string();
+        assert!(
+            error.starts_with("/reference_method: ") && error.contains("nope"),
+            "{error}"
+        );
+        let parsed = sensitivity(r#"{"kind": "sensitivity", "reference_method": "l1"}"#);
+        let ExperimentSpec::Sensitivity(parsed) = parsed else {
+            panic!("not a sensitivity spec")
+        };
+        assert_eq!(parsed.reference_method.as_deref(), Some("l1"));
     }
 }

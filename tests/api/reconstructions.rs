@@ -124,7 +124,38 @@ async fn a_noise_free_scene_is_recovered_exactly(store: Store) {
             svg.starts_with("<svg") && svg.contains(">\nmidpoint\n<") && svg.contains(">\nl2\n<"),
             "{name}: {svg}"
         );
+        let png = app.get_job_figure_file(id, &format!("{name}.png")).await;
+        assert_eq!(png.status(), 200, "{name}.png");
+        assert_eq!(png.headers()["content-type"], "image/png");
+        let png = png.bytes().await.unwrap();
+        let pixmap = resvg::tiny_skia::Pixmap::decode_png(&png).expect("a decodable png");
+        let document = roxmltree::Document::parse(&svg).unwrap();
+        let size = |attribute: &str| -> u32 {
+            document
+                .root_element()
+                .attribute(attribute)
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        assert_eq!(
+            (pixmap.width(), pixmap.height()),
+            (2 * size("width"), 2 * size("height")),
+            "{name}.png is twice the svg's size"
+        );
     }
+    for file in ["nope.png", "point_errors", "point_errors.gif"] {
+        let missing = problem(app.get_job_figure_file(id, file).await, 404).await;
+        assert!(
+            missing["detail"].as_str().unwrap().contains(file),
+            "{missing}"
+        );
+    }
+    let links: Vec<Value> = app.get_job_figures(id).await.json().await.unwrap();
+    assert_eq!(
+        links[0]["png_href"],
+        format!("/v1/jobs/{id}/figures/point_errors.png").as_str()
+    );
 
     let cameras = result["cameras"].as_array().unwrap();
     assert_eq!(cameras.len(), 4);

@@ -322,6 +322,12 @@ impl TestApp {
             .await
     }
 
+    /// `GET /v1/jobs/{id}/figures/{file}` (`file` with its extension).
+    pub async fn get_job_figure_file(&self, id: &str, file: &str) -> Response {
+        self.request(Method::GET, &format!("/v1/jobs/{id}/figures/{file}"), None)
+            .await
+    }
+
     pub async fn get_job_figure(&self, id: &str, name: &str) -> Response {
         self.request(
             Method::GET,

@@ -127,6 +127,8 @@ pub struct FigureLinkDto {
     pub name: String,
     /// `/v1/jobs/{id}/figures/{name}.svg`.
     pub href: String,
+    /// `/v1/jobs/{id}/figures/{name}.png`: the same figure rasterised.
+    pub png_href: String,
 }
 
 /// One server-sent event of `GET /v1/jobs/{id}/events`: `event` is `progress` each time the

@@ -21,6 +21,7 @@ use crate::api::problems;
 use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::usecase::export::export;
+use crate::experiments::figures::figure_png;
 use crate::jobs::{JobFilter, JobRecord, JobStatus, QueueError, RETRY_AFTER_S, StoreError};
 
 /// Maps queue errors to problems (store failures are logged and hidden).
@@ -197,7 +198,7 @@ pub async fn get_result(
 /// The figures of a job (empty until it succeeds).
 #[utoipa::path(get, path = "/v1/jobs/{id}/figures", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)")),
-    responses((status = 200, description = "names and links of the SVG figures", body = Vec<FigureLinkDto>),
+    responses((status = 200, description = "names and links of the figures (SVG and PNG)", body = Vec<FigureLinkDto>),
         problems::JobNotFound, problems::Internal))]
 pub async fn list_figures(
     State(state): State<AppState>,
@@ -210,17 +211,20 @@ pub async fn list_figures(
             .map(|name| FigureLinkDto {
                 name: name.clone(),
                 href: format!("/v1/jobs/{id}/figures/{name}.svg"),
+                png_href: format!("/v1/jobs/{id}/figures/{name}.png"),
             })
             .collect(),
     ))
 }
 
-/// One SVG figure of a job.
+/// One figure of a job: `<name>.svg` as stored, or `<name>.png` rasterised from it (twice
+/// the SVG's pixel size, with the font bundled in trilab).
 #[utoipa::path(get, path = "/v1/jobs/{id}/figures/{file}", tag = "jobs",
     params(("id" = String, Path, description = "job id (UUID)"),
-           ("file" = String, Path, description = "`<name>.svg`, a name from the figure list")),
-    responses((status = 200, description = "the figure", body = String, content_type = "image/svg+xml",
-               example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"),
+           ("file" = String, Path, description = "`<name>.svg` or `<name>.png`, a name from the figure list")),
+    responses((status = 200, description = "the figure", content(
+                (String = "image/svg+xml", example = "<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"),
+                (Vec<u8> = "image/png"))),
         problems::FigureNotFound, problems::Internal))]
 pub async fn get_figure(
     State(state): State<AppState>,
@@ -234,7 +238,11 @@ pub async fn get_figure(
         .unwrap_or_default();
     record(&state, id).await?;
     let missing = || ApiError::NotFound(format!("job {id} has no figure '{file}'"));
-    let name = file.strip_suffix(".svg").ok_or_else(missing)?;
+    let (name, png) = match (file.strip_suffix(".svg"), file.strip_suffix(".png")) {
+        (Some(name), _) => (name, false),
+        (None, Some(name)) => (name, true),
+        (None, None) => return Err(missing()),
+    };
     let svg = state
         .jobs
         .store()
@@ -242,7 +250,14 @@ pub async fn get_figure(
         .await
         .map_err(store_error)?
         .ok_or_else(missing)?;
-    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+    if !png {
+        return Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response());
+    }
+    let png = tokio::task::spawn_blocking(move || figure_png(&svg))
+        .await
+        .map_err(|e| internal("rasterising a figure", e))?
+        .map_err(|e| internal("rasterising a figure", e))?;
+    Ok(([(header::CONTENT_TYPE, "image/png")], png).into_response())
 }
 
 /// Server-sent events: a `progress` event with the job each time it changes, then one

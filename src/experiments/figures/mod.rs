@@ -1,9 +1,12 @@
-//! SVG figures of experiment results (plotters' SVG backend, no font files needed).
+//! Figures of experiment results: SVG (plotters' SVG backend) with a caption each, and
+//! PNG rasterised from the SVG with a bundled font ([`figure_png`]).
 //!
 //! Every method keeps its colour and marker across figures ([`style::method_style`]).
 
+mod boxplot;
 mod chart;
-mod lines;
+mod comparison;
+mod png;
 mod point_errors;
 mod real;
 mod render;
@@ -11,5 +14,10 @@ mod runs;
 mod scene;
 pub mod style;
 mod summary;
+mod verdicts;
 
+pub use boxplot::BoxStats;
+pub use comparison::{LevelDifference, level_differences};
+pub use png::{FigurePngError, PNG_SCALE, figure_png};
 pub use render::{Figure, figures, reconstruction_figures};
+pub use verdicts::{DEFAULT_REFERENCE, reference};

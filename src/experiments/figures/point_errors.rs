@@ -1,12 +1,9 @@
 //! The 3D point errors of one reconstruction after similarity alignment onto the
-//! ground-truth points, per triangulation method: their statistics and their quantiles.
+//! ground-truth points, per triangulation method: their distribution and their quantiles.
 
-use plotters::prelude::*;
-
-use super::chart::{self, DrawError};
+use super::boxplot::{self, Group};
+use super::chart::{self, DrawError, ValueAxis};
 use crate::sfm::{MethodResult, PointEvaluation};
-
-const STATISTICS: [&str; 5] = ["mean", "median", "std", "min", "max"];
 
 /// Quantile steps of the quantile curves (`0, 1/STEPS, ..., 1`).
 const STEPS: usize = 50;
@@ -21,48 +18,59 @@ fn evaluated(methods: &[MethodResult]) -> Vec<(String, &PointEvaluation)> {
         .collect()
 }
 
-/// Mean, median, std, min and max of each method's aligned point errors.
-pub fn statistics(methods: &[MethodResult]) -> Result<String, DrawError> {
+/// One box of the aligned point errors per method, untriangulated tracks counted as
+/// failures.
+pub fn statistics(methods: &[MethodResult], title: &str) -> Result<String, DrawError> {
     let evaluated = evaluated(methods);
-    let ids: Vec<String> = evaluated.iter().map(|(id, _)| id.clone()).collect();
-    let values: Vec<Vec<Option<f64>>> = evaluated
+    let groups: Vec<Group> = evaluated
         .iter()
-        .map(|(_, e)| {
-            let s = &e.stats;
-            [s.mean, s.median, s.std, s.min, s.max].map(Some).to_vec()
+        .map(|(id, e)| Group {
+            method: id,
+            values: &e.errors,
         })
         .collect();
-    let tracks = evaluated.first().map_or(0, |(_, e)| e.stats.count);
-    chart::grouped_bars(
-        &format!("aligned point errors of the {tracks} triangulated tracks"),
-        &STATISTICS,
-        &ids,
-        &values,
-        "statistic over the tracks",
+    let tracks = evaluated.first().map_or(0, |(_, e)| e.errors.len());
+    boxplot::figure(
+        title,
+        &format!("aligned point errors of the {tracks} tracks"),
+        &groups,
         UNIT,
     )
 }
 
 /// Each method's error quantiles: the error below which a given fraction of its
 /// triangulated tracks lie.
-pub fn quantiles(methods: &[MethodResult]) -> Result<String, DrawError> {
+pub fn quantiles(methods: &[MethodResult], title: &str) -> Result<String, DrawError> {
     let curves: Vec<(String, Vec<(f64, f64)>)> = evaluated(methods)
         .into_iter()
         .map(|(id, e)| (id, quantile_curve(&e.errors)))
         .collect();
-    let y_max = chart::axis_top(curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)), 1.1);
-    chart::svg((900, 460), |root| {
-        let mut chart = chart::axes(root, "aligned point error quantiles", 0.0..1.0, 0.0..y_max)?;
-        chart
-            .configure_mesh()
-            .x_desc("fraction of the triangulated tracks")
-            .y_desc(UNIT)
-            .y_label_formatter(&|y| chart::tick(*y))
-            .draw()?;
+    let axis = ValueAxis::of(curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1)));
+    let ids: Vec<String> = curves.iter().map(|(id, _)| id.clone()).collect();
+    chart::svg((1000, 500), |root| {
+        let body = chart::titled(root, title)?;
+        let data = chart::with_legend(&body, &chart::method_entries(&ids))?;
+        let mut chart = chart::axes(
+            &data,
+            "aligned point error quantiles",
+            0.0..1.0,
+            axis.range.clone(),
+        )?;
+        let mut mesh = chart::mesh(&mut chart);
+        mesh.x_desc("fraction of the triangulated tracks")
+            .y_desc(axis.desc(UNIT));
+        axis.apply(&mut mesh, true);
+        mesh.draw()?;
+        chart::log_ticks(&data, &mut chart, &axis, true)?;
         for (id, curve) in &curves {
-            chart::method_line(&mut chart, id, curve, 2, 2.5)?;
+            let points: Vec<(f64, f64)> = curve
+                .iter()
+                .filter(|(_, e)| !axis.log || *e > 0.0)
+                .map(|&(q, e)| (q, axis.map(e)))
+                .collect();
+            chart::method_line(&mut chart, id, &points, 2, 2.5)?;
         }
-        chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)
+        Ok(())
     })
 }
 

@@ -3,11 +3,11 @@
 use plotters::prelude::*;
 
 use super::chart::{self, DrawError};
-use super::style::{marker, marker_shape, method_style};
+use super::style::{marker, method_style};
 use crate::experiments::ExperimentResult;
 
 /// Mean +- std of the point errors of runs 1 to `shown`, one offset column per method.
-pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError> {
+pub fn runs(result: &ExperimentResult, shown: usize, title: &str) -> Result<String, DrawError> {
     let methods = &result.methods;
     let shown = shown.max(1);
     let bar = |m: usize, run: usize| {
@@ -21,9 +21,11 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
             .map(|(mean, std)| mean + std),
         1.1,
     );
-    chart::svg((900, 460), |root| {
+    chart::svg((1100, 500), |root| {
+        let body = chart::titled(root, title)?;
+        let data = chart::with_legend(&body, &chart::method_entries(methods))?;
         let mut chart = chart::axes(
-            root,
+            &data,
             &format!(
                 "mean and std of the point errors, runs 1 to {shown}, {}",
                 result.configurations.join(", ")
@@ -31,8 +33,7 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
             0.4..shown as f64 + 0.6,
             0.0..y_max,
         )?;
-        chart
-            .configure_mesh()
+        chart::mesh(&mut chart)
             .disable_x_mesh()
             .x_labels(shown.min(20))
             .x_label_formatter(&|x| format!("{x:.0}"))
@@ -51,31 +52,24 @@ pub fn runs(result: &ExperimentResult, shown: usize) -> Result<String, DrawError
                 .filter_map(|r| bar(m, r).map(|(mean, std)| (r as f64 + 1.0 + offset, mean, std)))
                 .collect();
             let cap = width * 0.3;
-            chart
-                .draw_series(bars.iter().map(|&(x, mean, std)| {
-                    PathElement::new(
-                        vec![
-                            (x - cap, mean - std),
-                            (x + cap, mean - std),
-                            (x, mean - std),
-                            (x, mean + std),
-                            (x - cap, mean + std),
-                            (x + cap, mean + std),
-                        ],
-                        style.colour.stroke_width(1),
-                    )
-                }))?
-                .label(method.as_str())
-                .legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(12, -6), (12, 6)], style.colour.stroke_width(1))
-                        + marker_shape(style, 4.0, (12, 0))
-                });
+            chart.draw_series(bars.iter().map(|&(x, mean, std)| {
+                PathElement::new(
+                    vec![
+                        (x - cap, mean - std),
+                        (x + cap, mean - std),
+                        (x, mean - std),
+                        (x, mean + std),
+                        (x - cap, mean + std),
+                        (x + cap, mean + std),
+                    ],
+                    style.colour.stroke_width(1),
+                )
+            }))?;
             chart.draw_series(
                 bars.iter()
                     .map(|&(x, mean, _)| marker((x, mean), style, 4.0)),
             )?;
         }
-        chart::legend(&mut chart, SeriesLabelPosition::UpperRight)
+        Ok(())
     })
 }

@@ -5,10 +5,11 @@ use nalgebra::{Vector2, Vector3};
 use plotters::prelude::*;
 
 use super::chart::{self, Area, DrawError};
+use super::style::PALETTE;
 use crate::experiments::{Region, Rig, RigCamera};
 
-const CAMERA_COLOUR: RGBColor = RGBColor(31, 119, 180);
-const BOX_COLOUR: RGBColor = RGBColor(214, 39, 40);
+const CAMERA_COLOUR: RGBColor = PALETTE[0];
+const BOX_COLOUR: RGBColor = PALETTE[1];
 
 /// The 12 edges of a box, as pairs of corner indices (corners differ in one bit).
 fn edges() -> impl Iterator<Item = (usize, usize)> {
@@ -21,11 +22,12 @@ fn edges() -> impl Iterator<Item = (usize, usize)> {
 
 /// A 3D view of the cameras (centre and frustum) and the region, beside the region's
 /// image in every camera.
-pub fn scene(rig: &Rig, region: &Region) -> Result<String, DrawError> {
+pub fn scene(rig: &Rig, region: &Region, title: &str) -> Result<String, DrawError> {
     let cameras = rig.cameras()?;
     let corners = region.corners();
-    chart::svg((1120, 640), |root| {
-        let (left, right) = root.split_horizontally(640);
+    chart::svg((1120, 674), |root| {
+        let body = chart::titled(root, title)?;
+        let (left, right) = body.split_horizontally(640);
         world_view(&left, &cameras, &corners, &rig.name())?;
         for (i, (area, camera)) in right
             .split_evenly((cameras.len(), 1))
@@ -90,7 +92,7 @@ fn world_view(
     let mut chart = ChartBuilder::on(area)
         .caption(
             format!("cameras and point region, {name} (world units, z up)"),
-            ("sans-serif", 18),
+            (chart::FONT, 16),
         )
         .margin(16)
         .build_cartesian_3d(range(0), range(2), range(1))?;
@@ -105,7 +107,7 @@ fn world_view(
         .light_grid_style(BLACK.mix(0.08))
         .max_light_lines(3)
         .draw()?;
-    let text = ("sans-serif", 14).into_font().color(&BLACK);
+    let text = (chart::FONT, 13).into_font().color(&BLACK);
     let (x_end, y_end, z_end) = (range(0).end, range(1).end, range(2).end);
     let (x_lo, y_lo, z_lo) = (range(0).start, range(1).start, range(2).start);
     for (label, at) in [
@@ -156,7 +158,14 @@ fn world_view(
             text.clone(),
         )))?;
     }
-    chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font((chart::FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 fn image_view(
@@ -169,7 +178,7 @@ fn image_view(
     let mut chart = ChartBuilder::on(area)
         .caption(
             format!("image of camera {} ({w} x {h} px)", index + 1),
-            ("sans-serif", 15),
+            (chart::FONT, 14),
         )
         .margin(8)
         .x_label_area_size(30)

@@ -1,9 +1,12 @@
-//! One colour and one marker per method, the same in every figure.
+//! One colour and one marker per method, the same in every figure, from a colour-blind
+//! safe palette.
 
 use plotters::element::{Drawable, PointCollection, Polygon};
 use plotters::prelude::DrawingBackend;
 use plotters::style::{RGBColor, ShapeStyle};
 use plotters_backend::{BackendCoord, DrawingErrorKind};
+
+use crate::triangulation::Method;
 
 /// Marker shapes, drawn as filled polygons so no font or symbol glyph is needed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,42 +29,52 @@ pub struct MethodStyle {
     pub marker: Marker,
 }
 
-/// The fixed style table, by method id; ids not listed get a style from their hash.
-const STYLES: &[(&str, RGBColor, Marker)] = &[
-    ("midpoint", RGBColor(31, 119, 180), Marker::Circle),
-    ("l2", RGBColor(214, 39, 40), Marker::Square),
-    ("l1", RGBColor(255, 127, 14), Marker::TriangleUp),
-    ("irmp", RGBColor(44, 160, 44), Marker::Diamond),
-    ("angular-l1", RGBColor(148, 103, 189), Marker::TriangleDown),
-    ("angular-l2", RGBColor(140, 86, 75), Marker::Pentagon),
-    ("angular-linf", RGBColor(227, 119, 194), Marker::Hexagon),
-    ("dlt", RGBColor(127, 127, 127), Marker::Star),
-    ("lindstrom", RGBColor(188, 189, 34), Marker::Square),
-    ("wmidpoint", RGBColor(23, 190, 207), Marker::Circle),
-    ("uncertainty", RGBColor(0, 0, 0), Marker::Cross),
+/// The Okabe-Ito palette (Okabe & Ito 2008, "Color Universal Design"), distinguishable
+/// under the common colour-vision deficiencies; yellow, the faintest on white, comes late.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),   // blue
+    RGBColor(213, 94, 0),    // vermillion
+    RGBColor(86, 180, 233),  // sky blue
+    RGBColor(0, 158, 115),   // bluish green
+    RGBColor(230, 159, 0),   // orange
+    RGBColor(240, 228, 66),  // yellow
+    RGBColor(204, 121, 167), // reddish purple
+    RGBColor(0, 0, 0),       // black
 ];
 
-const FALLBACK_COLOURS: &[RGBColor] = &[
-    RGBColor(0, 128, 128),
-    RGBColor(128, 0, 64),
-    RGBColor(255, 152, 150),
-    RGBColor(197, 176, 213),
+/// The marker shapes in the order methods take them (9 shapes against 8 colours: the
+/// first 72 methods all get distinct colour and marker pairs).
+const MARKERS: [Marker; 9] = [
+    Marker::Circle,
+    Marker::Square,
+    Marker::TriangleUp,
+    Marker::Diamond,
+    Marker::TriangleDown,
+    Marker::Pentagon,
+    Marker::Hexagon,
+    Marker::Star,
+    Marker::Cross,
 ];
 
-const FALLBACK_MARKERS: &[Marker] = &[Marker::Hexagon, Marker::Star, Marker::Cross];
+/// The style of the `index`-th method.
+fn indexed(index: usize) -> MethodStyle {
+    MethodStyle {
+        colour: PALETTE[index % PALETTE.len()],
+        marker: MARKERS[index % MARKERS.len()],
+    }
+}
 
-/// The style of a method id (stable: a fixed table, then a hash of the id).
+/// The style of a method id: the method's position in [`Method::ALL`] picks its colour
+/// and marker, so every method (a new one too) keeps one style in every figure; an id
+/// that names no method gets a style from its hash.
 pub fn method_style(id: &str) -> MethodStyle {
-    if let Some(&(_, colour, marker)) = STYLES.iter().find(|(known, ..)| *known == id) {
-        return MethodStyle { colour, marker };
+    if let Some(index) = Method::ALL.iter().position(|m| m.id() == id) {
+        return indexed(index);
     }
     let hash = id.bytes().fold(0usize, |h, b| {
         h.wrapping_mul(31).wrapping_add(usize::from(b))
     });
-    MethodStyle {
-        colour: FALLBACK_COLOURS[hash % FALLBACK_COLOURS.len()],
-        marker: FALLBACK_MARKERS[hash / FALLBACK_COLOURS.len() % FALLBACK_MARKERS.len()],
-    }
+    indexed(Method::ALL.len() + hash % 64)
 }
 
 /// Marker vertices around (0, 0), in pixels (y down), for a marker of radius `r`.
@@ -182,5 +195,6 @@ mod tests {
             );
         }
         assert_eq!(method_style("something-new"), method_style("something-new"));
+        assert!(all.iter().all(|s| PALETTE.contains(&s.colour)));
     }
 }

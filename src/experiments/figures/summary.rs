@@ -1,37 +1,45 @@
-//! Mean, median, std, min and max of the run means, grouped by statistic (figs 8, 11).
+//! The distribution of the run means of a synthetic reconstruction, one box per method
+//! (figs 8, 11).
 
-use super::chart::{self, DrawError};
-use crate::experiments::{ExperimentResult, Statistics};
+use super::boxplot::{self, Group};
+use super::chart::DrawError;
+use crate::experiments::ExperimentResult;
 
-const STATISTICS: [&str; 5] = ["mean", "median", "std", "min", "max"];
-
-fn values(s: &Statistics) -> Vec<Option<f64>> {
-    vec![s.mean, s.median, s.std, s.min, s.max]
-}
-
-/// One group of bars per statistic, one bar (with its marker) per method.
-pub fn summary(result: &ExperimentResult) -> Result<String, DrawError> {
-    let stats: Vec<Vec<Option<f64>>> = result
-        .methods
-        .iter()
-        .map(|method| {
-            result
-                .series
-                .iter()
-                .find(|s| &s.method == method)
-                .map_or(vec![None; STATISTICS.len()], |s| values(&s.statistics))
-        })
-        .collect();
+/// One box of the run means per method.
+pub fn summary(result: &ExperimentResult, title: &str) -> Result<String, DrawError> {
+    let groups = method_groups(result, |_| true);
     let runs = result.series.first().map_or(0, |s| s.values.len());
-    chart::grouped_bars(
+    boxplot::figure(
+        title,
         &format!(
-            "statistics of the {runs} run means, {}",
+            "mean 3D error of each of the {runs} runs, {}",
             result.configurations.join(", ")
         ),
-        &STATISTICS,
-        &result.methods,
-        &stats,
-        "statistic over the runs",
-        &format!("mean 3D error of a run ({})", result.unit),
+        &groups,
+        &format!(
+            "mean 3D error of a run after similarity alignment ({})",
+            result.unit
+        ),
     )
+}
+
+/// The values of the first series of each method (in legend order) that `keep` accepts.
+pub fn method_groups<'a>(
+    result: &'a ExperimentResult,
+    keep: impl Fn(&crate::experiments::Series) -> bool,
+) -> Vec<Group<'a>> {
+    result
+        .methods
+        .iter()
+        .filter_map(|method| {
+            let series = result
+                .series
+                .iter()
+                .find(|s| &s.method == method && keep(s))?;
+            Some(Group {
+                method,
+                values: &series.values,
+            })
+        })
+        .collect()
 }
