@@ -250,6 +250,23 @@ mod tests {
     }
 
     #[test]
+    fn with_4k_plus_1_values_the_quartiles_are_order_statistics() {
+        // p (n - 1) = k, 2k, 3k exactly: no interpolation, the sorted values of ranks k,
+        // 2k, 3k; checked on scrambled values sorted here.
+        for k in 1..8usize {
+            let n = 4 * k + 1;
+            let values: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1009) as f64 * 0.37).collect();
+            let mut sorted = values.clone();
+            sorted.sort_by(f64::total_cmp);
+            let s = BoxStats::of(&values).unwrap();
+            assert_eq!(
+                (s.q1, s.median, s.q3),
+                (sorted[k], sorted[2 * k], sorted[3 * k])
+            );
+        }
+    }
+
+    #[test]
     fn a_box_of_one_value_and_of_no_value() {
         let s = BoxStats::of(&[3.0]).unwrap();
         assert_eq!(

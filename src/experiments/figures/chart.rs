@@ -198,7 +198,7 @@ pub(crate) fn log_ticks(
             )
         };
         area.draw(&PathElement::new(mark.to_vec(), BLACK.stroke_width(1)))?;
-        area.draw(&Text::new(tick(value), text, font.clone().pos(pos)))?;
+        area.draw(&Text::new(short_tick(value), text, font.clone().pos(pos)))?;
     }
     Ok(())
 }
@@ -269,6 +269,16 @@ pub(crate) fn method_line<'a, 'b: 'a>(
     Ok(())
 }
 
+/// A tick label of a 1-2-5 value: [`tick`] without trailing zeros (`0.05`, `10`).
+fn short_tick(value: f64) -> String {
+    let label = tick(value);
+    if label.contains('.') && !label.contains('e') {
+        label.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        label
+    }
+}
+
 /// An axis tick label: 3 significant digits, scientific only for tiny or huge values.
 pub(crate) fn tick(value: f64) -> String {
     let magnitude = value.abs();
@@ -291,6 +301,15 @@ mod tests {
         assert_eq!(axis_top([1.0, 4.0, 2.0], 1.5), 6.0);
         assert_eq!(axis_top([], 1.5), 1.0);
         assert_eq!(axis_top([0.0, -3.0], 1.5), 1.0);
+    }
+
+    #[test]
+    fn log_ticks_drop_trailing_zeros() {
+        assert_eq!(short_tick(0.05), "0.05");
+        assert_eq!(short_tick(10.0), "10");
+        assert_eq!(short_tick(2.0), "2");
+        assert_eq!(short_tick(1e-3 * (1.0 + 1e-15)), "0.001");
+        assert_eq!(short_tick(1e5), "1.00e5");
     }
 
     #[test]

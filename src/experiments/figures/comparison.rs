@@ -169,7 +169,7 @@ fn relative(
     let x = level_range(result, configuration);
     chart.draw_series([PathElement::new(
         vec![(x.start, 0.0), (x.end, 0.0)],
-        method_style(reference).colour.stroke_width(2),
+        BLACK.mix(0.7).stroke_width(1),
     )])?;
     for (method, curve) in &curves {
         let colour = method_style(method).colour;
