@@ -1,9 +1,18 @@
+use super::linf::minimax_estimate;
+use super::ratio_cone::RatioCone;
 use super::two_view::{check_baseline, point_from_coplanar_rays};
-use super::{Estimate, Method, RelativeRays, TriangulationError, Triangulator, View};
+use super::{Estimate, L2, Method, RelativeRays, TriangulationError, Triangulator, View};
 
-/// Two-view triangulation minimising the larger of the two angular errors (L-infinity).
+/// Triangulation minimising the largest angular error (L-infinity): closed form for two
+/// views, the global minimum in front of every camera for more.
 ///
 /// # Method
+/// More than two views: the tangent of each angular error is a ratio
+/// `|N X + n| / (m . X_cam)` as in `linf` (pseudoconvex in front of the camera), minimised
+/// from the L2 point by the same local search with its optimality test and bisection
+/// fallback; the [`super::Optimality`] cost is in degrees.
+///
+/// Two views:
 /// The minimax epipolar plane makes equal angles with both unit rays: its normal is
 /// `n = (m0 + m1) x t` or `n = (m0 - m1) x t` (both give `|n.m0| = |n.m1|`), the one of
 /// larger norm (smaller common angle `asin(|det(m0, t, m1)| / |n|)`). Both rays are
@@ -27,6 +36,12 @@ impl Triangulator for AngularLinf {
     }
 
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+        if views.len() > 2 {
+            let start = L2::default().estimate(views)?.point;
+            return Ok(minimax_estimate(views, start, RatioCone::angular, |t| {
+                t.atan().to_degrees()
+            }));
+        }
         let RelativeRays { t01: t, m0, m1 } = RelativeRays::new(views);
         check_baseline(&t, views)?;
         let (plus, minus) = ((m0 + m1).cross(&t), (m0 - m1).cross(&t));

@@ -1,7 +1,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::{Method, TriangulationError, TriangulationOptions, View};
+use super::{Method, Optimality, TriangulationError, TriangulationOptions, View};
 use crate::geometry::rotation::angle_between_vectors;
 
 /// The outcome of triangulating one point.
@@ -48,6 +48,10 @@ pub struct PointResult {
     /// `options.covariance` is set and it exists.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub covariance: Option<Matrix3<f64>>,
+    /// How the point is known to be optimal, for the methods that report it (`linf`,
+    /// `angular-linf` beyond two views, `l2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimality: Option<Optimality>,
 }
 
 /// Triangulates one point and computes its diagnostics.
@@ -66,6 +70,7 @@ pub fn triangulate_point(
             if !estimate.converged {
                 result.status = Status::NotConverged;
             }
+            result.optimality = estimate.optimality;
             if options.covariance {
                 result.covariance = super::covariance::optional_point_covariance(
                     method,
@@ -89,6 +94,7 @@ fn failed(status: Status) -> PointResult {
         views: Vec::new(),
         parallax_deg: None,
         covariance: None,
+        optimality: None,
     }
 }
 
@@ -127,6 +133,7 @@ pub fn diagnose(
         views: diagnostics,
         parallax_deg: Some(parallax),
         covariance: None,
+        optimality: None,
     }
 }
 

@@ -1,6 +1,6 @@
 //! [`Method::triangulate`]: each method id to the triangulator that implements it.
 
-use super::{AngularL1, AngularL2, AngularLinf, Dlt, Irmp, Lindstrom, WeightedMidpoint};
+use super::{AngularL1, AngularL2, AngularLinf, Dlt, Irmp, Lindstrom, Linf, WeightedMidpoint};
 use super::{
     Estimate, L1, L2, Method, Midpoint, TriangulationError, TriangulationOptions, Triangulator,
     Uncertainty, View,
@@ -17,6 +17,7 @@ impl Method {
             Method::Midpoint => Midpoint.triangulate(views),
             Method::L2 => L2 { options: *options }.triangulate(views),
             Method::L1 => L1.triangulate(views),
+            Method::Linf => Linf.triangulate(views),
             Method::Uncertainty => Uncertainty::from_options(options).triangulate(views),
             Method::Irmp => Irmp::new(options).triangulate(views),
             Method::Dlt => Dlt.triangulate(views),

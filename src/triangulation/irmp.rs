@@ -110,6 +110,7 @@ impl Triangulator for Irmp {
         Ok(Estimate {
             point,
             converged: false,
+            optimality: None,
         })
     }
 }

@@ -124,6 +124,7 @@ pub(crate) fn levenberg_marquardt_from(
         return Estimate {
             point,
             converged: false,
+            optimality: None,
         };
     }
     let mut lambda = 1e-3;
@@ -176,6 +177,7 @@ pub(crate) fn levenberg_marquardt_from(
     Estimate {
         point,
         converged: false,
+        optimality: None,
     }
 }
 
@@ -250,7 +252,8 @@ mod tests {
             refine_l2(&views, start, &options),
             Estimate {
                 point: start,
-                converged: false
+                converged: false,
+                optimality: None,
             }
         );
     }

@@ -63,6 +63,7 @@ pub fn triangulate_tracks_through_lenses(
                 views: Vec::new(),
                 parallax_deg: None,
                 covariance: None,
+                optimality: None,
             });
         }
         attach_uncertainty(uncertainty, index, track, &mut buffer.views);

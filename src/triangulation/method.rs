@@ -68,6 +68,8 @@ pub enum Method {
     AngularLinf,
     #[serde(rename = "wmidpoint")]
     WeightedMidpoint,
+    #[serde(rename = "linf")]
+    Linf,
 }
 
 impl Method {
@@ -78,6 +80,7 @@ impl Method {
         Method::Dlt,
         Method::L2,
         Method::L1,
+        Method::Linf,
         Method::Lindstrom,
         Method::AngularL1,
         Method::AngularL2,
@@ -105,6 +108,13 @@ impl Method {
                 cost: "sum of squared pixel reprojection errors (global minimum for two views, local minimum for more)",
                 views: ViewCount::AtLeast(2),
                 reference: "Hartley & Sturm, CVIU 68(2) 1997, section 5.2; Hartley & Zisserman, 2nd ed., 12.5 and A6.2",
+            },
+            Method::Linf => MethodInfo {
+                id: "linf",
+                name: "optimal L-infinity (global, certified)",
+                cost: "largest pixel reprojection error over the views, Euclidean in each view, point in front of every camera (global minimum)",
+                views: ViewCount::AtLeast(2),
+                reference: "Hartley & Schaffalitzky, CVPR 2004; Kahl & Hartley, PAMI 30(9) 2008; Olsson, Eriksson & Kahl, ICCV 2007",
             },
             Method::L1 => MethodInfo {
                 id: "l1",
@@ -157,10 +167,10 @@ impl Method {
             },
             Method::AngularLinf => MethodInfo {
                 id: "angular-linf",
-                name: "optimal angular L-infinity",
-                cost: "larger of the two angular errors",
-                views: ViewCount::Exactly(2),
-                reference: "Lee & Civera, Closed-form optimal two-view triangulation based on angular errors, ICCV 2019",
+                name: "optimal angular L-infinity (closed form for two views, global and certified for more)",
+                cost: "largest angular error over the views, point in front of every camera for more than two views",
+                views: ViewCount::AtLeast(2),
+                reference: "Lee & Civera, Closed-form optimal two-view triangulation based on angular errors, ICCV 2019; Olsson, Eriksson & Kahl, ICCV 2007 (more views)",
             },
             Method::WeightedMidpoint => MethodInfo {
                 id: "wmidpoint",

@@ -1,6 +1,6 @@
 use nalgebra::{Vector2, Vector3};
 
-use super::{Method, TriangulationError, View};
+use super::{Method, Optimality, TriangulationError, View};
 
 /// What a method returns for one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -9,6 +9,8 @@ pub struct Estimate {
     pub point: Vector3<f64>,
     /// `false` when an iterative method stopped at its iteration cap.
     pub converged: bool,
+    /// How the point is known to be optimal, for the methods that report it.
+    pub optimality: Option<Optimality>,
 }
 
 impl Estimate {
@@ -16,7 +18,14 @@ impl Estimate {
         Self {
             point,
             converged: true,
+            optimality: None,
         }
+    }
+
+    /// The estimate with its optimality attached.
+    pub fn with_optimality(mut self, optimality: Optimality) -> Self {
+        self.optimality = Some(optimality);
+        self
     }
 }
 

@@ -108,6 +108,7 @@ impl Triangulator for Uncertainty {
                     return Ok(Estimate {
                         point,
                         converged: step_norm <= FLAT_STEP * (1.0 + point.norm()),
+                        optimality: None,
                     });
                 }
             }
@@ -115,6 +116,7 @@ impl Triangulator for Uncertainty {
         Ok(Estimate {
             point,
             converged: false,
+            optimality: None,
         })
     }
 }
