@@ -1,7 +1,8 @@
 use super::l2_n_view::{refine_l2, reprojection_cost};
 use super::l2_two_view::triangulate_two_view_l2;
 use super::{
-    Dlt, Estimate, Method, Midpoint, TriangulationError, TriangulationOptions, Triangulator, View,
+    Certificate, Dlt, Estimate, Method, Midpoint, Optimality, TriangulationError,
+    TriangulationOptions, Triangulator, View,
 };
 
 /// Optimal L2 triangulation: the least sum of squared pixel reprojection errors.
@@ -12,6 +13,10 @@ use super::{
 /// on the reprojection error (`l2_n_view.rs`) from the linear estimate (midpoint or
 /// DLT) with the lowest reprojection cost; the result is a local optimum, never costlier than its start,
 /// with `converged` false when `options.max_iterations` was reached.
+///
+/// The point's [`Optimality`]: `exact` for two views, `not_certified` for more (a local
+/// minimum; `l2_multistart` compares it with every pair's refined optimum), with the cost
+/// in squared pixels.
 ///
 /// # Reference
 /// Hartley & Sturm, "Triangulation", CVIU 68(2) 1997; Hartley & Zisserman, Multiple View
@@ -33,10 +38,15 @@ impl Triangulator for L2 {
 
     fn estimate(&self, views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
         if views.len() == 2 {
-            return triangulate_two_view_l2(views).map(Estimate::converged);
+            let point = triangulate_two_view_l2(views)?;
+            let cost = reprojection_cost(views, &point);
+            return Ok(Estimate::converged(point)
+                .with_optimality(Optimality::new(Certificate::Exact, cost)));
         }
         let start = best_linear_start(views)?;
-        Ok(refine_l2(views, start, &self.options))
+        let estimate = refine_l2(views, start, &self.options);
+        let cost = reprojection_cost(views, &estimate.point);
+        Ok(estimate.with_optimality(Optimality::new(Certificate::NotCertified, cost)))
     }
 }
 

@@ -117,3 +117,37 @@ pub(crate) fn minimax_estimate(
         }
     }
 }
+
+/// The `linf` point by the bisection alone, from the L2 point (no local search): the
+/// fallback path of [`Linf`], for comparison and benchmarks.
+///
+/// # Errors
+/// Those of the L2 start; [`TriangulationError::Degenerate`] when the start is behind a
+/// camera or the bisection finds no point in front of every camera.
+pub fn linf_by_bisection(views: &[View<'_>]) -> Result<Estimate, TriangulationError> {
+    let origin = L2::default().estimate(views)?.point;
+    let cones: Vec<RatioCone> = views
+        .iter()
+        .map(|v| RatioCone::reprojection(v, &origin))
+        .collect();
+    let scale = views
+        .iter()
+        .map(|v| (v.camera.center() - origin).norm())
+        .fold(f64::INFINITY, f64::min);
+    let start = max_ratio(&cones, &Vector3::zeros())
+        .is_finite()
+        .then(Vector3::zeros);
+    let bracket = start
+        .and_then(|s| bisect(&cones, Some(s), if scale > 0.0 { scale } else { 1.0 }))
+        .ok_or(TriangulationError::Degenerate {
+            reason: "no point in front of every camera",
+        })?;
+    Ok(Estimate {
+        point: origin + bracket.y,
+        converged: bracket.upper - bracket.lower <= BRACKET_TOLERANCE * bracket.upper,
+        optimality: Some(Optimality {
+            gap: Some(bracket.upper - bracket.lower),
+            ..Optimality::new(Certificate::Bisection, bracket.upper)
+        }),
+    })
+}

@@ -60,7 +60,7 @@ pub use l2::L2;
 pub use l2_multistart::{L2MultiStart, l2_multistart};
 pub use lens::triangulate_tracks_through_lenses;
 pub use lindstrom::Lindstrom;
-pub use linf::Linf;
+pub use linf::{Linf, linf_by_bisection};
 pub use method::{Method, MethodInfo, UnknownMethod, ViewCount};
 pub use midpoint::Midpoint;
 pub use optimality::{Certificate, Optimality};

@@ -9,7 +9,7 @@ use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
 use super::point::PointDto;
 use crate::api::extract::JsonBody;
 use crate::api::split_json::parse_split;
-use crate::triangulation::{PointResult, Status};
+use crate::triangulation::{Certificate, Optimality, PointResult, Status};
 
 /// Cameras, points observed in them, and the methods to triangulate with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -70,6 +70,58 @@ pub struct PointResultDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<[[f64; 3]; 3]>, nullable)]
     pub covariance: Option<Option<[[f64; 3]; 3]>>,
+    /// How the point is known to minimise the method's cost; present for `linf`,
+    /// `angular-linf` with more than two views, and `l2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimality: Option<OptimalityDto>,
+}
+
+/// How a point is known to minimise its method's cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CertificateDto {
+    /// A local optimality test proved the point a global minimum.
+    Certified,
+    /// A closed form enumerated every stationary point (two-view `l2`).
+    Exact,
+    /// A bisection bracketed the global minimum within `gap`.
+    Bisection,
+    /// No proof: a local minimum, or the best of several.
+    NotCertified,
+}
+
+/// The optimality of one point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct OptimalityDto {
+    pub certificate: CertificateDto,
+    /// The cost at the point: pixels (`linf`), degrees (`angular-linf`), squared pixels (`l2`).
+    pub cost: f64,
+    /// Upper minus lower bound of the global minimum, where a bisection ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<f64>,
+    /// Local searches run, where more than one start was tried.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub starts: Option<usize>,
+    /// Whether the extra starts found a lower cost than the first search.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub moved: Option<bool>,
+}
+
+impl From<Optimality> for OptimalityDto {
+    fn from(o: Optimality) -> Self {
+        Self {
+            certificate: match o.certificate {
+                Certificate::Certified => CertificateDto::Certified,
+                Certificate::Exact => CertificateDto::Exact,
+                Certificate::Bisection => CertificateDto::Bisection,
+                Certificate::NotCertified => CertificateDto::NotCertified,
+            },
+            cost: o.cost,
+            gap: o.gap,
+            starts: o.starts,
+            moved: o.moved,
+        }
+    }
 }
 
 /// Counts per status and reprojection error statistics over every positioned point.
@@ -126,6 +178,7 @@ impl PointResultDto {
             covariance: result
                 .covariance
                 .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
+            optimality: result.optimality.map(OptimalityDto::from),
         }
     }
 }

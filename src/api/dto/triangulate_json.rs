@@ -95,6 +95,7 @@ mod tests {
                 1 => Some(None),
                 _ => Some(Some([[x, 0.0, 1.0], [0.0, x, 2.0], [1.0, 2.0, x]])),
             },
+            optimality: None,
         }
     }
 

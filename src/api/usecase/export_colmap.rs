@@ -196,6 +196,7 @@ mod tests {
             depths: vec![],
             parallax_deg: None,
             covariance: None,
+            optimality: None,
         }
     }
 

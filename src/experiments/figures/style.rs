@@ -39,6 +39,7 @@ const STYLES: &[(&str, RGBColor, Marker)] = &[
     ("lindstrom", RGBColor(188, 189, 34), Marker::Square),
     ("wmidpoint", RGBColor(23, 190, 207), Marker::Circle),
     ("uncertainty", RGBColor(0, 0, 0), Marker::Cross),
+    ("linf", RGBColor(128, 0, 64), Marker::Diamond),
 ];
 
 const FALLBACK_COLOURS: &[RGBColor] = &[
