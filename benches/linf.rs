@@ -67,7 +67,11 @@ fn bench_linf(c: &mut Criterion) {
     group.throughput(Throughput::Elements(tracks.len() as u64));
     for method in [Method::L2, Method::Linf, Method::AngularLinf] {
         group.bench_with_input(BenchmarkId::new(method.id(), "3_views"), &tracks, |b, t| {
-            b.iter(|| each_track(t, |v| drop(black_box(method.triangulate(v, &options)))))
+            b.iter(|| {
+                each_track(t, |v| {
+                    let _ = black_box(method.triangulate(v, &options));
+                })
+            })
         });
     }
     let few = scenes(3, 50);
