@@ -41,6 +41,15 @@ fn problem(description: &str, error: &ApiError, headers: Vec<(&str, Header)>) ->
     BTreeMap::from([(status, RefOr::T(response.build()))])
 }
 
+/// The `Retry-After` header of a response, with `seconds` as its example.
+fn retry_after_header(seconds: u64) -> Header {
+    HeaderBuilder::new()
+        .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
+        .description(Some("seconds to wait before retrying"))
+        .example(Some(json!(seconds)))
+        .build()
+}
+
 /// 500, which any operation can give.
 #[derive(Debug)]
 pub struct Internal;
@@ -210,11 +219,7 @@ pub struct QueueFull;
 
 impl IntoResponses for QueueFull {
     fn responses() -> Responses {
-        let retry_after = HeaderBuilder::new()
-            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
-            .description(Some("seconds to wait before retrying"))
-            .example(Some(json!(RETRY_AFTER_S)))
-            .build();
+        let retry_after = retry_after_header(RETRY_AFTER_S);
         let error = ApiError::QueueFull {
             queued: Limits::default().max_queued_jobs,
             retry_after_s: RETRY_AFTER_S,
@@ -234,11 +239,7 @@ pub struct Overloaded;
 
 impl IntoResponses for Overloaded {
     fn responses() -> Responses {
-        let retry_after = HeaderBuilder::new()
-            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
-            .description(Some("seconds to wait before retrying"))
-            .example(Some(json!(OVERLOADED_RETRY_AFTER_S)))
-            .build();
+        let retry_after = retry_after_header(OVERLOADED_RETRY_AFTER_S);
         let budget = Limits::default().max_points_in_flight;
         let error = ApiError::Overloaded {
             points: 100_000,
@@ -383,11 +384,7 @@ pub struct StoreUnavailable;
 
 impl IntoResponses for StoreUnavailable {
     fn responses() -> Responses {
-        let retry_after = HeaderBuilder::new()
-            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
-            .description(Some("seconds to wait before retrying"))
-            .example(Some(json!(RETRY_AFTER_S)))
-            .build();
+        let retry_after = retry_after_header(RETRY_AFTER_S);
         let error = ApiError::StoreUnavailable {
             retry_after_s: RETRY_AFTER_S,
         };
@@ -407,11 +404,7 @@ pub struct InsufficientStorage;
 
 impl IntoResponses for InsufficientStorage {
     fn responses() -> Responses {
-        let retry_after = HeaderBuilder::new()
-            .schema(Some(ObjectBuilder::new().schema_type(Type::Integer)))
-            .description(Some("seconds to wait before retrying"))
-            .example(Some(json!(STORAGE_RETRY_S)))
-            .build();
+        let retry_after = retry_after_header(STORAGE_RETRY_S);
         let error = ApiError::InsufficientStorage {
             what: "the job",
             retry_after_s: STORAGE_RETRY_S,

@@ -80,13 +80,13 @@ impl Method {
         Method::Dlt,
         Method::L2,
         Method::L1,
-        Method::Linf,
         Method::Lindstrom,
         Method::AngularL1,
         Method::AngularL2,
         Method::AngularLinf,
         Method::WeightedMidpoint,
         Method::Uncertainty,
+        Method::Linf,
     ];
 
     pub fn id(self) -> &'static str {
