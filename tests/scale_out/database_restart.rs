@@ -12,6 +12,10 @@ use crate::common::replica::{result_bytes, single_process_result, submit, sweep}
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/ci-postgres.sh");
 
+/// The tests of this file run one at a time: each starts, stops and restarts a cluster of
+/// its own, and two at once contend for ports and the machine's cores.
+static ONE_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 /// A cluster of this test's own (the shared one must not restart under other tests).
 struct Cluster {
     dir: tempfile::TempDir,
@@ -77,6 +81,7 @@ async fn a_database_restart_is_reported_by_ready_and_loses_nothing() {
     if postgres::server_url().is_none() {
         return;
     }
+    let _serial = ONE_AT_A_TIME.lock().await;
     let cluster = Cluster::start();
     let backing = Arc::new(Backing {
         temp: tempfile::tempdir().unwrap(),
@@ -139,6 +144,7 @@ async fn during_a_database_outage_submissions_fail_fast_and_every_accepted_job_c
     if postgres::server_url().is_none() {
         return;
     }
+    let _serial = ONE_AT_A_TIME.lock().await;
     let cluster = Cluster::start();
     let backing = Arc::new(Backing {
         temp: tempfile::tempdir().unwrap(),
