@@ -6,14 +6,7 @@ use std::fmt::Write as _;
 
 use trilab::experiments::ranking::rankings;
 use trilab::experiments::{ExperimentResult, Preset, Series, ToldNoise, UncertaintyPose};
-
-/// The `q` quantile (0 to 1) of sorted values, linearly interpolated (numpy's default).
-pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    let last = sorted.len().checked_sub(1)?;
-    let position = q * last as f64;
-    let (low, high) = (position.floor() as usize, position.ceil() as usize);
-    Some(sorted[low] + (sorted[high] - sorted[low]) * (position - low as f64))
-}
+pub use trilab::io::report_page::quantile;
 
 /// The successful values of a series, sorted.
 pub fn sorted_values(series: &Series) -> Vec<f64> {
