@@ -33,6 +33,8 @@ mod imports;
 mod jobs;
 #[path = "api/lenses.rs"]
 mod lenses;
+#[path = "api/listing.rs"]
+mod listing;
 #[path = "api/openapi.rs"]
 mod openapi;
 #[path = "api/openapi_examples.rs"]
@@ -59,3 +61,5 @@ mod system;
 mod triangulate;
 #[path = "api/uncertainty.rs"]
 mod uncertainty;
+#[path = "api/webhooks.rs"]
+mod webhooks;

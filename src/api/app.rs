@@ -19,6 +19,7 @@ use super::auth::Access;
 use super::budget::PointBudget;
 use super::config::{Config, ConnectionLimits, Limits};
 use super::cors::cors;
+use super::dto::job::JobDto;
 use super::encoding;
 use super::error::{method_not_allowed, not_found};
 use super::extract::{BodyLimit, BodyReadTimeout};
@@ -37,6 +38,7 @@ use super::routes::{
 use super::server;
 use super::state::{AppState, ServiceFacts};
 use super::usecase::datasets::Datasets;
+use super::webhooks::{Deliverer, RenderJob};
 use crate::jobs::{
     DatasetStore, FileStore, JobKind, JobQueue, JobService, JobStore, PgStore, RetentionSweep,
     SharedQueue, SharedQueueConfig, StoreError,
@@ -66,6 +68,8 @@ pub struct App {
     address: SocketAddr,
     /// Deletes finished jobs past `--job-retention`, when set.
     retention: Option<RetentionSweep>,
+    /// Posts the notifications of ended jobs.
+    deliverer: Deliverer,
 }
 
 /// The routes with their spec (state still to be provided).
@@ -189,6 +193,8 @@ impl App {
         let retention = config
             .job_retention
             .map(|retention| RetentionSweep::start(Arc::clone(jobs.store()), retention));
+        let render: RenderJob = Arc::new(|record| serde_json::to_vec(&JobDto::from(record)));
+        let deliverer = Deliverer::start(Arc::clone(jobs.store()), config.webhooks.clone(), render);
         let budget = Arc::new(PointBudget::new(config.limits.max_points_in_flight));
         let metrics = Arc::new(Metrics::default());
         let service = ServiceFacts {
@@ -211,6 +217,7 @@ impl App {
             datasets,
             service: Arc::new(service),
             idempotency_retention: config.idempotency_retention,
+            webhook_allow: Arc::new(config.webhooks.allow.clone()),
         };
         let router = router(state, &config);
         let listener = TcpListener::bind(config.bind)
@@ -232,6 +239,7 @@ impl App {
             connections: config.connections,
             address,
             retention,
+            deliverer,
         })
     }
 
@@ -262,6 +270,7 @@ impl App {
         }
         tracing::info!("stopping job workers");
         self.jobs.shutdown().await;
+        self.deliverer.stop().await;
         Ok(())
     }
 }

@@ -8,6 +8,7 @@ use std::time::Duration;
 
 pub use super::auth::{ApiToken, Scopes};
 pub use super::server::ConnectionLimits;
+pub use super::webhooks::{AllowEntry, WebhookAllow, WebhookOptions};
 
 /// Everything [`super::App::build`] needs.
 #[derive(Debug, Clone)]
@@ -39,6 +40,8 @@ pub struct Config {
     pub idempotency_retention: Duration,
     /// When set, a finished job is deleted once it has been finished this long.
     pub job_retention: Option<Duration>,
+    /// Where notifications may go and how they are retried.
+    pub webhooks: WebhookOptions,
 }
 
 impl Config {
@@ -57,6 +60,7 @@ impl Config {
             connections: ConnectionLimits::default(),
             idempotency_retention: DEFAULT_IDEMPOTENCY_RETENTION,
             job_retention: None,
+            webhooks: WebhookOptions::default(),
         }
     }
 }

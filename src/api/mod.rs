@@ -31,7 +31,9 @@ mod split_json;
 #[cfg(test)]
 mod split_json_fuzz;
 pub mod state;
+pub mod submission_headers;
 pub mod usecase;
+pub mod webhooks;
 
 pub use app::{App, BuildError, openapi};
 pub use budget::PointBudget;

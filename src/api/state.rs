@@ -8,6 +8,7 @@ use super::config::{ConnectionLimits, Limits};
 use super::metrics::Metrics;
 use super::usecase::datasets::Datasets;
 use super::usecase::submit::Submitter;
+use super::webhooks::WebhookAllow;
 use crate::jobs::JobService;
 
 /// What every handler can reach; cheap to clone.
@@ -24,6 +25,8 @@ pub struct AppState {
     pub service: Arc<ServiceFacts>,
     /// How long a submission's `Idempotency-Key` keeps answering with its job.
     pub idempotency_retention: Duration,
+    /// Where a job's notification may be posted.
+    pub webhook_allow: Arc<WebhookAllow>,
 }
 
 impl AppState {

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use trilab::api::config::{
-    ApiToken, ConnectionLimits, DEFAULT_IDEMPOTENCY_RETENTION, DEFAULT_LEASE,
+    AllowEntry, ApiToken, ConnectionLimits, DEFAULT_IDEMPOTENCY_RETENTION, DEFAULT_LEASE,
+    WebhookAllow, WebhookOptions,
 };
 use trilab::api::{App, Config, Limits};
 
@@ -99,6 +100,24 @@ pub struct Args {
     /// Seconds after which a finished job is deleted with its files (default: kept).
     #[arg(long, env = "TRILAB_JOB_RETENTION", value_parser = positive_seconds)]
     job_retention: Option<f64>,
+    /// Where job notifications may be posted: a host name (`hooks.example.com`), `*.` and a
+    /// domain for its subdomains, an IP address or a CIDR network (`10.0.0.0/8`); repeat it
+    /// or separate entries by spaces. Without any, a submission with `notify` is a 422.
+    #[arg(long = "webhook-allow", env = "TRILAB_WEBHOOK_ALLOW", value_delimiter = ' ',
+          value_parser = clap::value_parser!(AllowEntry))]
+    webhook_allow: Vec<AllowEntry>,
+    /// Attempts to deliver a notification, the first included.
+    #[arg(long, env = "TRILAB_WEBHOOK_ATTEMPTS", value_parser = clap::value_parser!(u32).range(1..=100),
+          default_value_t = WebhookOptions::default().attempts)]
+    webhook_attempts: u32,
+    /// Seconds one delivery attempt may take.
+    #[arg(long, env = "TRILAB_WEBHOOK_TIMEOUT", value_parser = positive_seconds,
+          default_value_t = WebhookOptions::default().timeout.as_secs_f64())]
+    webhook_timeout: f64,
+    /// Seconds before the second attempt; each later wait doubles (up to 10 minutes).
+    #[arg(long, env = "TRILAB_WEBHOOK_BACKOFF", value_parser = positive_seconds,
+          default_value_t = WebhookOptions::default().first_backoff.as_secs_f64())]
+    webhook_backoff: f64,
 }
 
 /// How log lines are written.
@@ -173,6 +192,15 @@ impl Args {
         };
         config.idempotency_retention = Duration::from_secs_f64(self.idempotency_retention);
         config.job_retention = self.job_retention.map(Duration::from_secs_f64);
+        config.webhooks = WebhookOptions {
+            allow: WebhookAllow {
+                entries: self.webhook_allow,
+            },
+            attempts: self.webhook_attempts,
+            timeout: Duration::from_secs_f64(self.webhook_timeout),
+            first_backoff: Duration::from_secs_f64(self.webhook_backoff),
+            ..WebhookOptions::default()
+        };
         config.connections = ConnectionLimits {
             header_read_timeout: Duration::from_secs_f64(self.header_read_timeout),
             body_read_timeout: Duration::from_secs_f64(self.body_read_timeout),

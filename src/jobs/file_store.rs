@@ -17,6 +17,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, RwLock};
+use std::time::Duration;
 
 use futures::FutureExt;
 use futures::future::BoxFuture;
@@ -25,7 +26,9 @@ use uuid::Uuid;
 
 use super::idempotency::{PendingKeys, live_key};
 use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult, is_storage_full};
-use super::{Figure, Insertion, JobRecord, JobStatus, is_valid_figure_name};
+use super::{
+    DeliveryState, Figure, Insertion, JobRecord, JobStatus, Notification, is_valid_figure_name,
+};
 
 /// A [`JobStore`] on a directory.
 #[derive(Debug, Clone)]
@@ -297,11 +300,12 @@ impl JobStore for FileStore {
         async move { Ok(record) }.boxed()
     }
 
-    fn update(&self, record: JobRecord) -> BoxFuture<'_, StoreResult<()>> {
+    fn update(&self, mut record: JobRecord) -> BoxFuture<'_, StoreResult<()>> {
         self.blocking(move |store| {
-            if !store.read_index().contains_key(&record.id) {
+            let Some(stored) = store.read_index().get(&record.id).cloned() else {
                 return Err(StoreError::NotFound(record.id));
-            }
+            };
+            record.notify = stored.notify;
             store.write_record(&record)
         })
     }
@@ -315,14 +319,14 @@ impl JobStore for FileStore {
         let mut jobs: Vec<JobRecord> = self
             .read_index()
             .values()
-            .filter(|r| filter.kind.as_ref().is_none_or(|k| &r.kind == k))
-            .filter(|r| filter.status.is_none_or(|s| r.status == s))
+            .filter(|r| filter.matches(r))
             .cloned()
             .collect();
         jobs.sort_by(|a, b| b.created_at.cmp(&a.created_at).then(b.id.cmp(&a.id)));
         let total = jobs.len();
         let jobs = jobs
             .into_iter()
+            .filter(|r| filter.is_after_keyset(r))
             .skip(filter.offset)
             .take(filter.limit)
             .collect();
@@ -447,6 +451,53 @@ impl JobStore for FileStore {
             sync_dir(jobs_dir)?;
             fs::remove_dir_all(&doomed).map_err(|e| io(e, &doomed))?;
             Ok(removed)
+        })
+    }
+
+    fn claim_due_notifications(
+        &self,
+        now: OffsetDateTime,
+        lease: Duration,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+        let mut index = self.inner.index.write().unwrap_or_else(|e| e.into_inner());
+        let due_at = |record: &JobRecord| match &record.notify {
+            Some(notify)
+                if record.status.is_finished() && notify.state == DeliveryState::Pending =>
+            {
+                let due = notify.next_attempt_at.unwrap_or(record.created_at);
+                (due <= now).then_some(due)
+            }
+            _ => None,
+        };
+        let mut due: Vec<(OffsetDateTime, Uuid)> = index
+            .values()
+            .filter_map(|record| due_at(record).map(|at| (at, record.id)))
+            .collect();
+        due.sort();
+        let claimed = due
+            .into_iter()
+            .take(limit)
+            .filter_map(|(_, id)| {
+                let record = index.get_mut(&id)?;
+                let claimed = record.clone();
+                // The lease lives in memory: after a restart every pending one is due.
+                if let Some(notify) = &mut record.notify {
+                    notify.next_attempt_at = Some(now + lease);
+                }
+                Some(claimed)
+            })
+            .collect();
+        async move { Ok(claimed) }.boxed()
+    }
+
+    fn set_notification(&self, id: Uuid, notify: Notification) -> BoxFuture<'_, StoreResult<()>> {
+        self.blocking(move |store| {
+            let Some(mut record) = store.read_index().get(&id).cloned() else {
+                return Err(StoreError::NotFound(id));
+            };
+            record.notify = Some(notify);
+            store.write_record(&record)
         })
     }
 

@@ -9,6 +9,8 @@ pub trait JobProgress: Sync {
     fn set_total(&self, total: u64);
     /// Marks `units` more work units done.
     fn advance(&self, units: u64);
+    /// Names what the job does from now on, in a few lowercase words (`triangulating`).
+    fn set_stage(&self, _stage: &'static str) {}
     /// True once the job was cancelled or the server is shutting down: stop soon and
     /// return [`JobFailure::Cancelled`].
     fn is_cancelled(&self) -> bool;

@@ -36,7 +36,9 @@ pub use kind::{
 };
 pub use pg_store::PgStore;
 pub use queue::{JobQueue, PERSIST_EVERY, RETRY_AFTER_S, STORAGE_RETRY_S, TICK};
-pub use record::{IdempotencyKey, JobRecord, JobStatus, Progress};
+pub use record::{
+    DeliveryAttempt, DeliveryState, IdempotencyKey, JobRecord, JobStatus, Notification, Progress,
+};
 pub use retention::{RetentionSweep, sweep, sweep_period};
 pub use service::{JobService, Submission};
 pub use shared_queue::{SharedQueue, SharedQueueConfig};

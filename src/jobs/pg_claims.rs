@@ -15,8 +15,8 @@ use sqlx::postgres::{PgPool, PgRow};
 use uuid::Uuid;
 
 use super::pg_store::{
-    RECORD_COLUMNS, db, key_columns, key_holder, record_from_row, release_expired_key, to_i64,
-    write_result,
+    RECORD_COLUMNS, db, key_columns, key_holder, notify_columns, record_from_row,
+    release_expired_key, to_i64, write_result,
 };
 use super::{
     Figure, Insertion, JobRecord, JobStatus, Progress, QueueError, ShardPlan, StoreError,
@@ -48,6 +48,17 @@ pub(crate) enum Claim {
         record: JobRecord,
         input: serde_json::Value,
     },
+}
+
+impl Claim {
+    /// The record of the claimed job.
+    pub(crate) fn record(&self) -> &JobRecord {
+        match self {
+            Claim::Job { record, .. }
+            | Claim::Shard { record, .. }
+            | Claim::Assembly { record, .. } => record,
+        }
+    }
 }
 
 /// How a renewal went.
@@ -109,12 +120,17 @@ pub(crate) async fn submit(
         return Err(QueueError::Full { queued });
     }
     let (key, fingerprint, expires_at) = key_columns(record);
+    let (notify, notify_state, notify_due_at) =
+        notify_columns(record.notify.as_ref(), record.created_at)?;
+    let labels = serde_json::to_value(&record.labels)
+        .map_err(|e| StoreError::Corrupt(format!("labels: {e}")))?;
     // Under the lock no other submission holds the key; an insert outside it (the store's
     // own) may, and then this one stores nothing.
     let inserted = sqlx::query(
         "INSERT INTO jobs (id, kind, status, progress_total, created_at, input, sharded, \
-         idempotency_key, idempotency_fingerprint, idempotency_expires_at) \
-         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9) \
+         idempotency_key, idempotency_fingerprint, idempotency_expires_at, name, labels, \
+         request_id, notify, notify_state, notify_due_at) \
+         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15) \
          ON CONFLICT (idempotency_key) DO NOTHING",
     )
     .bind(record.id)
@@ -126,6 +142,12 @@ pub(crate) async fn submit(
     .bind(key)
     .bind(fingerprint)
     .bind(expires_at)
+    .bind(&record.name)
+    .bind(labels)
+    .bind(&record.request_id)
+    .bind(notify)
+    .bind(notify_state)
+    .bind(notify_due_at)
     .execute(&mut *tx)
     .await
     .map_err(db)?;
@@ -250,11 +272,13 @@ pub(crate) async fn renew_job(
     token: Uuid,
     lease: Duration,
     progress: Option<Progress>,
+    stage: Option<&str>,
 ) -> StoreResult<Lease> {
     let cancel: Option<bool> = sqlx::query_scalar(
         "UPDATE jobs SET lease_expires_at = now() + make_interval(secs => $3), \
            progress_done = coalesce($4, progress_done), \
-           progress_total = coalesce($5, progress_total) \
+           progress_total = coalesce($5, progress_total), \
+           progress_stage = coalesce($6, progress_stage) \
          WHERE id = $1 AND lease_owner = $2 AND status = 'running' RETURNING cancel_requested",
     )
     .bind(id)
@@ -262,6 +286,7 @@ pub(crate) async fn renew_job(
     .bind(secs(lease))
     .bind(progress.map(|p| to_i64(p.done)))
     .bind(progress.map(|p| to_i64(p.total)))
+    .bind(stage)
     .fetch_optional(pool)
     .await
     .map_err(db)?;
@@ -282,6 +307,7 @@ pub(crate) async fn renew_shard(
     token: Uuid,
     lease: Duration,
     done: u64,
+    stage: Option<&str>,
 ) -> StoreResult<Lease> {
     let live: Option<bool> = sqlx::query_scalar(
         "WITH shard AS (UPDATE job_shards SET lease_expires_at = now() + make_interval(secs => $4), \
@@ -290,7 +316,7 @@ pub(crate) async fn renew_shard(
            RETURNING job_id) \
          UPDATE jobs SET progress_done = (SELECT coalesce(sum(done), 0) FROM job_shards \
            WHERE job_id = $1 AND NOT (index = $2)) + greatest($5, (SELECT done FROM job_shards \
-           WHERE job_id = $1 AND index = $2)) \
+           WHERE job_id = $1 AND index = $2)), progress_stage = coalesce($6, progress_stage) \
          FROM shard WHERE jobs.id = shard.job_id AND jobs.status = 'running' \
          RETURNING NOT jobs.cancel_requested",
     )
@@ -299,6 +325,7 @@ pub(crate) async fn renew_shard(
     .bind(token)
     .bind(secs(lease))
     .bind(to_i64(done))
+    .bind(stage)
     .fetch_optional(pool)
     .await
     .map_err(db)?;
@@ -396,7 +423,7 @@ pub(crate) async fn finish(
         "UPDATE jobs SET status = $2, error = $3, figures = $4, \
            progress_done = coalesce($5, progress_done), \
            progress_total = coalesce($6, progress_total), finished_at = now(), \
-           lease_owner = NULL, lease_expires_at = NULL \
+           progress_stage = NULL, lease_owner = NULL, lease_expires_at = NULL \
          WHERE id = $1 RETURNING {RECORD_COLUMNS}"
     ))
     .bind(id)

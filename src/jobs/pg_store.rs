@@ -16,13 +16,15 @@ use uuid::Uuid;
 
 use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
 use super::{
-    Figure, IdempotencyKey, Insertion, JobRecord, JobStatus, Progress, is_valid_figure_name,
+    DeliveryState, Figure, IdempotencyKey, Insertion, JobRecord, JobStatus, Notification, Progress,
+    is_valid_figure_name,
 };
 
 /// The columns of a [`JobRecord`], in the order [`record_from_row`] reads them.
 pub(crate) const RECORD_COLUMNS: &str = "id, kind, status, progress_done, progress_total, \
      created_at, started_at, finished_at, error, figures, attempts, idempotency_key, \
-     idempotency_fingerprint, idempotency_expires_at";
+     idempotency_fingerprint, idempotency_expires_at, name, labels, request_id, progress_stage, \
+     notify";
 
 /// How long a request waits for a connection before the store reports itself unavailable.
 const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(3);
@@ -104,7 +106,41 @@ pub(crate) fn record_from_row(row: &PgRow) -> StoreResult<JobRecord> {
         attempts: u32::try_from(attempts)
             .map_err(|_| StoreError::Corrupt(format!("attempts = {attempts}")))?,
         idempotency,
+        name: row.try_get("name").map_err(db)?,
+        labels: json_column(row, "labels")?.unwrap_or_default(),
+        request_id: row.try_get("request_id").map_err(db)?,
+        stage: row.try_get("progress_stage").map_err(db)?,
+        notify: json_column(row, "notify")?,
     })
+}
+
+/// A JSONB column read as `T` (none for SQL null).
+fn json_column<T: serde::de::DeserializeOwned>(row: &PgRow, name: &str) -> StoreResult<Option<T>> {
+    let value: Option<serde_json::Value> = row.try_get(name).map_err(db)?;
+    value
+        .map(|value| {
+            serde_json::from_value(value).map_err(|e| StoreError::Corrupt(format!("{name}: {e}")))
+        })
+        .transpose()
+}
+
+/// A job's notification as its three columns: the document, its state and when it is due.
+pub(crate) fn notify_columns(
+    notify: Option<&Notification>,
+    created_at: time::OffsetDateTime,
+) -> StoreResult<(
+    Option<serde_json::Value>,
+    Option<&'static str>,
+    Option<time::OffsetDateTime>,
+)> {
+    let Some(notify) = notify else {
+        return Ok((None, None, None));
+    };
+    let document =
+        serde_json::to_value(notify).map_err(|e| StoreError::Corrupt(format!("notify: {e}")))?;
+    let due = (notify.state == DeliveryState::Pending)
+        .then(|| notify.next_attempt_at.unwrap_or(created_at));
+    Ok((Some(document), Some(notify.state.as_str()), due))
 }
 
 /// The job holding the live idempotency key `key`.
@@ -217,8 +253,12 @@ impl PgStore {
     }
 }
 
-/// Appends the `WHERE` clause of a listing.
-fn push_filter<'a>(query: &mut QueryBuilder<'a, Postgres>, filter: &'a JobFilter) {
+/// Appends the `WHERE` clause of a listing; `keyset` adds the page's start.
+fn push_filter<'a>(
+    query: &mut QueryBuilder<'a, Postgres>,
+    filter: &'a JobFilter,
+    keyset: bool,
+) -> StoreResult<()> {
     query.push(" WHERE true");
     if let Some(kind) = &filter.kind {
         query.push(" AND kind = ").push_bind(kind);
@@ -226,6 +266,20 @@ fn push_filter<'a>(query: &mut QueryBuilder<'a, Postgres>, filter: &'a JobFilter
     if let Some(status) = filter.status {
         query.push(" AND status = ").push_bind(status.as_str());
     }
+    if !filter.labels.is_empty() {
+        let labels = serde_json::to_value(&filter.labels)
+            .map_err(|e| StoreError::Corrupt(format!("labels: {e}")))?;
+        query.push(" AND labels @> ").push_bind(labels);
+    }
+    if keyset && let Some((created_at, id)) = filter.after {
+        query
+            .push(" AND (created_at, id) < (")
+            .push_bind(created_at)
+            .push(", ")
+            .push_bind(id)
+            .push(")");
+    }
+    Ok(())
 }
 
 impl JobStore for PgStore {
@@ -240,13 +294,19 @@ impl JobStore for PgStore {
                 release_expired_key(&mut tx, &key.key).await?;
             }
             let (key, fingerprint, expires_at) = key_columns(&record);
+            let (notify, notify_state, notify_due_at) =
+                notify_columns(record.notify.as_ref(), record.created_at)?;
+            let labels = serde_json::to_value(&record.labels)
+                .map_err(|e| StoreError::Corrupt(format!("labels: {e}")))?;
             // A concurrent insert with the same key is waited for: this one then stores
             // nothing, and the other's job is the answer.
             let inserted = sqlx::query(
                 "INSERT INTO jobs (id, kind, status, progress_done, progress_total, created_at, \
                  started_at, finished_at, error, figures, attempts, input, idempotency_key, \
-                 idempotency_fingerprint, idempotency_expires_at) \
-                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15) \
+                 idempotency_fingerprint, idempotency_expires_at, name, labels, request_id, \
+                 notify, notify_state, notify_due_at) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
+                 $16, $17, $18, $19, $20, $21) \
                  ON CONFLICT (idempotency_key) DO NOTHING",
             )
             .bind(record.id)
@@ -264,6 +324,12 @@ impl JobStore for PgStore {
             .bind(key)
             .bind(fingerprint)
             .bind(expires_at)
+            .bind(&record.name)
+            .bind(labels)
+            .bind(&record.request_id)
+            .bind(notify)
+            .bind(notify_state)
+            .bind(notify_due_at)
             .execute(&mut *tx)
             .await
             .map_err(db)?;
@@ -289,8 +355,8 @@ impl JobStore for PgStore {
         async move {
             let updated = sqlx::query(
                 "UPDATE jobs SET status = $2, progress_done = $3, progress_total = $4, \
-                 started_at = $5, finished_at = $6, error = $7, figures = $8, attempts = $9 \
-                 WHERE id = $1",
+                 started_at = $5, finished_at = $6, error = $7, figures = $8, attempts = $9, \
+                 progress_stage = $10 WHERE id = $1",
             )
             .bind(record.id)
             .bind(record.status.as_str())
@@ -301,6 +367,7 @@ impl JobStore for PgStore {
             .bind(&record.error)
             .bind(&record.figures)
             .bind(i32::try_from(record.attempts).unwrap_or(i32::MAX))
+            .bind(&record.stage)
             .execute(&self.pool)
             .await
             .map_err(db)?;
@@ -327,14 +394,14 @@ impl JobStore for PgStore {
     fn list(&self, filter: JobFilter) -> BoxFuture<'_, StoreResult<JobPage>> {
         async move {
             let mut count = QueryBuilder::new("SELECT count(*) FROM jobs");
-            push_filter(&mut count, &filter);
+            push_filter(&mut count, &filter, false)?;
             let total: i64 = count
                 .build_query_scalar()
                 .fetch_one(&self.pool)
                 .await
                 .map_err(db)?;
             let mut page = QueryBuilder::new(format!("SELECT {RECORD_COLUMNS} FROM jobs"));
-            push_filter(&mut page, &filter);
+            push_filter(&mut page, &filter, true)?;
             page.push(" ORDER BY created_at DESC, id DESC LIMIT ")
                 .push_bind(to_i64(filter.limit as u64))
                 .push(" OFFSET ")
@@ -463,6 +530,53 @@ impl JobStore for PgStore {
                 .await
                 .map_err(db)?;
             Ok(deleted.rows_affected() > 0)
+        }
+        .boxed()
+    }
+
+    fn claim_due_notifications(
+        &self,
+        now: time::OffsetDateTime,
+        lease: Duration,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+        async move {
+            let rows = sqlx::query(&format!(
+                "UPDATE jobs SET notify_due_at = $2 WHERE id IN (SELECT id FROM jobs \
+                 WHERE notify_state = 'pending' AND notify_due_at <= $1 \
+                 AND status IN ('succeeded', 'failed', 'cancelled') \
+                 ORDER BY notify_due_at LIMIT $3 FOR UPDATE SKIP LOCKED) \
+                 RETURNING {RECORD_COLUMNS}"
+            ))
+            .bind(now)
+            .bind(now + lease)
+            .bind(to_i64(limit as u64))
+            .fetch_all(&self.pool)
+            .await
+            .map_err(db)?;
+            rows.iter().map(record_from_row).collect()
+        }
+        .boxed()
+    }
+
+    fn set_notification(&self, id: Uuid, notify: Notification) -> BoxFuture<'_, StoreResult<()>> {
+        async move {
+            let (document, state, due) =
+                notify_columns(Some(&notify), time::OffsetDateTime::now_utc())?;
+            let updated = sqlx::query(
+                "UPDATE jobs SET notify = $2, notify_state = $3, notify_due_at = $4 WHERE id = $1",
+            )
+            .bind(id)
+            .bind(document)
+            .bind(state)
+            .bind(due)
+            .execute(&self.pool)
+            .await
+            .map_err(db)?;
+            if updated.rows_affected() == 0 {
+                return Err(StoreError::NotFound(id));
+            }
+            Ok(())
         }
         .boxed()
     }

@@ -1,8 +1,8 @@
 //! Progress counters shared between a job running on a blocking thread and the task that
 //! publishes and persists them.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 use super::{JobProgress, Progress};
 
@@ -11,6 +11,7 @@ use super::{JobProgress, Progress};
 pub(crate) struct SharedProgress {
     done: AtomicU64,
     total: AtomicU64,
+    stage: Mutex<Option<&'static str>>,
     cancel: Arc<AtomicBool>,
     shutdown: Arc<AtomicBool>,
 }
@@ -20,6 +21,7 @@ impl SharedProgress {
         Self {
             done: AtomicU64::new(0),
             total: AtomicU64::new(0),
+            stage: Mutex::new(None),
             cancel,
             shutdown,
         }
@@ -31,11 +33,20 @@ impl SharedProgress {
             total: self.total.load(Ordering::Relaxed),
         }
     }
+
+    /// The stage the job last named.
+    pub(crate) fn stage(&self) -> Option<&'static str> {
+        *self.stage.lock().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 impl JobProgress for SharedProgress {
     fn set_total(&self, total: u64) {
         self.total.store(total, Ordering::Relaxed);
+    }
+
+    fn set_stage(&self, stage: &'static str) {
+        *self.stage.lock().unwrap_or_else(|e| e.into_inner()) = Some(stage);
     }
 
     fn advance(&self, units: u64) {

@@ -20,9 +20,10 @@ use uuid::Uuid;
 
 use futures::FutureExt;
 use futures::future::BoxFuture;
+use tracing::Instrument;
 
 use super::progress::SharedProgress;
-use super::queue_core::{QueueCore, serialise_result};
+use super::queue_core::{QueueCore, job_span, note_request, serialise_result};
 use super::service::{replay, settle};
 use super::store::{JobStore, StoreError};
 use super::{
@@ -242,6 +243,7 @@ impl JobQueue {
     ) -> Result<JobRecord, StoreError> {
         record.status = status;
         record.finished_at = Some(OffsetDateTime::now_utc());
+        record.stage = None;
         self.store().update(record.clone()).await?;
         self.core.timings().record(&record);
         self.finish_live(&record);
@@ -262,7 +264,7 @@ impl JobQueue {
             }
             let next = self.lock().waiting.pop_front();
             match next {
-                Some(id) => match self.run(id).await {
+                Some(id) => match self.run(id).instrument(job_span(id)).await {
                     Ok(()) => {}
                     Err(QueueError::Store(StoreError::Full(error))) => {
                         tracing::warn!(%id, %error, "job store full: the job runs again later");
@@ -296,6 +298,7 @@ impl JobQueue {
         let Some(mut record) = self.store().get(id).await? else {
             return Err(QueueError::NotFound(id));
         };
+        note_request(&record);
         let kind = match self.core.kind_of(&record) {
             Ok(kind) => kind,
             Err(reason) => {
@@ -335,6 +338,7 @@ impl JobQueue {
         let _ = ticker.await;
 
         record.progress = progress.snapshot();
+        record.stage = progress.stage().map(str::to_owned);
         let cancelled = cancel.load(Ordering::SeqCst);
         let status = match outcome {
             Ok(Ok(_)) | Ok(Err(JobFailure::Cancelled)) if cancelled => JobStatus::Cancelled,
@@ -401,10 +405,12 @@ impl JobQueue {
                 }
                 ticks += 1;
                 let now = progress.snapshot();
-                if now == record.progress {
+                let stage = progress.stage();
+                if now == record.progress && stage == record.stage.as_deref() {
                     continue;
                 }
                 record.progress = now;
+                record.stage = stage.map(str::to_owned);
                 updates.send_replace(record.clone());
                 if ticks >= PERSIST_EVERY {
                     ticks = 0;

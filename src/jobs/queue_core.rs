@@ -163,3 +163,16 @@ pub(crate) async fn serialise_result(result: serde_json::Value) -> Result<Vec<u8
         .map_err(|e| StoreError::Io(e.to_string()))?
         .map_err(|e| StoreError::Corrupt(e.to_string()))
 }
+
+/// The span of a job's work on a worker: its log lines name the job and, once
+/// [`note_request`] ran, the request that submitted it.
+pub(crate) fn job_span(id: Uuid) -> tracing::Span {
+    tracing::info_span!("job", %id, request_id = tracing::field::Empty)
+}
+
+/// Records the id of the request that submitted `record` on the current job span.
+pub(crate) fn note_request(record: &JobRecord) {
+    if let Some(request_id) = &record.request_id {
+        tracing::Span::current().record("request_id", request_id.as_str());
+    }
+}

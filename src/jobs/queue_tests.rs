@@ -92,6 +92,21 @@ impl JobStore for SlowStore {
     fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>> {
         self.inner.delete(id)
     }
+    fn claim_due_notifications(
+        &self,
+        now: time::OffsetDateTime,
+        lease: std::time::Duration,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+        self.inner.claim_due_notifications(now, lease, limit)
+    }
+    fn set_notification(
+        &self,
+        id: Uuid,
+        notify: crate::jobs::Notification,
+    ) -> BoxFuture<'_, StoreResult<()>> {
+        self.inner.set_notification(id, notify)
+    }
     fn check_writable(&self) -> BoxFuture<'_, StoreResult<()>> {
         self.inner.check_writable()
     }

@@ -1,13 +1,17 @@
 //! What the API asks of a job queue, whichever runs it: [`super::JobQueue`] (one process,
 //! any store) or [`super::SharedQueue`] (replicas sharing PostgreSQL).
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use futures::future::BoxFuture;
 use tokio::sync::watch;
 use uuid::Uuid;
 
-use super::{IdempotencyKey, Insertion, JobRecord, JobStore, JobTimings, QueueError, StoreError};
+use super::{
+    IdempotencyKey, Insertion, JobRecord, JobStore, JobTimings, Notification, QueueError,
+    StoreError,
+};
 
 /// A job to store and queue.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +22,13 @@ pub struct Submission {
     pub input: serde_json::Value,
     /// With a key, submitting the same again within its lifetime gives the first job.
     pub idempotency: Option<IdempotencyKey>,
+    /// The submitter's name and labels of the job.
+    pub name: Option<String>,
+    pub labels: BTreeMap<String, String>,
+    /// The submitting request's id, for the job's log lines.
+    pub request_id: Option<String>,
+    /// Where to announce the job's end.
+    pub notify: Option<Notification>,
 }
 
 impl Submission {
@@ -27,6 +38,10 @@ impl Submission {
             kind: kind.to_owned(),
             input,
             idempotency: None,
+            name: None,
+            labels: BTreeMap::new(),
+            request_id: None,
+            notify: None,
         }
     }
 
@@ -34,6 +49,10 @@ impl Submission {
     pub(crate) fn record(&self) -> JobRecord {
         let mut record = JobRecord::new(&self.kind);
         record.idempotency = self.idempotency.clone();
+        record.name = self.name.clone();
+        record.labels = self.labels.clone();
+        record.request_id = self.request_id.clone();
+        record.notify = self.notify.clone();
         record
     }
 }

@@ -18,11 +18,12 @@ use futures::FutureExt;
 use futures::future::BoxFuture;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
+use tracing::Instrument;
 use uuid::Uuid;
 
 use super::pg_claims::{self, Claim, Ending, Lease, ShardDone};
 use super::progress::SharedProgress;
-use super::queue_core::{QueueCore, serialise_result};
+use super::queue_core::{QueueCore, job_span, note_request, serialise_result};
 use super::service::{replay, settle};
 use super::{
     JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStore, PgStore, Progress, QueueError,
@@ -35,6 +36,8 @@ pub const POLL: Duration = Duration::from_millis(250);
 const RENEW_EVERY: Duration = Duration::from_secs(1);
 /// Pause after the database failed to answer a worker.
 const BACKOFF: Duration = Duration::from_secs(1);
+/// The stage of a sharded job while its shards' outputs are put together.
+const ASSEMBLING: &str = "assembling";
 
 /// Settings of a [`SharedQueue`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -203,7 +206,9 @@ impl SharedQueue {
             let token = Uuid::new_v4();
             match pg_claims::claim(self.pg.pool(), token, self.config.lease).await {
                 Ok(Some(claim)) => {
-                    if let Err(error) = self.execute(claim, token).await {
+                    let span = job_span(claim.record().id);
+                    span.in_scope(|| note_request(claim.record()));
+                    if let Err(error) = self.execute(claim, token).instrument(span).await {
                         tracing::error!(%error, "running claimed work");
                         tokio::time::sleep(BACKOFF).await;
                     }
@@ -317,15 +322,17 @@ impl SharedQueue {
             loop {
                 interval.tick().await;
                 let now = progress.snapshot();
+                let stage = progress.stage();
                 let renewed = match held {
                     Held::Job { id } => {
-                        pg_claims::renew_job(&pool, id, token, lease, Some(now)).await
+                        pg_claims::renew_job(&pool, id, token, lease, Some(now), stage).await
                     }
                     Held::Assembly { id } => {
-                        pg_claims::renew_job(&pool, id, token, lease, None).await
+                        pg_claims::renew_job(&pool, id, token, lease, None, Some(ASSEMBLING)).await
                     }
                     Held::Shard { id, index } => {
-                        pg_claims::renew_shard(&pool, id, index, token, lease, now.done).await
+                        pg_claims::renew_shard(&pool, id, index, token, lease, now.done, stage)
+                            .await
                     }
                 };
                 match renewed {

@@ -3,11 +3,14 @@
 //! The file store ([`super::FileStore`]) implements it on a data directory; a shared
 //! database can implement it so that several replicas serve the same jobs.
 
+use std::collections::BTreeMap;
+use std::time::Duration;
+
 use futures::future::BoxFuture;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
-use super::{Figure, Insertion, JobRecord, JobStatus};
+use super::{Figure, Insertion, JobRecord, JobStatus, Notification};
 
 /// A store operation failed (I/O, no space left, corrupt data, lost connection).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -42,16 +45,40 @@ pub fn is_storage_full(error: &std::io::Error) -> bool {
     ) || matches!(error.raw_os_error(), Some(ENOSPC | EDQUOT))
 }
 
-/// Which jobs to list, newest first.
+/// Which jobs to list, newest first (by creation time, then id).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct JobFilter {
     pub kind: Option<String>,
     pub status: Option<JobStatus>,
+    /// Only jobs carrying every one of these labels with these values.
+    pub labels: BTreeMap<String, String>,
+    /// Only jobs after this one in the listing's order (its creation time and id): the
+    /// keyset of the page before.
+    pub after: Option<(OffsetDateTime, Uuid)>,
     pub offset: usize,
     pub limit: usize,
 }
 
-/// One page of a listing and the number of jobs matching the filter.
+impl JobFilter {
+    /// True when `record` is listed under this filter, on some page.
+    pub fn matches(&self, record: &JobRecord) -> bool {
+        self.kind.as_ref().is_none_or(|k| &record.kind == k)
+            && self.status.is_none_or(|s| record.status == s)
+            && self
+                .labels
+                .iter()
+                .all(|(key, value)| record.labels.get(key) == Some(value))
+    }
+
+    /// True when `record` comes after the keyset [`JobFilter::after`] (always without one).
+    pub fn is_after_keyset(&self, record: &JobRecord) -> bool {
+        self.after
+            .is_none_or(|after| (record.created_at, record.id) < after)
+    }
+}
+
+/// One page of a listing and the number of jobs matching the filter (over every page,
+/// whatever the keyset).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobPage {
     pub jobs: Vec<JobRecord>,
@@ -69,7 +96,8 @@ pub trait JobStore: Send + Sync + std::fmt::Debug + 'static {
     ) -> BoxFuture<'_, StoreResult<Insertion>>;
     /// The job holding the live idempotency key `key`, if any.
     fn by_idempotency_key(&self, key: String) -> BoxFuture<'_, StoreResult<Option<JobRecord>>>;
-    /// Replaces the job's record (status, progress, timestamps, error, figures).
+    /// Replaces the job's record (status, progress, stage, timestamps, error, figures), all
+    /// but its notification.
     fn update(&self, record: JobRecord) -> BoxFuture<'_, StoreResult<()>>;
     fn get(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<JobRecord>>>;
     fn list(&self, filter: JobFilter) -> BoxFuture<'_, StoreResult<JobPage>>;
@@ -92,6 +120,18 @@ pub trait JobStore: Send + Sync + std::fmt::Debug + 'static {
     fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>>;
     /// Removes a job and everything stored with it; false when there was no such job.
     fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>>;
+    /// Up to `limit` ended jobs whose notification is pending and due at `now`, the longest
+    /// due first; none of them is due again before `now + lease`, so that one deliverer (of
+    /// any replica) tries each at a time.
+    fn claim_due_notifications(
+        &self,
+        now: OffsetDateTime,
+        lease: Duration,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>>;
+    /// Replaces a job's notification (its state, attempts and next due time); the rest of
+    /// the record is the queue's, and [`JobStore::update`] leaves the notification alone.
+    fn set_notification(&self, id: Uuid, notify: Notification) -> BoxFuture<'_, StoreResult<()>>;
     /// Fails when the store cannot be written (readiness).
     fn check_writable(&self) -> BoxFuture<'_, StoreResult<()>>;
 }

@@ -6,6 +6,7 @@ pub mod export;
 pub mod import;
 pub mod info;
 pub mod job;
+pub mod job_meta;
 pub mod job_result;
 pub mod method;
 pub mod point;

@@ -232,6 +232,26 @@ pub struct ReconstructionRequest {
     pub ground_truth: Option<GroundTruthDto>,
     #[serde(default)]
     pub options: ReconstructionOptionsDto,
+    /// A name for the job (1 to 200 characters), kept on the job, not in its input.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_length = 1, max_length = 200)]
+    pub name: Option<String>,
+    /// Labels of the job (key to value; see docs/api.md), for `GET /v1/jobs?label=`.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub labels: std::collections::BTreeMap<String, String>,
+    /// Where to announce the job's end (a webhook; see docs/api.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub notify: Option<crate::api::dto::job_meta::NotifyDto>,
+}
+
+impl crate::api::dto::job_meta::CarriesJobMeta for ReconstructionRequest {
+    fn take_meta(&mut self) -> crate::api::dto::job_meta::JobMeta {
+        crate::api::dto::job_meta::JobMeta {
+            name: self.name.take(),
+            labels: std::mem::take(&mut self.labels),
+            notify: self.notify.take(),
+        }
+    }
 }
 
 impl JsonBody for ReconstructionRequest {

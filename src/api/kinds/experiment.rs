@@ -4,6 +4,8 @@
 //! the same document. A real dataset is read from the service's datasets (bundled or
 //! uploaded, [`Datasets`]) wherever the job, a shard or the assembly runs.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::api::usecase::datasets::{Datasets, StoredDatasets};
 use crate::datasets::{DatasetError, DatasetSource};
 use crate::experiments::{
@@ -21,18 +23,40 @@ impl ExperimentJob {
     pub const NAME: &'static str = "experiment";
 }
 
-/// The job's progress seen through the experiments' [`Progress`] interface.
-struct Adapter<'a>(&'a dyn JobProgress);
+/// The job's progress seen through the experiments' [`Progress`] interface: the stage is
+/// `simulating` until every trial is done, then `summarising` (the statistics and figures).
+struct Adapter<'a> {
+    progress: &'a dyn JobProgress,
+    total: AtomicU64,
+    done: AtomicU64,
+}
+
+impl<'a> Adapter<'a> {
+    fn new(progress: &'a dyn JobProgress) -> Self {
+        progress.set_stage("simulating");
+        Self {
+            progress,
+            total: AtomicU64::new(0),
+            done: AtomicU64::new(0),
+        }
+    }
+}
 
 impl Progress for Adapter<'_> {
     fn set_total(&self, total: u64) {
-        self.0.set_total(total);
+        self.total.store(total, Ordering::Relaxed);
+        self.progress.set_total(total);
     }
     fn advance(&self, done: u64) {
-        self.0.advance(done);
+        let so_far = self.done.fetch_add(done, Ordering::Relaxed) + done;
+        self.progress.advance(done);
+        let total = self.total.load(Ordering::Relaxed);
+        if total > 0 && so_far >= total {
+            self.progress.set_stage("summarising");
+        }
     }
     fn is_cancelled(&self) -> bool {
-        self.0.is_cancelled()
+        self.progress.is_cancelled()
     }
 }
 
@@ -47,7 +71,7 @@ impl JobKind for ExperimentJob {
         progress: &dyn JobProgress,
     ) -> Result<JobOutput, JobFailure> {
         let (spec, datasets) = self.parse(input)?;
-        output(experiments::run_with(&spec, &datasets, &Adapter(progress)).map_err(failure)?)
+        output(experiments::run_with(&spec, &datasets, &Adapter::new(progress)).map_err(failure)?)
     }
 
     fn sharded(&self) -> Option<&dyn ShardedKind> {
@@ -125,7 +149,7 @@ impl ShardedKind for ExperimentJob {
         let (spec, datasets) = self.parse(input)?;
         let key: ShardKey = serde_json::from_value(key.clone())
             .map_err(|e| JobFailure::Failed(format!("stored shard key does not parse: {e}")))?;
-        let output = experiments::run_shard_with(&spec, &datasets, &key, &Adapter(progress))
+        let output = experiments::run_shard_with(&spec, &datasets, &key, &Adapter::new(progress))
             .map_err(failure)?;
         serde_json::to_string(&output).map_err(|e| JobFailure::Failed(e.to_string()))
     }

@@ -46,10 +46,31 @@ impl JobKind for ReconstructionJob {
             .to_input(&self.limits)
             .map_err(|e| JobFailure::Failed(e.to_string()))?;
         progress.set_total(Step::count(&input) as u64);
+        progress.set_stage("estimating pairs");
         if progress.is_cancelled() {
             return Err(JobFailure::Cancelled);
         }
-        let mut observe = |_: Step| {
+        let evaluated = input
+            .ground_truth
+            .as_ref()
+            .is_some_and(|g| g.points.is_some());
+        let n = input.intrinsics.len();
+        let pairs = n * n.saturating_sub(1) / 2;
+        let mut pairs_done = 0;
+        // Each step is reported once done: the stage becomes the next step's.
+        let mut observe = |step: Step| {
+            match step {
+                Step::Pair { .. } => {
+                    pairs_done += 1;
+                    if pairs_done == pairs {
+                        progress.set_stage("averaging the viewing graph");
+                    }
+                }
+                Step::Triangulation(_) if evaluated => progress.set_stage("evaluating"),
+                Step::ViewingGraph | Step::Triangulation(_) | Step::Evaluation(_) => {
+                    progress.set_stage("triangulating")
+                }
+            }
             progress.advance(1);
             if progress.is_cancelled() {
                 ControlFlow::Break(())

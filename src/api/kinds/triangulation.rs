@@ -41,6 +41,7 @@ impl JobKind for TriangulationJob {
         let prepared = prepare(&request, &self.limits).map_err(failed)?;
         let count = request.points.len();
         progress.set_total((count * request.methods.len()) as u64);
+        progress.set_stage("triangulating");
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {
             let mut points = Vec::with_capacity(count);

@@ -7,12 +7,13 @@ use utoipa::ToSchema;
 
 use super::jobs::submit_checked;
 use crate::api::config::Limits;
+use crate::api::dto::job_meta::CarriesJobMeta;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::api::extract::{ApiJson, JsonBody};
-use crate::api::idempotency_key::IdempotencyKeyHeader;
 use crate::api::kinds::experiment::ExperimentJob;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::datasets::Datasets;
 use crate::datasets::DatasetSource;
 use crate::experiments::{ExperimentSpec, Preset, SpecOverrides, preset, presets};
@@ -32,9 +33,29 @@ pub struct ExperimentRequest {
     pub levels: Option<Vec<f64>>,
     /// Method ids.
     pub methods: Option<Vec<String>>,
+    /// A name for the job (1 to 200 characters), kept on the job, not in its input.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_length = 1, max_length = 200)]
+    pub name: Option<String>,
+    /// Labels of the job (key to value; see docs/api.md), for `GET /v1/jobs?label=`.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub labels: std::collections::BTreeMap<String, String>,
+    /// Where to announce the job's end (a webhook; see docs/api.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub notify: Option<crate::api::dto::job_meta::NotifyDto>,
 }
 
 impl JsonBody for ExperimentRequest {}
+
+impl crate::api::dto::job_meta::CarriesJobMeta for ExperimentRequest {
+    fn take_meta(&mut self) -> crate::api::dto::job_meta::JobMeta {
+        crate::api::dto::job_meta::JobMeta {
+            name: self.name.take(),
+            labels: std::mem::take(&mut self.labels),
+            notify: self.notify.take(),
+        }
+    }
+}
 
 impl ExperimentRequest {
     /// The request of `spec` as it is, without overrides.
@@ -46,6 +67,9 @@ impl ExperimentRequest {
             seed: None,
             levels: None,
             methods: None,
+            name: None,
+            labels: Default::default(),
+            notify: None,
         }
     }
 
@@ -145,12 +169,13 @@ fn check_trials(
     security((), ("bearer" = [])))]
 pub async fn submit_experiment(
     State(state): State<AppState>,
-    key: IdempotencyKeyHeader,
-    ApiJson(request): ApiJson<ExperimentRequest>,
+    headers: SubmissionHeaders,
+    ApiJson(mut request): ApiJson<ExperimentRequest>,
 ) -> Result<axum::response::Response, ApiError> {
     let limits = state.limits;
     let datasets = state.datasets.clone();
-    submit_checked(&state, ExperimentJob::NAME, key, move || {
+    let meta = request.take_meta();
+    submit_checked(&state, ExperimentJob::NAME, headers, meta, move || {
         check_experiment(&request, &datasets, &limits)
     })
     .await

@@ -13,17 +13,21 @@ use futures::StreamExt;
 use crate::api::capacity;
 use crate::api::dto::export::ExportQuery;
 use crate::api::dto::export::Format;
-use crate::api::dto::job::{DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE};
+use crate::api::dto::job::{
+    DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE, parse_label_query,
+    parse_page_token,
+};
+use crate::api::dto::job_meta::JobMeta;
 use crate::api::dto::job_result::JobResultDto;
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes};
-use crate::api::idempotency_key::IdempotencyKeyHeader;
 use crate::api::kinds::KIND_NAMES;
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
 use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
+use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::export::export;
 use crate::api::usecase::queue_errors::{queue_error, store_error};
 use crate::api::usecase::report::job_page;
@@ -58,17 +62,26 @@ pub async fn accepted(state: &AppState, record: &JobRecord) -> Result<Response, 
 
 /// Checks a submission with `check` and submits what it returns as a `kind` job (see
 /// [`crate::api::usecase::submit::Submitter::submit_checked`]): `202 Accepted` as [`accepted`], or the problem.
+///
+/// The job fields of the body (`meta`: name, labels, notification) are checked first, the
+/// notification's URL against `--webhook-allow`.
 pub async fn submit_checked<T: serde::Serialize>(
     state: &AppState,
     kind: &'static str,
-    key: IdempotencyKeyHeader,
+    headers: SubmissionHeaders,
+    meta: JobMeta,
     check: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
 ) -> Result<Response, ApiError> {
-    let record = state.submitter().submit_checked(kind, key.0, check).await?;
+    meta.check(&state.webhook_allow)?;
+    let record = state
+        .submitter()
+        .submit_checked(kind, headers, meta, check)
+        .await?;
     accepted(state, &record).await
 }
 
-/// Jobs, newest first, filtered by kind and status, paginated.
+/// Jobs, newest first, filtered by kind, status and labels; pages by `offset` or by
+/// `page_token` (each page's `next_page_token`).
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobQuery),
     responses((status = 200, description = "one page of jobs", body = JobListDto),
         problems::InvalidQuery, problems::StoreUnavailable, problems::Internal))]
@@ -92,14 +105,32 @@ pub async fn list_jobs(
             KIND_NAMES.join(", ")
         )));
     }
+    let labels = match query.label.as_deref() {
+        Some(label) => parse_label_query(label).map_err(ApiError::InvalidQuery)?,
+        None => Default::default(),
+    };
+    let after = match query.page_token.as_deref() {
+        Some(_) if query.offset.is_some() => {
+            return Err(ApiError::InvalidQuery(
+                "page_token: give either page_token or offset, not both".to_owned(),
+            ));
+        }
+        Some(token) => Some(parse_page_token(token).ok_or_else(|| {
+            ApiError::InvalidQuery("page_token: not a next_page_token of this listing".to_owned())
+        })?),
+        None => None,
+    };
+    // One more than the page tells whether there is a page after it.
     let page = state
         .jobs
         .store()
         .list(JobFilter {
             kind: query.kind,
             status: query.status,
+            labels,
+            after,
             offset,
-            limit,
+            limit: limit + 1,
         })
         .await
         .map_err(store_error)?;

@@ -4,13 +4,14 @@ use axum::extract::State;
 
 use super::jobs::submit_checked;
 use crate::api::config::Limits;
+use crate::api::dto::job_meta::CarriesJobMeta;
 use crate::api::dto::reconstruction::ReconstructionRequest;
 use crate::api::error::ApiError;
 use crate::api::extract::ApiJson;
-use crate::api::idempotency_key::IdempotencyKeyHeader;
 use crate::api::kinds::reconstruction::ReconstructionJob;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::api::submission_headers::SubmissionHeaders;
 
 /// Estimates the camera poses from the tracks (relative poses of every pair sharing enough
 /// tracks, then rotation and translation averaging), triangulates every track with every
@@ -37,11 +38,12 @@ use crate::api::state::AppState;
     security((), ("bearer" = [])))]
 pub async fn submit_reconstruction(
     State(state): State<AppState>,
-    key: IdempotencyKeyHeader,
-    ApiJson(request): ApiJson<ReconstructionRequest>,
+    headers: SubmissionHeaders,
+    ApiJson(mut request): ApiJson<ReconstructionRequest>,
 ) -> Result<axum::response::Response, ApiError> {
     let limits = state.limits;
-    submit_checked(&state, ReconstructionJob::NAME, key, move || {
+    let meta = request.take_meta();
+    submit_checked(&state, ReconstructionJob::NAME, headers, meta, move || {
         check_reconstruction(limits, request)
     })
     .await

@@ -10,14 +10,15 @@ use super::experiments::{ExperimentRequest, check_experiment};
 use super::jobs::{record, submit_checked};
 use super::reconstructions::check_reconstruction;
 use super::triangulate::check_triangulation;
+use crate::api::dto::job_meta::JobMeta;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, JobId, OptionalJson, parse};
-use crate::api::idempotency_key::IdempotencyKeyHeader;
 use crate::api::kinds::experiment::ExperimentJob;
 use crate::api::kinds::reconstruction::ReconstructionJob;
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
 use crate::api::state::AppState;
+use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::merge_patch::merge_patch;
 use crate::api::usecase::queue_errors::store_error;
 
@@ -43,7 +44,8 @@ pub async fn get_input(
 /// body reruns the input as it is). The result is checked as a new submission of the kind
 /// is, with the same problems, their pointers into the patched input: `202 Accepted`,
 /// `Location: /v1/jobs/{id}` of the new job. Takes `Idempotency-Key` like a submission
-/// (the same key and patched input give the same job).
+/// (the same key and patched input give the same job). The new job keeps the name, the
+/// labels and the notification target of the job it reruns.
 #[utoipa::path(post, path = "/v1/jobs/{id}/rerun", tag = "jobs",
     params(("id" = uuid::Uuid, Path, description = "job id"),
         ("Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 255,
@@ -64,7 +66,7 @@ pub async fn get_input(
 pub async fn rerun_job(
     State(state): State<AppState>,
     JobId(id): JobId,
-    key: IdempotencyKeyHeader,
+    headers: SubmissionHeaders,
     OptionalJson(patch): OptionalJson,
 ) -> Result<Response, ApiError> {
     let job = record(&state, id).await?;
@@ -73,22 +75,23 @@ pub async fn rerun_job(
         merge_patch(&mut input, patch);
     }
     let limits = state.limits;
+    let meta = JobMeta::of_record(&job);
     match job.kind.as_str() {
         TriangulationJob::NAME => {
-            submit_checked(&state, TriangulationJob::NAME, key, move || {
+            submit_checked(&state, TriangulationJob::NAME, headers, meta, move || {
                 check_triangulation(limits, reparse(&input)?)
             })
             .await
         }
         ReconstructionJob::NAME => {
-            submit_checked(&state, ReconstructionJob::NAME, key, move || {
+            submit_checked(&state, ReconstructionJob::NAME, headers, meta, move || {
                 check_reconstruction(limits, reparse(&input)?)
             })
             .await
         }
         ExperimentJob::NAME => {
             let datasets = state.datasets.clone();
-            submit_checked(&state, ExperimentJob::NAME, key, move || {
+            submit_checked(&state, ExperimentJob::NAME, headers, meta, move || {
                 let request = ExperimentRequest::of_spec(reparse(&input)?);
                 check_experiment(&request, &datasets, &limits).map_err(into_spec)
             })

@@ -10,16 +10,17 @@ use axum::response::Response;
 use crate::api::config::Limits;
 use crate::api::dto::export::ExportQuery;
 use crate::api::dto::export::Format;
+use crate::api::dto::job_meta::{CarriesJobMeta, JobMeta};
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::dto::triangulate_json::to_json;
-use crate::api::error::{ApiError, internal};
+use crate::api::error::{ApiError, InvalidKind, internal};
 use crate::api::extract::{ApiJson, ApiQuery, download, json_bytes};
-use crate::api::idempotency_key::IdempotencyKeyHeader;
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
 use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
+use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::export::export;
 use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
@@ -48,9 +49,10 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 pub async fn triangulate(
     State(state): State<AppState>,
     ApiQuery(query): ApiQuery<ExportQuery>,
-    ApiJson(request): ApiJson<TriangulateRequest>,
+    ApiJson(mut request): ApiJson<TriangulateRequest>,
 ) -> Result<Response, ApiError> {
     let format = query.format()?;
+    refuse_job_fields(request.take_meta())?;
     let held = state.budget.admit(request.points.len())?;
     let limits = state.limits;
     let budget = limits.triangulate_time_budget;
@@ -113,14 +115,33 @@ pub async fn triangulate(
     security((), ("bearer" = [])))]
 pub async fn submit_triangulation(
     State(state): State<AppState>,
-    key: IdempotencyKeyHeader,
-    ApiJson(request): ApiJson<TriangulateRequest>,
+    headers: SubmissionHeaders,
+    ApiJson(mut request): ApiJson<TriangulateRequest>,
 ) -> Result<axum::response::Response, ApiError> {
     let limits = state.limits;
-    submit_checked(&state, TriangulationJob::NAME, key, move || {
+    let meta = request.take_meta();
+    submit_checked(&state, TriangulationJob::NAME, headers, meta, move || {
         check_triangulation(limits, request)
     })
     .await
+}
+
+/// A synchronous triangulation is no job: a name, labels or a notification are a 422.
+fn refuse_job_fields(meta: JobMeta) -> Result<(), ApiError> {
+    let field = if meta.name.is_some() {
+        "/name"
+    } else if !meta.labels.is_empty() {
+        "/labels"
+    } else if meta.notify.is_some() {
+        "/notify"
+    } else {
+        return Ok(());
+    };
+    Err(ApiError::invalid(
+        InvalidKind::Schema,
+        field,
+        "only a job takes it: submit to POST /v1/triangulations",
+    ))
 }
 
 /// What a triangulation job's submission checks (a new one or a rerun); the request is the

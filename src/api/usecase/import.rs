@@ -106,6 +106,9 @@ pub fn colmap_request(
         points,
         methods: default_methods(),
         options: OptionsDto::default(),
+        name: None,
+        labels: Default::default(),
+        notify: None,
     })
 }
 

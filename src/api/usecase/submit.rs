@@ -13,9 +13,11 @@ use serde_json::Value;
 use sha2::{Digest, Sha256};
 use time::OffsetDateTime;
 
+use crate::api::dto::job_meta::JobMeta;
 use crate::api::error::{ApiError, InvalidKind, internal};
 use crate::api::idempotency_key::IDEMPOTENCY_KEY;
 use crate::api::retry_hints::retry_when_full;
+use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::queue_errors::queue_error;
 use crate::jobs::{IdempotencyKey, JobRecord, JobService, QueueError, Submission};
 
@@ -37,7 +39,8 @@ impl Submitter {
     pub async fn submit_checked<T: serde::Serialize>(
         &self,
         kind: &'static str,
-        key: Option<String>,
+        headers: SubmissionHeaders,
+        meta: JobMeta,
         check: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
     ) -> Result<JobRecord, ApiError> {
         let input = tokio::task::spawn_blocking(move || {
@@ -46,11 +49,12 @@ impl Submitter {
         })
         .await
         .map_err(|e| internal("checking a job's input", e))??;
-        self.submit(kind, key, input).await
+        self.submit(kind, headers, meta, input).await
     }
 
-    /// Stores and queues a `kind` job with the checked `input`; with `key`, the job of the
-    /// earlier submission of the same kind and input under that key when there is one.
+    /// Stores and queues a `kind` job with the checked `input` and the job fields `meta`;
+    /// with an idempotency key, the job of the earlier submission of the same kind, input
+    /// and job fields under that key when there is one.
     ///
     /// A string of the input holding U+0000 is a 422: PostgreSQL's JSONB cannot store it,
     /// and both stores refuse it so that a job is accepted by one exactly when it is by the
@@ -58,7 +62,8 @@ impl Submitter {
     pub async fn submit(
         &self,
         kind: &'static str,
-        key: Option<String>,
+        headers: SubmissionHeaders,
+        meta: JobMeta,
         input: Value,
     ) -> Result<JobRecord, ApiError> {
         if let Some(pointer) = nul_character(&input, String::new()) {
@@ -68,12 +73,20 @@ impl Submitter {
                 "holds the character U+0000, which a stored job cannot",
             ));
         }
+        let job = (!meta.is_empty())
+            .then(|| serde_json::to_value(&meta))
+            .transpose()
+            .map_err(|e| internal("storing a job's fields", e))?;
         let mut submission = Submission::new(kind, input);
-        submission.idempotency = key.map(|key| IdempotencyKey {
+        submission.idempotency = headers.key.map(|key| IdempotencyKey {
             key,
-            fingerprint: fingerprint(kind, &submission.input),
+            fingerprint: fingerprint(kind, &submission.input, job.as_ref()),
             expires_at: OffsetDateTime::now_utc() + self.retention,
         });
+        submission.notify = meta.notification();
+        submission.name = meta.name;
+        submission.labels = meta.labels;
+        submission.request_id = headers.request_id;
         self.jobs
             .submit(submission)
             .await
@@ -100,12 +113,17 @@ impl Submitter {
 }
 
 /// The fingerprint of a submission: SHA-256 (lowercase hex) of `kind`, a newline and
-/// `input` as canonical JSON.
-pub fn fingerprint(kind: &str, input: &Value) -> String {
+/// `input` as canonical JSON, and with job fields (name, labels, notification) a newline
+/// and those as canonical JSON.
+pub fn fingerprint(kind: &str, input: &Value, job: Option<&Value>) -> String {
     let mut hasher = Sha256::new();
     hasher.update(kind.as_bytes());
     hasher.update(b"\n");
     write_canonical(input, &mut hasher);
+    if let Some(job) = job {
+        hasher.update(b"\n");
+        write_canonical(job, &mut hasher);
+    }
     format!("{:x}", hasher.finalize())
 }
 
@@ -174,23 +192,28 @@ mod tests {
             serde_json::from_str(r#"{"methods":["l2"],"points":[1,2.5,{"y":"é","x":-0.0}]}"#)
                 .unwrap();
         assert_eq!(
-            fingerprint("triangulation", &a),
-            fingerprint("triangulation", &b)
+            fingerprint("triangulation", &a, None),
+            fingerprint("triangulation", &b, None)
         );
-        assert_eq!(fingerprint("triangulation", &a).len(), 64);
+        assert_eq!(fingerprint("triangulation", &a, None).len(), 64);
         assert_ne!(
-            fingerprint("triangulation", &a),
-            fingerprint("reconstruction", &a)
+            fingerprint("triangulation", &a, None),
+            fingerprint("reconstruction", &a, None)
         );
         let c = json!({"points": [1, 2.5, {"x": 0.0, "y": "é"}], "methods": ["l2"]});
         assert_ne!(
-            fingerprint("triangulation", &a),
-            fingerprint("triangulation", &c)
+            fingerprint("triangulation", &a, None),
+            fingerprint("triangulation", &c, None)
+        );
+        let job = json!({"name": "n"});
+        assert_ne!(
+            fingerprint("triangulation", &a, Some(&job)),
+            fingerprint("triangulation", &a, None)
         );
         // A key and its value do not run together into another document's.
         assert_ne!(
-            fingerprint("k", &json!({"a": "b,c"})),
-            fingerprint("k", &json!({"a": "b", "c": null}))
+            fingerprint("k", &json!({"a": "b,c"}), None),
+            fingerprint("k", &json!({"a": "b", "c": null}), None)
         );
     }
 
