@@ -1,10 +1,11 @@
 //! Calibrated structure from motion: essential matrices (five-point, eight-point), robust estimation
 //! (MSAC), relative poses, the viewing graph (rotation and translation averaging) and the
-//! reconstruction pipeline with its evaluation against ground truth.
+//! reconstruction pipeline with its evaluation against ground truth, and bundle adjustment.
 //!
 //! Epipolar convention: `x1^T E x0 = 0` for normalised coordinates `x = K^-1 [u, v, 1]^T`,
 //! `E = [t]x R` for the relative pose `x_cam1 = R x_cam0 + t`.
 
+pub mod bundle_adjustment;
 mod connectivity;
 mod eight_point;
 mod epipolar;

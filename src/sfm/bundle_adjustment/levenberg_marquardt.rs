@@ -1,0 +1,485 @@
+//! Levenberg-Marquardt on the reprojection errors of every camera and point, with the
+//! points eliminated by the Schur complement.
+
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::parametrization::{CameraParameters, Parametrization, has_single_focal};
+use super::problem::{PointTracks, validate};
+use super::{BundleAdjustmentError, BundleAdjustmentOptions, BundleAdjustmentProblem, loss};
+use super::{projection, projection::CameraJacobian};
+use crate::geometry::{CameraModel, Intrinsics, LensCamera, Pose, rotation};
+
+/// Why the iteration stopped (see [`BundleAdjustmentOptions`] for the tests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    ConvergedCost,
+    ConvergedStep,
+    ConvergedGradient,
+    MaxIterations,
+    NoProgress,
+}
+
+/// What the adjustment did. Costs are `sum rho(s)` over all observations, `s` the squared
+/// reprojection error in px^2 (the plain sum of squares without a robust loss).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BundleAdjustmentReport {
+    /// Linear solves, accepted or not.
+    pub iterations: usize,
+    pub initial_cost: f64,
+    pub final_cost: f64,
+    pub termination: Termination,
+}
+
+/// The refined cameras (same order and lens models; refined intrinsics written into the
+/// models' params) and points, the report, and the points that ended behind a camera that
+/// observes them (depth `<= 0`), by index, ascending.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adjustment {
+    pub cameras: Vec<LensCamera>,
+    pub points_in_world: Vec<Vector3<f64>>,
+    pub report: BundleAdjustmentReport,
+    pub points_behind_camera: Vec<usize>,
+}
+
+/// Diagonal of `J^T J` clamped into this range before it scales the damping (as Ceres).
+const MIN_DIAGONAL: f64 = 1e-6;
+const MAX_DIAGONAL: f64 = 1e32;
+/// The damping never falls below this, so the damped system stays positive definite.
+const MIN_DAMPING: f64 = 1e-15;
+
+type PointBlock = SMatrix<f64, 10, 3>;
+
+/// The Gauss-Newton model at the current estimate: `H = J^T W J` in blocks and
+/// `g = J^T W e`, `W` the loss weights `rho'(s)`.
+struct Linearization {
+    /// Camera-camera blocks of `H` (block diagonal), dense.
+    u: DMatrix<f64>,
+    camera_gradient: DVector<f64>,
+    /// Per point, `V_p` and its gradient.
+    v: Vec<Matrix3<f64>>,
+    point_gradient: Vec<Vector3<f64>>,
+    /// Per observation, `W_o = w J_c^T J_p` (first `count` rows of its camera).
+    w: Vec<PointBlock>,
+    /// `sum w s`, the squared norm of the weighted residual vector.
+    weighted_squared: f64,
+}
+
+/// A damped Gauss-Newton step.
+struct Step {
+    cameras: DVector<f64>,
+    points: Vec<Vector3<f64>>,
+    /// The decrease of the model `F + 2 g^T h + h^T H h` of the cost.
+    predicted_decrease: f64,
+    squared_norm: f64,
+}
+
+struct Solver<'a> {
+    problem: &'a BundleAdjustmentProblem,
+    options: &'a BundleAdjustmentOptions,
+    tracks: PointTracks,
+    parametrization: Parametrization,
+}
+
+/// Adjusts every camera pose and point (and the intrinsics the options free) to minimise
+/// the sum over observations of `rho(|pi(camera, X) - pixel|^2)`.
+///
+/// # Method
+/// Levenberg-Marquardt with Marquardt's scaling: each step solves
+/// `(H + lambda diag(H)) h = -g` for the Gauss-Newton `H = J^T W J`, `g = J^T W e` with
+/// analytic Jacobians (`projection.rs`) and loss weights `W = rho'(s)` (iteratively
+/// reweighted least squares; the gradient is exact, so the minimum is the robust cost's,
+/// and Triggs' second-order correction, which can make `H` indefinite, is not applied).
+/// The 3x3 point blocks are eliminated (the Schur complement), the reduced camera system is
+/// dense and solved by Cholesky, the points are back-substituted. A step is accepted when
+/// it lowers the cost; `lambda` follows Nielsen's rule (times `max(1/3, 1 - (2r - 1)^3)` on
+/// acceptance, `r` the ratio of actual to predicted decrease, else times 2, 4, 8, ...).
+///
+/// # Gauge
+/// Camera 0's pose is held fixed and the distance between the centres of cameras 0 and 1
+/// is held at its starting value (camera 1's centre moves on that sphere about camera 0's):
+/// see `parametrization.rs`.
+///
+/// # Errors
+/// Invalid options ([`BundleAdjustmentOptions::check`]) or problem (see
+/// [`BundleAdjustmentError`]), an observation that does not project at the start.
+pub fn adjust(
+    problem: &BundleAdjustmentProblem,
+    options: &BundleAdjustmentOptions,
+) -> Result<Adjustment, BundleAdjustmentError> {
+    options.check()?;
+    let tracks = validate(problem, options)?;
+    let mut cameras: Vec<CameraParameters> =
+        problem.cameras.iter().map(CameraParameters::of).collect();
+    let parametrization =
+        Parametrization::new(&problem.cameras, &cameras, &options.refine_intrinsics);
+    let solver = Solver {
+        problem,
+        options,
+        tracks,
+        parametrization,
+    };
+    let mut points = problem.points_in_world.clone();
+    let report = solver.run(&mut cameras, &mut points)?;
+    let points_behind_camera = solver.points_behind(&cameras, &points);
+    let cameras = problem
+        .cameras
+        .iter()
+        .zip(&cameras)
+        .enumerate()
+        .map(|(index, (camera, refined))| refined_camera(index, camera, refined))
+        .collect::<Result<_, _>>()?;
+    Ok(Adjustment {
+        cameras,
+        points_in_world: points,
+        report,
+        points_behind_camera,
+    })
+}
+
+impl Solver<'_> {
+    fn run(
+        &self,
+        cameras: &mut [CameraParameters],
+        points: &mut [Vector3<f64>],
+    ) -> Result<BundleAdjustmentReport, BundleAdjustmentError> {
+        let options = self.options;
+        let (mut cost, mut model) = self.linearize(cameras, points)?;
+        let initial_cost = cost;
+        let report = |iterations, cost, termination| BundleAdjustmentReport {
+            iterations,
+            initial_cost,
+            final_cost: cost,
+            termination,
+        };
+        if cost <= options.absolute_cost_tolerance {
+            return Ok(report(0, cost, Termination::ConvergedCost));
+        }
+        if self.gradient_converged(&model) {
+            return Ok(report(0, cost, Termination::ConvergedGradient));
+        }
+        let mut damping = options.initial_damping;
+        let mut growth = 2.0;
+        for iteration in 1..=options.max_iterations {
+            let Some(step) = self.solve(&model, damping) else {
+                damping *= growth;
+                growth *= 2.0;
+                if damping > options.max_damping {
+                    return Ok(report(iteration, cost, Termination::NoProgress));
+                }
+                continue;
+            };
+            let tolerance = options.step_tolerance;
+            let small_step = step.squared_norm.sqrt()
+                <= tolerance * (self.squared_norm(cameras, points).sqrt() + tolerance);
+            let candidate = self.apply(cameras, points, &step);
+            let candidate_cost = candidate
+                .as_ref()
+                .and_then(|(c, p)| self.cost(c, p))
+                .unwrap_or(f64::INFINITY);
+            if candidate_cost < cost {
+                let (new_cameras, new_points) = candidate.expect("a finite cost has a candidate");
+                cameras.copy_from_slice(&new_cameras);
+                points.copy_from_slice(&new_points);
+                let decrease = cost - candidate_cost;
+                cost = candidate_cost;
+                let ratio = decrease / step.predicted_decrease;
+                damping =
+                    (damping * (1.0 / 3.0f64).max(1.0 - (2.0 * ratio - 1.0).powi(3))).max(MIN_DAMPING);
+                growth = 2.0;
+                if cost <= options.absolute_cost_tolerance
+                    || decrease <= options.function_tolerance * (cost + decrease)
+                {
+                    return Ok(report(iteration, cost, Termination::ConvergedCost));
+                }
+                if small_step {
+                    return Ok(report(iteration, cost, Termination::ConvergedStep));
+                }
+                model = self.linearize(cameras, points)?.1;
+                if self.gradient_converged(&model) {
+                    return Ok(report(iteration, cost, Termination::ConvergedGradient));
+                }
+            } else {
+                if small_step {
+                    return Ok(report(iteration, cost, Termination::ConvergedStep));
+                }
+                damping *= growth;
+                growth *= 2.0;
+                if damping > options.max_damping {
+                    return Ok(report(iteration, cost, Termination::NoProgress));
+                }
+            }
+        }
+        Ok(report(options.max_iterations, cost, Termination::MaxIterations))
+    }
+
+    /// The cost, `None` when an observation does not project.
+    fn cost(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> Option<f64> {
+        let mut cost = 0.0;
+        for o in &self.problem.observations {
+            let residual = projection::residual(
+                self.problem.cameras[o.camera].model(),
+                &cameras[o.camera],
+                &points[o.point],
+                &o.pixel,
+            )?;
+            cost += loss::evaluate(
+                self.options.loss,
+                self.options.loss_scale_px,
+                residual.norm_squared(),
+            )
+            .0;
+        }
+        cost.is_finite().then_some(cost)
+    }
+
+    fn linearize(
+        &self,
+        cameras: &[CameraParameters],
+        points: &[Vector3<f64>],
+    ) -> Result<(f64, Linearization), BundleAdjustmentError> {
+        let n = self.parametrization.camera_parameters;
+        let mut model = Linearization {
+            u: DMatrix::zeros(n, n),
+            camera_gradient: DVector::zeros(n),
+            v: vec![Matrix3::zeros(); points.len()],
+            point_gradient: vec![Vector3::zeros(); points.len()],
+            w: vec![PointBlock::zeros(); self.problem.observations.len()],
+            weighted_squared: 0.0,
+        };
+        let mut cost = 0.0;
+        for (index, o) in self.problem.observations.iter().enumerate() {
+            let camera = &cameras[o.camera];
+            let (residual, full, jp) = projection::linearize(
+                self.problem.cameras[o.camera].model(),
+                camera,
+                &points[o.point],
+                &o.pixel,
+            )
+            .ok_or(BundleAdjustmentError::InitialProjection { observation: index })?;
+            let s = residual.norm_squared();
+            let (value, weight) = loss::evaluate(self.options.loss, self.options.loss_scale_px, s);
+            cost += value;
+            model.weighted_squared += weight * s;
+            model.v[o.point] += jp.transpose() * jp * weight;
+            model.point_gradient[o.point] += jp.transpose() * residual * weight;
+            let layout = self.parametrization.layouts[o.camera];
+            if layout.count == 0 {
+                continue;
+            }
+            let jc: CameraJacobian = self.parametrization.reduce(o.camera, camera, &full);
+            model.w[index] = jc.transpose() * jp * weight;
+            let (offset, k) = (layout.offset, layout.count);
+            for r in 0..k {
+                let column_r = jc.column(r);
+                model.camera_gradient[offset + r] += column_r.dot(&residual) * weight;
+                for c in 0..k {
+                    model.u[(offset + r, offset + c)] += column_r.dot(&jc.column(c)) * weight;
+                }
+            }
+        }
+        Ok((cost, model))
+    }
+
+    /// The damped step of `model` at damping `lambda`, `None` when a system is not
+    /// positive definite.
+    fn solve(&self, model: &Linearization, lambda: f64) -> Option<Step> {
+        let n = self.parametrization.camera_parameters;
+        let layouts = &self.parametrization.layouts;
+        let observations = &self.problem.observations;
+        let mut s = model.u.clone();
+        let mut camera_damping = DVector::zeros(n);
+        for i in 0..n {
+            camera_damping[i] = lambda * model.u[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL);
+            s[(i, i)] += camera_damping[i];
+        }
+        let mut rhs = -&model.camera_gradient;
+        let mut inverses = Vec::with_capacity(model.v.len());
+        let mut point_damping = Vec::with_capacity(model.v.len());
+        let mut scaled: Vec<PointBlock> = Vec::new();
+        {
+            let s_data = s.as_mut_slice();
+            for (p, v) in model.v.iter().enumerate() {
+                let damping = Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
+                let inverse = (v + Matrix3::from_diagonal(&damping)).cholesky()?.inverse();
+                inverses.push(inverse);
+                point_damping.push(damping);
+                let track = &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]];
+                scaled.clear();
+                for &a in track {
+                    scaled.push(model.w[a] * inverse);
+                }
+                for (ia, &a) in track.iter().enumerate() {
+                    let la = layouts[observations[a].camera];
+                    if la.count == 0 {
+                        continue;
+                    }
+                    let ta = &scaled[ia];
+                    let gp = &model.point_gradient[p];
+                    for r in 0..la.count {
+                        rhs[la.offset + r] +=
+                            ta[(r, 0)] * gp.x + ta[(r, 1)] * gp.y + ta[(r, 2)] * gp.z;
+                    }
+                    for &b in &track[ia..] {
+                        let lb = layouts[observations[b].camera];
+                        if lb.count == 0 {
+                            continue;
+                        }
+                        let wb = &model.w[b];
+                        let mirror = a != b;
+                        for r in 0..la.count {
+                            let (t0, t1, t2) = (ta[(r, 0)], ta[(r, 1)], ta[(r, 2)]);
+                            for c in 0..lb.count {
+                                let value = t0 * wb[(c, 0)] + t1 * wb[(c, 1)] + t2 * wb[(c, 2)];
+                                let (row, column) = (la.offset + r, lb.offset + c);
+                                s_data[column * n + row] -= value;
+                                if mirror {
+                                    s_data[row * n + column] -= value;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let cameras = s.cholesky()?.solve(&rhs);
+        let mut predicted = -cameras.dot(&model.camera_gradient)
+            + cameras.component_mul(&camera_damping).dot(&cameras);
+        let mut squared_norm = cameras.norm_squared();
+        let mut points = Vec::with_capacity(model.v.len());
+        for (p, inverse) in inverses.iter().enumerate() {
+            let mut right = -model.point_gradient[p];
+            for &a in &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]] {
+                let layout = layouts[observations[a].camera];
+                let w = &model.w[a];
+                for r in 0..layout.count {
+                    let h = cameras[layout.offset + r];
+                    right.x -= w[(r, 0)] * h;
+                    right.y -= w[(r, 1)] * h;
+                    right.z -= w[(r, 2)] * h;
+                }
+            }
+            let step = inverse * right;
+            predicted += -step.dot(&model.point_gradient[p])
+                + step.component_mul(&point_damping[p]).dot(&step);
+            squared_norm += step.norm_squared();
+            points.push(step);
+        }
+        (predicted.is_finite() && squared_norm.is_finite()).then_some(Step {
+            cameras,
+            points,
+            predicted_decrease: predicted,
+            squared_norm,
+        })
+    }
+
+    /// The estimate moved by `step`, `None` when a focal length would not stay positive.
+    fn apply(
+        &self,
+        cameras: &[CameraParameters],
+        points: &[Vector3<f64>],
+        step: &Step,
+    ) -> Option<(Vec<CameraParameters>, Vec<Vector3<f64>>)> {
+        let moved_cameras = cameras
+            .iter()
+            .enumerate()
+            .map(|(index, camera)| {
+                self.parametrization
+                    .retract(index, camera, step.cameras.as_slice())
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let moved_points = points.iter().zip(&step.points).map(|(p, h)| p + h).collect();
+        Some((moved_cameras, moved_points))
+    }
+
+    fn squared_norm(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> f64 {
+        let cameras: f64 = cameras
+            .iter()
+            .enumerate()
+            .map(|(index, camera)| self.parametrization.squared_norm(index, camera))
+            .sum();
+        cameras + points.iter().map(|p| p.norm_squared()).sum::<f64>()
+    }
+
+    /// The largest cosine between the weighted residual vector and a column of the
+    /// weighted Jacobian, `|g_i| / (sqrt(H_ii) sqrt(sum w s))`, against the tolerance.
+    fn gradient_converged(&self, model: &Linearization) -> bool {
+        let residual_norm = model.weighted_squared.sqrt();
+        if !(residual_norm > 0.0) {
+            return true;
+        }
+        let cosine = |g: f64, h: f64| if h > 0.0 { g.abs() / (h.sqrt() * residual_norm) } else { 0.0 };
+        let cameras = (0..model.camera_gradient.len())
+            .map(|i| cosine(model.camera_gradient[i], model.u[(i, i)]));
+        let points = model
+            .v
+            .iter()
+            .zip(&model.point_gradient)
+            .flat_map(|(v, g)| (0..3).map(move |i| cosine(g[i], v[(i, i)])));
+        cameras.chain(points).fold(0.0, f64::max) <= self.options.gradient_tolerance
+    }
+
+    fn points_behind(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> Vec<usize> {
+        let mut behind: Vec<usize> = self
+            .problem
+            .observations
+            .iter()
+            .filter(|o| {
+                let camera = &cameras[o.camera];
+                let depth = (camera.cam_from_world * (points[o.point] - camera.center_in_world)).z;
+                !(depth > 0.0)
+            })
+            .map(|o| o.point)
+            .collect();
+        behind.sort_unstable();
+        behind.dedup();
+        behind
+    }
+}
+
+/// The input camera with the adjusted pose and intrinsics (lens distortion unchanged).
+fn refined_camera(
+    index: usize,
+    camera: &LensCamera,
+    refined: &CameraParameters,
+) -> Result<LensCamera, BundleAdjustmentError> {
+    let invalid = |reason: String| BundleAdjustmentError::InvalidRefinedCamera {
+        camera: index,
+        reason,
+    };
+    let model = camera.model();
+    let model = if refined.intrinsics == *model.intrinsics() {
+        *model
+    } else {
+        with_intrinsics(model, &refined.intrinsics).map_err(|e| invalid(e.to_string()))?
+    };
+    let pose = Pose::from_center(
+        rotation::project_to_so3(&refined.cam_from_world),
+        refined.center_in_world,
+    );
+    LensCamera::new(model, pose).map_err(|e| invalid(e.to_string()))
+}
+
+/// `model` with the focal lengths and principal point of `k` (skew and distortion kept).
+fn with_intrinsics(
+    model: &CameraModel,
+    k: &Intrinsics,
+) -> Result<CameraModel, crate::geometry::CameraModelError> {
+    let mut params = model.params().to_vec();
+    match model.image_size() {
+        None => {
+            let distortion = params.split_off(4);
+            CameraModel::from_opencv(*k, &distortion)
+        }
+        Some((width, height)) => {
+            if has_single_focal(model) {
+                params[..3].copy_from_slice(&[k.fx, k.cx, k.cy]);
+            } else {
+                params[..4].copy_from_slice(&[k.fx, k.fy, k.cx, k.cy]);
+            }
+            CameraModel::new(model.id(), &params, width, height)
+        }
+    }
+}
+
