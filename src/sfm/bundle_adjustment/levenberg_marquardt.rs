@@ -454,10 +454,18 @@ fn refined_camera(
     } else {
         with_intrinsics(model, &refined.intrinsics).map_err(|e| invalid(e.to_string()))?
     };
-    let pose = Pose::from_center(
-        rotation::project_to_so3(&refined.cam_from_world),
-        refined.center_in_world,
-    );
+    let start = CameraParameters::of(camera);
+    // A pose that did not move (camera 0's) is returned exactly as given.
+    let pose = if (refined.cam_from_world, refined.center_in_world)
+        == (start.cam_from_world, start.center_in_world)
+    {
+        *camera.pinhole().cam_from_world()
+    } else {
+        Pose::from_center(
+            rotation::project_to_so3(&refined.cam_from_world),
+            refined.center_in_world,
+        )
+    };
     LensCamera::new(model, pose).map_err(|e| invalid(e.to_string()))
 }
 
