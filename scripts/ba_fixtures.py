@@ -20,7 +20,8 @@ cam_from_world rotation and translation t, and its centre is -R^T t on both side
 rounded R is orthonormal only to 1e-12, so a written centre would not round-trip).
 
 The reference is scipy.optimize.least_squares (method 'trf', x_scale 'jac', the sparse
-structure of the Jacobian given as jac_sparsity with 3-point differences, ftol = xtol =
+structure of the Jacobian given as jac_sparsity with 3-point differences, its LSMR
+subproblem solved to atol = btol = 1e-14 rather than the default 1e-8, ftol = xtol =
 gtol = 1e-15, at most 400 evaluations without a loss and 1500 with one) on the same
 manifold as trilab:
     camera 0's pose fixed;
@@ -218,6 +219,7 @@ def build(name, cameras, points, noise, outlier_fraction, kind, scale, refine):
         jac_sparsity=problem.sparsity(),
         method="trf",
         x_scale="jac",
+        tr_options={"atol": 1e-14, "btol": 1e-14},
         ftol=1e-15,
         xtol=1e-15,
         gtol=1e-15,

@@ -494,6 +494,14 @@ fn final_costs_match_scipy_least_squares() {
             report.initial_cost,
             p.initial_cost
         );
+        assert!(
+            matches!(
+                report.termination,
+                Termination::ConvergedCost | Termination::ConvergedStep | Termination::ConvergedGradient
+            ),
+            "{}: {report:?}",
+            p.name
+        );
         assert!(relative <= 1e-8, "{}: trilab {} above scipy {}", p.name, report.final_cost, p.final_cost);
         assert!(relative.abs() <= 1e-8, "{}: trilab {} vs scipy {}", p.name, report.final_cost, p.final_cost);
     }
