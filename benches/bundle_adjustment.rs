@@ -15,7 +15,12 @@ use trilab::sfm::bundle_adjustment::{
     BundleAdjustmentOptions, BundleAdjustmentProblem, Observation, adjust,
 };
 
-fn problem(cameras: usize, points: usize, track: (usize, usize), seed: u64) -> BundleAdjustmentProblem {
+fn problem(
+    cameras: usize,
+    points: usize,
+    track: (usize, usize),
+    seed: u64,
+) -> BundleAdjustmentProblem {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let noise = Normal::new(0.0, 0.5).unwrap();
     let k = Intrinsics::new(800.0, 800.0, 320.0, 240.0);
@@ -45,7 +50,11 @@ fn problem(cameras: usize, points: usize, track: (usize, usize), seed: u64) -> B
         .map(|c| {
             let w = Vector3::new(gaussian(0.01), gaussian(0.01), gaussian(0.01));
             let center = c.center() + Vector3::new(gaussian(0.03), gaussian(0.03), gaussian(0.03));
-            Camera::new(k, Pose::from_center(rotation::exp(&w) * c.cam_from_world().rotation, center)).unwrap()
+            Camera::new(
+                k,
+                Pose::from_center(rotation::exp(&w) * c.cam_from_world().rotation, center),
+            )
+            .unwrap()
         })
         .collect();
     let start_points = true_points
@@ -59,7 +68,10 @@ fn bench(c: &mut Criterion) {
     let options = BundleAdjustmentOptions::default();
     let small = problem(3, 20, (3, 3), 1);
     let large = problem(11, 5000, (2, 5), 2);
-    for (name, p) in [("3 cameras x 20 points", &small), ("11 cameras x 5000 points", &large)] {
+    for (name, p) in [
+        ("3 cameras x 20 points", &small),
+        ("11 cameras x 5000 points", &large),
+    ] {
         let report = adjust(p, &options).unwrap().report;
         println!("{name}: {} observations, {report:?}", p.observations.len());
     }

@@ -27,11 +27,21 @@ struct Scene {
 fn scene(rng: &mut ChaCha8Rng, cameras: usize, points: usize, models: &[CameraModel]) -> Scene {
     let cameras = (0..cameras)
         .map(|j| {
-            let angle = 2.0 * std::f64::consts::PI * j as f64 / cameras as f64 + rng.random_range(-0.2..0.2);
-            let center = Vector3::new(6.0 * angle.cos(), 6.0 * angle.sin(), rng.random_range(-1.0..1.0));
-            let target = Vector3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3), 0.0);
+            let angle = 2.0 * std::f64::consts::PI * j as f64 / cameras as f64
+                + rng.random_range(-0.2..0.2);
+            let center = Vector3::new(
+                6.0 * angle.cos(),
+                6.0 * angle.sin(),
+                rng.random_range(-1.0..1.0),
+            );
+            let target = Vector3::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                0.0,
+            );
             let model = models[j % models.len()];
-            let pinhole = Camera::look_at(*model.intrinsics(), center, target, Vector3::z()).unwrap();
+            let pinhole =
+                Camera::look_at(*model.intrinsics(), center, target, Vector3::z()).unwrap();
             LensCamera::new(model, *pinhole.cam_from_world()).unwrap()
         })
         .collect();
@@ -73,7 +83,8 @@ fn perturbed(
         .map(|camera| {
             let pose = camera.pinhole().cam_from_world();
             let w = Vector3::new(gaussian(angle), gaussian(angle), gaussian(angle));
-            let center = camera.pinhole().center() + Vector3::new(gaussian(shift), gaussian(shift), gaussian(shift));
+            let center = camera.pinhole().center()
+                + Vector3::new(gaussian(shift), gaussian(shift), gaussian(shift));
             let model = camera.model();
             let mut params = model.params().to_vec();
             let single = model.id().param_names()[0] == "f";
@@ -86,7 +97,11 @@ fn perturbed(
             }
             let (width, height) = model.image_size().unwrap();
             let model = CameraModel::new(model.id(), &params, width, height).unwrap();
-            LensCamera::new(model, Pose::from_center(rotation::exp(&w) * pose.rotation, center)).unwrap()
+            LensCamera::new(
+                model,
+                Pose::from_center(rotation::exp(&w) * pose.rotation, center),
+            )
+            .unwrap()
         })
         .collect();
     let points = scene
@@ -118,7 +133,8 @@ fn aligned_errors(adjusted: &Adjustment, truth: &Scene) -> (f64, f64, f64) {
     for (camera, true_camera) in adjusted.cameras.iter().zip(&truth.cameras) {
         let center = similarity.apply(camera.pinhole().center());
         center_error = center_error.max((center - true_camera.pinhole().center()).norm() / size);
-        let rotation: Matrix3<f64> = camera.pinhole().cam_from_world().rotation * similarity.rotation.transpose();
+        let rotation: Matrix3<f64> =
+            camera.pinhole().cam_from_world().rotation * similarity.rotation.transpose();
         rotation_error = rotation_error.max(rotation::angle_between(
             &rotation,
             &true_camera.pinhole().cam_from_world().rotation,
@@ -140,12 +156,31 @@ fn noise_free_scenes_are_recovered_exactly_from_perturbed_starts() {
         480,
     )
     .unwrap();
-    let radial = CameraModel::from_colmap("SIMPLE_RADIAL", &[700.0, 320.0, 240.0, 0.05], 640, 480).unwrap();
+    let radial =
+        CameraModel::from_colmap("SIMPLE_RADIAL", &[700.0, 320.0, 240.0, 0.05], 640, 480).unwrap();
     let cases = [
-        ("pinhole, 3 cameras", vec![pinhole_model(800.0)], 3, 20, false),
-        ("pinhole, 7 cameras", vec![pinhole_model(800.0), pinhole_model(650.0)], 7, 150, false),
+        (
+            "pinhole, 3 cameras",
+            vec![pinhole_model(800.0)],
+            3,
+            20,
+            false,
+        ),
+        (
+            "pinhole, 7 cameras",
+            vec![pinhole_model(800.0), pinhole_model(650.0)],
+            7,
+            150,
+            false,
+        ),
         ("distorted, 5 cameras", vec![opencv, radial], 5, 80, false),
-        ("intrinsics refined, 6 cameras", vec![pinhole_model(800.0), opencv, radial], 6, 120, true),
+        (
+            "intrinsics refined, 6 cameras",
+            vec![pinhole_model(800.0), opencv, radial],
+            6,
+            120,
+            true,
+        ),
     ];
     for (name, models, cameras, points, refine) in cases {
         let truth = scene(&mut rng, cameras, points, &models);
@@ -179,7 +214,8 @@ fn noise_free_scenes_are_recovered_exactly_from_perturbed_starts() {
         let report = adjusted.report;
         assert!(report.initial_cost > 1e3, "{name}: {report:?}");
         assert!(
-            report.termination != Termination::MaxIterations && report.termination != Termination::NoProgress,
+            report.termination != Termination::MaxIterations
+                && report.termination != Termination::NoProgress,
             "{name}: {report:?}"
         );
         // Rounding in the pixels (1e-13 relative of ~500 px) bounds the cost from below.
@@ -191,17 +227,29 @@ fn noise_free_scenes_are_recovered_exactly_from_perturbed_starts() {
             "{name}: points {point_error:e}, centres {center_error:e}, rotations {rotation_error:e} ({report:?})"
         );
         for (camera, true_camera) in adjusted.cameras.iter().zip(&truth.cameras) {
-            let (k, t) = (camera.model().intrinsics(), true_camera.model().intrinsics());
+            let (k, t) = (
+                camera.model().intrinsics(),
+                true_camera.model().intrinsics(),
+            );
             let error = [(k.fx, t.fx), (k.fy, t.fy), (k.cx, t.cx), (k.cy, t.cy)]
                 .iter()
                 .map(|(a, b)| (a - b).abs() / b)
                 .fold(0.0, f64::max);
             assert!(error <= 1e-9, "{name}: intrinsics {k:?} vs {t:?}");
-            let distortion = if camera.model().id().param_names()[0] == "f" { 3 } else { 4 };
-            assert_eq!(camera.model().params()[distortion..], true_camera.model().params()[distortion..]);
+            let distortion = if camera.model().id().param_names()[0] == "f" {
+                3
+            } else {
+                4
+            };
+            assert_eq!(
+                camera.model().params()[distortion..],
+                true_camera.model().params()[distortion..]
+            );
         }
         assert!(adjusted.points_behind_camera.is_empty(), "{name}");
-        println!("{name}: {report:?}, errors {point_error:.1e} {center_error:.1e} {rotation_error:.1e}");
+        println!(
+            "{name}: {report:?}, errors {point_error:.1e} {center_error:.1e} {rotation_error:.1e}"
+        );
     }
 }
 
@@ -222,7 +270,9 @@ fn the_gauge_is_camera_zero_and_the_first_baseline() {
     assert!(
         matches!(
             adjusted.report.termination,
-            Termination::ConvergedCost | Termination::ConvergedStep | Termination::ConvergedGradient
+            Termination::ConvergedCost
+                | Termination::ConvergedStep
+                | Termination::ConvergedGradient
         ),
         "{:?}",
         adjusted.report
@@ -254,7 +304,12 @@ fn the_gauge_is_camera_zero_and_the_first_baseline() {
 fn cauchy_with_outliers_matches_the_adjustment_of_the_inliers_alone() {
     let mut rng = ChaCha8Rng::seed_from_u64(23);
     let (cameras, points) = (10, 100);
-    let truth = scene(&mut rng, cameras, points, &[pinhole_model(800.0), pinhole_model(700.0)]);
+    let truth = scene(
+        &mut rng,
+        cameras,
+        points,
+        &[pinhole_model(800.0), pinhole_model(700.0)],
+    );
     let mut observations = observe(&truth, &mut rng, 0.5);
     let (scale, r_min, per_point) = (1.5, 30.0, 2);
     let mut outlier = vec![false; observations.len()];
@@ -279,7 +334,12 @@ fn cauchy_with_outliers_matches_the_adjustment_of_the_inliers_alone() {
     let inliers = BundleAdjustmentProblem {
         cameras: start_cameras,
         points_in_world: start_points,
-        observations: observations.iter().zip(&outlier).filter(|(_, o)| !**o).map(|(o, _)| *o).collect(),
+        observations: observations
+            .iter()
+            .zip(&outlier)
+            .filter(|(_, o)| !**o)
+            .map(|(o, _)| *o)
+            .collect(),
     };
     let cauchy = BundleAdjustmentOptions {
         loss: Loss::Cauchy,
@@ -290,7 +350,12 @@ fn cauchy_with_outliers_matches_the_adjustment_of_the_inliers_alone() {
         inliers
             .observations
             .iter()
-            .map(|o| adjusted.cameras[o.camera].project(&adjusted.points_in_world[o.point]).unwrap() - o.pixel)
+            .map(|o| {
+                adjusted.cameras[o.camera]
+                    .project(&adjusted.points_in_world[o.point])
+                    .unwrap()
+                    - o.pixel
+            })
             .collect()
     };
     let reference = adjust(&inliers, &cauchy).unwrap();
@@ -300,7 +365,9 @@ fn cauchy_with_outliers_matches_the_adjustment_of_the_inliers_alone() {
         assert!(
             matches!(
                 adjusted.report.termination,
-                Termination::ConvergedCost | Termination::ConvergedStep | Termination::ConvergedGradient
+                Termination::ConvergedCost
+                    | Termination::ConvergedStep
+                    | Termination::ConvergedGradient
             ),
             "{:?}",
             adjusted.report
@@ -315,9 +382,17 @@ fn cauchy_with_outliers_matches_the_adjustment_of_the_inliers_alone() {
             .fold(0.0, f64::max)
     };
     let (robust_change, plain_change) = (largest_change(&robust), largest_change(&plain));
-    println!("inlier errors moved by at most {robust_change:.4} px (Cauchy), {plain_change:.3} px (least squares); tolerance {tolerance} px");
-    assert!(robust_change <= tolerance, "{robust_change} px > {tolerance} px");
-    assert!(plain_change > 3.0 * tolerance, "least squares moved the inliers by only {plain_change} px");
+    println!(
+        "inlier errors moved by at most {robust_change:.4} px (Cauchy), {plain_change:.3} px (least squares); tolerance {tolerance} px"
+    );
+    assert!(
+        robust_change <= tolerance,
+        "{robust_change} px > {tolerance} px"
+    );
+    assert!(
+        plain_change > 3.0 * tolerance,
+        "least squares moved the inliers by only {plain_change} px"
+    );
 }
 
 /// A point reconstructed behind both cameras that see it, with observations consistent
@@ -372,7 +447,9 @@ fn bad_input_is_an_error_not_a_panic() {
     let mut one_camera = good.clone();
     one_camera.cameras.truncate(1);
     let mut lonely = good.clone();
-    lonely.observations.retain(|o| o.point != 7 || o.camera == 0);
+    lonely
+        .observations
+        .retain(|o| o.point != 7 || o.camera == 0);
     let mut coincident = good.clone();
     coincident.cameras[1] = LensCamera::new(
         *coincident.cameras[1].model(),
@@ -385,9 +462,18 @@ fn bad_input_is_an_error_not_a_panic() {
     let cases = [
         (nan_point, "points[2]: not a finite position"),
         (nan_pixel, "observations[5]: pixel is not finite"),
-        (unknown_camera, "observations[0]: camera index 3 out of range (there are 3 cameras)"),
-        (unknown_point, "observations[0]: point index 10 out of range (there are 10 points)"),
-        (one_camera, "bundle adjustment needs at least 2 cameras, got 1"),
+        (
+            unknown_camera,
+            "observations[0]: camera index 3 out of range (there are 3 cameras)",
+        ),
+        (
+            unknown_point,
+            "observations[0]: point index 10 out of range (there are 10 points)",
+        ),
+        (
+            one_camera,
+            "bundle adjustment needs at least 2 cameras, got 1",
+        ),
         (lonely, "points[7]: needs at least 2 observations, got 1"),
         (
             coincident,
@@ -457,7 +543,8 @@ fn final_costs_match_scipy_least_squares() {
             .cameras
             .iter()
             .map(|c| {
-                let model = CameraModel::from_colmap("PINHOLE", &c.params, p.width, p.height).unwrap();
+                let model =
+                    CameraModel::from_colmap("PINHOLE", &c.params, p.width, p.height).unwrap();
                 let rotation = Matrix3::from_fn(|i, j| c.rotation[i][j]);
                 LensCamera::new(model, Pose::new(rotation, Vector3::from(c.translation))).unwrap()
             })
@@ -486,7 +573,10 @@ fn final_costs_match_scipy_least_squares() {
         let adjusted = adjust(&problem, &options).unwrap();
         let report = adjusted.report;
         let relative = (report.final_cost - p.final_cost) / p.final_cost;
-        println!("{}: trilab {:.12e}, scipy {:.12e}, relative {relative:.2e}, {report:?}", p.name, report.final_cost, p.final_cost);
+        println!(
+            "{}: trilab {:.12e}, scipy {:.12e}, relative {relative:.2e}, {report:?}",
+            p.name, report.final_cost, p.final_cost
+        );
         assert!(
             (report.initial_cost - p.initial_cost).abs() <= 1e-12 * p.initial_cost,
             "{}: start cost {} vs scipy's {}",
@@ -497,13 +587,27 @@ fn final_costs_match_scipy_least_squares() {
         assert!(
             matches!(
                 report.termination,
-                Termination::ConvergedCost | Termination::ConvergedStep | Termination::ConvergedGradient
+                Termination::ConvergedCost
+                    | Termination::ConvergedStep
+                    | Termination::ConvergedGradient
             ),
             "{}: {report:?}",
             p.name
         );
-        assert!(relative <= 1e-8, "{}: trilab {} above scipy {}", p.name, report.final_cost, p.final_cost);
-        assert!(relative.abs() <= 1e-8, "{}: trilab {} vs scipy {}", p.name, report.final_cost, p.final_cost);
+        assert!(
+            relative <= 1e-8,
+            "{}: trilab {} above scipy {}",
+            p.name,
+            report.final_cost,
+            p.final_cost
+        );
+        assert!(
+            relative.abs() <= 1e-8,
+            "{}: trilab {} vs scipy {}",
+            p.name,
+            report.final_cost,
+            p.final_cost
+        );
     }
 }
 
@@ -526,7 +630,10 @@ fn pinhole_cameras_and_their_models_adjust_alike() {
     };
     let as_pinholes = BundleAdjustmentProblem::from_pinhole(&pinholes, points, observations);
     let options = BundleAdjustmentOptions::default();
-    let (a, b) = (adjust(&as_models, &options).unwrap(), adjust(&as_pinholes, &options).unwrap());
+    let (a, b) = (
+        adjust(&as_models, &options).unwrap(),
+        adjust(&as_pinholes, &options).unwrap(),
+    );
     assert_eq!(a.report, b.report);
     assert_eq!(a.points_in_world, b.points_in_world);
 }

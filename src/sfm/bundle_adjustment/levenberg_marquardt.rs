@@ -185,8 +185,8 @@ impl Solver<'_> {
                 let decrease = cost - candidate_cost;
                 cost = candidate_cost;
                 let ratio = decrease / step.predicted_decrease;
-                damping =
-                    (damping * (1.0 / 3.0f64).max(1.0 - (2.0 * ratio - 1.0).powi(3))).max(MIN_DAMPING);
+                damping = (damping * (1.0 / 3.0f64).max(1.0 - (2.0 * ratio - 1.0).powi(3)))
+                    .max(MIN_DAMPING);
                 growth = 2.0;
                 if cost <= options.absolute_cost_tolerance
                     || decrease <= options.function_tolerance * (cost + decrease)
@@ -211,7 +211,11 @@ impl Solver<'_> {
                 }
             }
         }
-        Ok(report(options.max_iterations, cost, Termination::MaxIterations))
+        Ok(report(
+            options.max_iterations,
+            cost,
+            Termination::MaxIterations,
+        ))
     }
 
     /// The cost, `None` when an observation does not project.
@@ -301,7 +305,8 @@ impl Solver<'_> {
         {
             let s_data = s.as_mut_slice();
             for (p, v) in model.v.iter().enumerate() {
-                let damping = Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
+                let damping =
+                    Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
                 let inverse = (v + Matrix3::from_diagonal(&damping)).cholesky()?.inverse();
                 inverses.push(inverse);
                 point_damping.push(damping);
@@ -389,7 +394,11 @@ impl Solver<'_> {
                     .retract(index, camera, step.cameras.as_slice())
             })
             .collect::<Option<Vec<_>>>()?;
-        let moved_points = points.iter().zip(&step.points).map(|(p, h)| p + h).collect();
+        let moved_points = points
+            .iter()
+            .zip(&step.points)
+            .map(|(p, h)| p + h)
+            .collect();
         Some((moved_cameras, moved_points))
     }
 
@@ -409,7 +418,13 @@ impl Solver<'_> {
         if !(residual_norm > 0.0) {
             return true;
         }
-        let cosine = |g: f64, h: f64| if h > 0.0 { g.abs() / (h.sqrt() * residual_norm) } else { 0.0 };
+        let cosine = |g: f64, h: f64| {
+            if h > 0.0 {
+                g.abs() / (h.sqrt() * residual_norm)
+            } else {
+                0.0
+            }
+        };
         let cameras = (0..model.camera_gradient.len())
             .map(|i| cosine(model.camera_gradient[i], model.u[(i, i)]));
         let points = model
@@ -490,4 +505,3 @@ fn with_intrinsics(
         }
     }
 }
-

@@ -36,7 +36,8 @@ mod tests {
             for s in [0.01, 0.5, 3.0, 40.0, 1e4] {
                 let (_, derivative) = evaluate(loss, 2.0, s);
                 let h = 1e-6 * s;
-                let numeric = (evaluate(loss, 2.0, s + h).0 - evaluate(loss, 2.0, s - h).0) / (2.0 * h);
+                let numeric =
+                    (evaluate(loss, 2.0, s + h).0 - evaluate(loss, 2.0, s - h).0) / (2.0 * h);
                 assert!(
                     (numeric - derivative).abs() <= 1e-7 * derivative.abs().max(1e-3),
                     "{loss:?} at {s}: {numeric} vs {derivative}"

@@ -44,7 +44,11 @@ impl BundleAdjustmentProblem {
         observations: Vec<Observation>,
     ) -> Self {
         Self {
-            cameras: cameras.iter().copied().map(LensCamera::from_pinhole).collect(),
+            cameras: cameras
+                .iter()
+                .copied()
+                .map(LensCamera::from_pinhole)
+                .collect(),
             points_in_world,
             observations,
         }

@@ -44,10 +44,7 @@ fn distorted_normalized(
     let (pixel, jacobian) = model.img_from_cam_with_jacobian(point_in_cam).ok()?;
     let k0 = model.intrinsics();
     let k0_inverse = Matrix2::new(1.0 / k0.fx, -k0.skew / (k0.fx * k0.fy), 0.0, 1.0 / k0.fy);
-    Some((
-        unapply_k(k0, &pixel),
-        k0_inverse * jacobian,
-    ))
+    Some((unapply_k(k0, &pixel), k0_inverse * jacobian))
 }
 
 /// `K^-1 pixel` (first two entries).
@@ -79,10 +76,7 @@ pub(crate) fn residual(
         }
         Vector2::new(point_in_cam.x / z, point_in_cam.y / z)
     } else {
-        unapply_k(
-            model.intrinsics(),
-            &model.img_from_cam(&point_in_cam).ok()?,
-        )
+        unapply_k(model.intrinsics(), &model.img_from_cam(&point_in_cam).ok()?)
     };
     let residual = apply_k(&camera.intrinsics, &d) - observed;
     residual.iter().all(|r| r.is_finite()).then_some(residual)
@@ -109,7 +103,9 @@ pub(crate) fn linearize(
     camera_jacobian
         .fixed_view_mut::<2, 3>(0, 0)
         .copy_from(&by_rotation);
-    camera_jacobian.fixed_view_mut::<2, 3>(0, 3).copy_from(&(-point));
+    camera_jacobian
+        .fixed_view_mut::<2, 3>(0, 3)
+        .copy_from(&(-point));
     camera_jacobian[(0, 6)] = d.x;
     camera_jacobian[(1, 7)] = d.y;
     camera_jacobian[(0, 8)] = 1.0;
@@ -192,7 +188,10 @@ mod tests {
                 let current = &parameters[index];
                 let (residual0, full, by_point) =
                     linearize(model, current, &point, &observed).unwrap();
-                assert_eq!(residual0, residual(model, current, &point, &observed).unwrap());
+                assert_eq!(
+                    residual0,
+                    residual(model, current, &point, &observed).unwrap()
+                );
                 let reduced = parametrization.reduce(index, current, &full);
                 let layout = parametrization.layouts[index];
                 for column in 0..layout.count {
