@@ -204,6 +204,12 @@ impl Solver<'_> {
                 if small_step {
                     return Ok(report(iteration, cost, Termination::ConvergedStep));
                 }
+                // MINPACK's test: neither the model nor the cost expects a relative decrease
+                // above the tolerance (the cost is at its rounding floor).
+                let floor = options.function_tolerance * cost;
+                if step.predicted_decrease <= floor && (candidate_cost - cost).abs() <= floor {
+                    return Ok(report(iteration, cost, Termination::ConvergedCost));
+                }
                 damping *= growth;
                 growth *= 2.0;
                 if damping > options.max_damping {

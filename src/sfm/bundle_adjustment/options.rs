@@ -70,7 +70,9 @@ impl IntrinsicsRefinement {
 ///
 /// The iteration stops at the first of (see [`super::Termination`]):
 /// - `converged_cost`: an accepted step lowered the cost by less than
-///   `function_tolerance * cost`, or the cost is below `absolute_cost_tolerance`;
+///   `function_tolerance * cost`, or a rejected step changed it by less than that while the
+///   model predicted a decrease below it too (MINPACK's `ftol`), or the cost is below
+///   `absolute_cost_tolerance`;
 /// - `converged_step`: a step (accepted or not) satisfies
 ///   `|h| <= step_tolerance * (|x| + step_tolerance)`, `x` the camera centres, the points and
 ///   the free intrinsics;
