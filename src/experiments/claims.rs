@@ -81,6 +81,10 @@ pub struct Contrast {
     pub second: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose_tertile: Option<PoseTertile>,
+    /// Only the runs whose every `l2` point carries a proof of global optimality
+    /// (`certified` or `exact`): a reconstruction's runs where L2 is the proven optimum.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub certified_l2_runs: bool,
 }
 
 /// One claim: what the paper says, the finding that would confirm it on every row, and
@@ -283,9 +287,16 @@ fn measure_seed(
 
 /// The comparison of one pairwise contrast on one result.
 fn measure_pair(pair: &Contrast, result: &ExperimentResult, seed: u64) -> Result<Measured, String> {
-    let keep = pair
+    let tertile = pair
         .pose_tertile
         .map(|t| tertile_mask(result, &pair.configuration, t));
+    let certified = pair
+        .certified_l2_runs
+        .then(|| certified_l2_mask(result, &pair.configuration));
+    let keep = match (tertile, certified) {
+        (Some(t), Some(c)) => Some(t.iter().zip(&c).map(|(a, b)| *a && *b).collect()),
+        (t, c) => t.or(c),
+    };
     let paired = paired_levels(
         result,
         &pair.preset,
@@ -410,6 +421,29 @@ fn tertile_mask(result: &ExperimentResult, configuration: &str, tertile: PoseTer
     mask
 }
 
+/// The runs of a configuration (every subset's, in order, for [`super::ALL_SUBSETS`])
+/// whose `l2` points are all `certified` or `exact`; a run without `l2` points (a failed
+/// pipeline) is not kept.
+fn certified_l2_mask(result: &ExperimentResult, configuration: &str) -> Vec<bool> {
+    result
+        .series
+        .iter()
+        .filter(|s| s.method == crate::triangulation::Method::L2.id())
+        .filter(|s| {
+            if configuration == super::ALL_SUBSETS {
+                s.configuration != super::ALL_SUBSETS
+            } else {
+                s.configuration == configuration
+            }
+        })
+        .flat_map(|s| &s.runs)
+        .map(|run| {
+            run.certified
+                .is_some_and(|c| c.points > 0 && c.certified == c.points)
+        })
+        .collect()
+}
+
 /// Every run's pose error of one measure in a configuration (`None` without a pose).
 fn pose_values(
     result: &ExperimentResult,
@@ -449,8 +483,27 @@ pub fn tertile_range(
 }
 
 /// A stable seed for a contrast's bootstrap: FNV-1a of its description and the seed.
+/// A seed from the contrast's fields and the run's seed; the certified-runs filter adds
+/// to the key only when set, so that a contrast without it keeps the key of its other
+/// fields.
 fn bootstrap_seed(pair: &Contrast, seed: u64) -> u64 {
-    let key = format!("{pair:?}/{seed}");
+    let Contrast {
+        preset,
+        configuration,
+        first,
+        second,
+        pose_tertile,
+        certified_l2_runs,
+    } = pair;
+    let filter = if *certified_l2_runs {
+        " certified_l2_runs"
+    } else {
+        ""
+    };
+    let key = format!(
+        "Contrast {{ preset: {preset:?}, configuration: {configuration:?}, first: {first:?}, \
+         second: {second:?}, pose_tertile: {pose_tertile:?} }}{filter}/{seed}"
+    );
     key.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
     })
@@ -534,7 +587,7 @@ fn combine(verdicts: &[Option<Verdict>]) -> Finding {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiments::{PoseError, RunPose, SensitivitySpec, Statistics};
+    use crate::experiments::{Certified, PoseError, RunPose, SensitivitySpec, Statistics};
 
     fn series(configuration: &str, level: f64, method: &str, values: Vec<Option<f64>>) -> Series {
         Series {
@@ -583,6 +636,7 @@ mod tests {
             first: "a".into(),
             second: second.into(),
             pose_tertile: None,
+            certified_l2_runs: false,
         }
     }
 
@@ -679,5 +733,95 @@ mod tests {
             mask(PoseMeasure::TranslationDirection, 0),
             vec![t, f, f, f, t, f, f]
         );
+    }
+
+    /// The `l2` series of a synthetic reconstruction with one run per entry of `certified`
+    /// (points, certified), `None` a failed run.
+    fn with_l2_runs(certified: &[Option<(usize, usize)>]) -> ExperimentResult {
+        let mut r = result();
+        let values: Vec<Option<f64>> = certified.iter().map(|_| Some(1.0)).collect();
+        let mut l2 = series("conf1", 1.0, "l2", values);
+        l2.runs = certified
+            .iter()
+            .map(|c| crate::experiments::RunSummary {
+                statistics: Statistics::of(&[Some(1.0)]),
+                error: None,
+                certified: c.map(|(points, certified)| Certified {
+                    points,
+                    certified,
+                    fraction: None,
+                }),
+            })
+            .collect();
+        r.series.push(l2);
+        r
+    }
+
+    #[test]
+    fn the_certified_mask_keeps_the_runs_whose_every_l2_point_is_certified() {
+        let r = with_l2_runs(&[
+            Some((20, 20)),
+            Some((20, 19)),
+            None,
+            Some((0, 0)),
+            Some((5, 5)),
+        ]);
+        assert_eq!(
+            certified_l2_mask(&r, "conf1"),
+            vec![true, false, false, false, true]
+        );
+        assert!(certified_l2_mask(&r, "conf2").is_empty());
+        // Combined with a paired contrast: only the kept trials are compared.
+        let mut r = with_l2_runs(&[Some((3, 3)); 30]);
+        for (run, c) in r.series[4].runs.iter_mut().enumerate() {
+            if run % 3 == 0 {
+                c.certified = Some(Certified {
+                    points: 3,
+                    certified: 2,
+                    fraction: None,
+                });
+            }
+        }
+        let results: Results = [(("p".to_owned(), 1), r)].into_iter().collect();
+        let row = Contrast {
+            certified_l2_runs: true,
+            ..contrast("b")
+        };
+        let claim = Claim {
+            id: "c".into(),
+            statement: String::new(),
+            expected: vec![Finding::FirstBetter],
+            rows: vec![row],
+        };
+        let outcome = measure(&[claim], &results, &[1]).unwrap();
+        assert_eq!(outcome[0].rows[0].comparisons[0].pairing.shared, 20);
+    }
+
+    #[test]
+    fn the_bootstrap_key_of_a_contrast_lists_its_fields_and_the_filter_only_when_set() {
+        let fnv = |key: &str| {
+            key.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            })
+        };
+        let plain = Contrast {
+            pose_tertile: Some(PoseTertile {
+                by: PoseMeasure::Rotation,
+                index: 2,
+            }),
+            ..contrast("b")
+        };
+        assert_eq!(
+            bootstrap_seed(&plain, 7),
+            fnv(
+                "Contrast { preset: \"p\", configuration: \"conf1\", first: \"a\", second: \
+                 \"b\", pose_tertile: Some(PoseTertile { by: Rotation, index: 2 }) }/7"
+            )
+        );
+        let certified = Contrast {
+            certified_l2_runs: true,
+            ..plain.clone()
+        };
+        assert_ne!(bootstrap_seed(&certified, 7), bootstrap_seed(&plain, 7));
     }
 }

@@ -40,7 +40,9 @@ pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
 pub use l2_optimality::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, L2Optimality, l2_optimality};
 pub use noise::{NoiseSpec, perturb_camera, perturb_pixel};
-pub use paper_claims::paper_claims;
+pub use paper_claims::{
+    CERTIFIED_L2_CLAIM, certified_l2_claims, paper_claims, three_view_summaries,
+};
 pub use preset::Preset;
 pub use presets::{preset, presets};
 pub use progress::{AtomicProgress, NoProgress, Progress};

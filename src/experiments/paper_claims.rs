@@ -15,6 +15,7 @@ fn contrast(preset: &str, configuration: &str, first: &str, second: &str) -> Con
         first: first.to_owned(),
         second: second.to_owned(),
         pose_tertile: None,
+        certified_l2_runs: false,
     }
 }
 
@@ -184,4 +185,47 @@ pub fn paper_claims(presets: &[Preset]) -> Vec<Claim> {
     });
     claims.retain(|c| !c.rows.is_empty());
     claims
+}
+
+/// Claim id of [`certified_l2_claims`].
+pub const CERTIFIED_L2_CLAIM: &str = "three-view-certified-l2";
+
+/// The reconstruction summaries of three or more views (the MSAC variants and the real
+/// scenes included), with their configuration.
+pub fn three_view_summaries(presets: &[Preset]) -> Vec<(String, String)> {
+    let views = |p: &Preset| match &p.spec {
+        ExperimentSpec::SyntheticReconstruction(s) => s.rig.cameras().map_or(0, |c| c.len()),
+        ExperimentSpec::RealReconstruction(s) => s.views_per_subset,
+        ExperimentSpec::Sensitivity(_) => 0,
+    };
+    summaries(presets)
+        .into_iter()
+        .filter(|(id, _)| presets.iter().any(|p| p.id == *id && views(p) >= 3))
+        .collect()
+}
+
+/// Mid-point against L2 on the runs of each three-view reconstruction where every `l2`
+/// point is certified the global optimum: the paper's "L2 loses" where L2 is the proven L2
+/// optimum. Measured as a family of its own (its Holm correction leaves the paper's claims
+/// as they are).
+pub fn certified_l2_claims(presets: &[Preset]) -> Vec<Claim> {
+    let rows: Vec<Contrast> = three_view_summaries(presets)
+        .iter()
+        .map(|(p, c)| Contrast {
+            certified_l2_runs: true,
+            ..contrast(p, c, "midpoint", "l2")
+        })
+        .collect();
+    if rows.is_empty() {
+        return Vec::new();
+    }
+    vec![Claim {
+        id: CERTIFIED_L2_CLAIM.into(),
+        statement: "With three or more views, mid-point has lower errors than L2 on the \
+                    runs where every L2 point is certified the global L2 optimum (figs 11, \
+                    14, the MSAC variants and the other real scenes)."
+            .into(),
+        expected: vec![Finding::FirstBetter],
+        rows,
+    }]
 }

@@ -1,5 +1,6 @@
 //! The measured reproduction: every preset run with every report seed, the paper's claims
-//! measured on those runs, and the three-view L2 multi-start measurement.
+//! measured on those runs, the three-view L2 multi-start measurement and mid-point against
+//! certified L2.
 
 use std::collections::BTreeMap;
 
@@ -8,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::claims::{ClaimOutcome, Results, measure};
 use super::{
     ExperimentError, ExperimentSpec, L2Optimality, NoProgress, Preset, SpecOverrides,
-    l2_optimality, paper_claims, run,
+    certified_l2_claims, l2_optimality, paper_claims, run,
 };
 
 /// What the reproduction report states, as data.
@@ -20,6 +21,10 @@ pub struct Reproduction {
     /// Per preset of three or more views and seed: L2's local minimum against the
     /// multi-start one.
     pub l2_optimality: Vec<L2OptimalityRow>,
+    /// Mid-point against L2 on the three-view runs whose every L2 point is certified
+    /// ([`certified_l2_claims`]), a family of its own.
+    #[serde(default)]
+    pub certified_l2: Vec<ClaimOutcome>,
 }
 
 /// The multi-start measurement of one preset, every seed.
@@ -57,7 +62,8 @@ fn seeded(spec: &ExperimentSpec, seed: u64) -> Result<ExperimentSpec, Experiment
 }
 
 /// Measures the paper's claims on `results` (of [`run_presets`] with the same presets and
-/// seeds) and the L2 multi-start on every reconstruction summary of three or more views.
+/// seeds), the L2 multi-start on every reconstruction summary of three or more views, and
+/// mid-point against L2 on those summaries' runs where L2 is certified.
 ///
 /// # Errors
 /// A claim naming a preset or method `results` lacks; a failing multi-start run.
@@ -68,6 +74,8 @@ pub fn reproduce(
 ) -> Result<Reproduction, ExperimentError> {
     let claims =
         measure(&paper_claims(presets), results, seeds).map_err(ExperimentError::Assembly)?;
+    let certified_l2 = measure(&certified_l2_claims(presets), results, seeds)
+        .map_err(ExperimentError::Assembly)?;
     let mut l2 = Vec::new();
     for preset in presets {
         let views = match &preset.spec {
@@ -92,5 +100,6 @@ pub fn reproduce(
         seeds: seeds.to_vec(),
         claims,
         l2_optimality: l2,
+        certified_l2,
     })
 }

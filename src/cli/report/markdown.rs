@@ -10,7 +10,10 @@ use trilab::experiments::claims::{
 use trilab::experiments::comparison::{
     BOOTSTRAP_RESAMPLES, Comparison, EQUIVALENCE_MARGIN, SIGNIFICANCE,
 };
-use trilab::experiments::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, Preset, Reproduction};
+use trilab::experiments::{
+    ALL_SUBSETS, BEATEN_RELATIVE_DECREASE, Certified, FAR_FACTOR, Preset, Reproduction,
+};
+use trilab::triangulation::Method;
 
 fn percent(value: f64) -> String {
     format!("{:+.1} %", 100.0 * value)
@@ -316,6 +319,7 @@ pub fn reproduction_md(
     out.push_str(READING);
     out.push_str(&pose_answer(reproduction));
     out.push_str(&l2_optimality(reproduction));
+    out.push_str(&certified_l2(results, reproduction));
     out.push_str(&figures(presets));
     out
 }
@@ -481,6 +485,147 @@ fn l2_optimality(reproduction: &Reproduction) -> String {
             100.0 * total_beaten as f64 / total_points.max(1) as f64
         );
     }
+    out
+}
+
+/// The `l2` series of one configuration of a reconstruction (every subset's, in order, for
+/// [`ALL_SUBSETS`]: its own series carries no runs).
+fn l2_series<'a>(
+    result: &'a trilab::experiments::ExperimentResult,
+    configuration: &str,
+) -> Vec<&'a trilab::experiments::Series> {
+    result
+        .series
+        .iter()
+        .filter(|s| s.method == Method::L2.id())
+        .filter(|s| {
+            if configuration == ALL_SUBSETS {
+                s.configuration != ALL_SUBSETS
+            } else {
+                s.configuration == configuration
+            }
+        })
+        .collect()
+}
+
+/// Over every seed of a three-view preset's configuration: the `l2` points certified, and
+/// the runs whose every `l2` point is (of the runs with `l2` points).
+fn certified_counts(
+    results: &Results,
+    reproduction: &Reproduction,
+    preset: &str,
+    configuration: &str,
+) -> (Certified, usize, usize) {
+    let mut per_run: Vec<Certified> = Vec::new();
+    for &seed in &reproduction.seeds {
+        if let Some(result) = results.get(&(preset.to_owned(), seed)) {
+            for series in l2_series(result, configuration) {
+                per_run.extend(series.runs.iter().filter_map(|r| r.certified));
+            }
+        }
+    }
+    let with_points = per_run.iter().filter(|c| c.points > 0).count();
+    let whole = per_run
+        .iter()
+        .filter(|c| c.points > 0 && c.certified == c.points)
+        .count();
+    (Certified::sum(&per_run), whole, with_points)
+}
+
+/// Does "L2 loses with three views" survive when L2 is the certified optimum?
+fn certified_l2(results: &Results, reproduction: &Reproduction) -> String {
+    let Some(certified) = reproduction.certified_l2.first() else {
+        return String::new();
+    };
+    let seeds = reproduction.seeds.len();
+    let first_seed = reproduction.seeds[0];
+    let mut out = String::from(
+        "\n## Three views: does \"L2 loses\" survive when L2 is the certified optimum?\n\n\
+         With three or more views every `l2` point is a Levenberg-Marquardt local minimum \
+         tested for global optimality (the IJCV 2013 convexity test, docs/triangulation.md): \
+         *certified* when the test proves it the global L2 minimum over the points in front of \
+         the cameras; an uncertified point is the best of the extra starts from every view \
+         pair's optimum, which the test cannot prove. Below, per three-view reconstruction and \
+         over every seed: the `l2` points certified, the runs whose every `l2` point is \
+         certified, mid-point against L2 on every run (the row of the claims above) and on the \
+         certified runs only (a family of its own for the Holm correction; effect of seed ",
+    );
+    let _ = write!(
+        out,
+        "{first_seed}). The certified runs are not a random sample: the test passes more often \
+         where the residuals are small, that is where the estimated poses are good, so read \
+         the last column with the pose-quality tertiles above.\n\n\
+         | preset | l2 points certified | runs all certified | midpoint vs l2, every run | \
+         midpoint vs l2, certified runs (seed {first_seed}) | finding, certified runs |\n\
+         |---|---|---|---|---|---|\n"
+    );
+    let every_run = |preset: &str| {
+        reproduction.claims.iter().flat_map(|c| &c.rows).find(|r| {
+            r.contrast.preset == preset
+                && r.contrast.first == "midpoint"
+                && r.contrast.second == "l2"
+                && r.contrast.pose_tertile.is_none()
+                && !r.contrast.certified_l2_runs
+        })
+    };
+    let finding_cell = |row: &RowOutcome| {
+        format!(
+            "{} ({})",
+            finding_label(row.finding, &row.contrast.first, &row.contrast.second),
+            seeds_cell(row, seeds)
+        )
+    };
+    let (mut survives, mut lost, mut reversed) = (Vec::new(), Vec::new(), Vec::new());
+    for row in &certified.rows {
+        let preset = &row.contrast.preset;
+        let (points, whole, runs) =
+            certified_counts(results, reproduction, preset, &row.contrast.configuration);
+        let all = every_run(preset);
+        let all_cell = all.map_or("-".to_owned(), &finding_cell);
+        let loses = all.is_some_and(|r| r.stable && r.finding == Finding::FirstBetter);
+        if loses {
+            let name = format!("`{preset}`");
+            if row.stable && row.finding == Finding::FirstBetter {
+                survives.push(name);
+            } else if row.stable && row.finding == Finding::SecondBetter {
+                reversed.push(name);
+            } else {
+                lost.push(name);
+            }
+        }
+        let _ = writeln!(
+            out,
+            "| {preset} | {} / {} ({:.1} %) | {whole} / {runs} | {all_cell} | {} | {} |",
+            points.certified,
+            points.points,
+            100.0 * points.fraction.unwrap_or(0.0),
+            effect(row),
+            finding_cell(row)
+        );
+    }
+    let list = |names: &[String]| {
+        if names.is_empty() {
+            "none".to_owned()
+        } else {
+            names.join(", ")
+        }
+    };
+    let _ = write!(
+        out,
+        "\n**The answer, over {} three-view reconstructions:** mid-point is stably better than \
+         L2 over every run in {} ({}). On the runs where every L2 point is certified the global \
+         optimum, mid-point stays stably better in {} ({}), loses its stable lead (equivalent, \
+         inconclusive or unstable) in {} ({}), and L2 becomes stably better in {} ({}).\n",
+        certified.rows.len(),
+        survives.len() + lost.len() + reversed.len(),
+        list(&[survives.clone(), lost.clone(), reversed.clone()].concat()),
+        survives.len(),
+        list(&survives),
+        lost.len(),
+        list(&lost),
+        reversed.len(),
+        list(&reversed),
+    );
     out
 }
 

@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 
 use trilab::experiments::ranking::rankings;
-use trilab::experiments::{ExperimentResult, Preset, Series, ToldNoise, UncertaintyPose};
+use trilab::experiments::{
+    ALL_SUBSETS, ExperimentResult, Preset, Series, ToldNoise, UncertaintyPose,
+};
 pub use trilab::io::report_page::quantile;
 
 /// The successful values of a series, sorted.
@@ -116,7 +118,44 @@ pub fn preset_tables(preset: &Preset, result: &ExperimentResult, seed: u64) -> S
     } else {
         let _ = writeln!(out, "\nFailed trials: {}.", failures.join("; "));
     }
+    out.push_str(&certified_sentence(result));
     out
+}
+
+/// The `l2` points of a reconstruction with a proof of global optimality, per level (a
+/// real scene: over every subset), as a sentence; empty for other results.
+fn certified_sentence(result: &ExperimentResult) -> String {
+    let real = matches!(
+        result.spec,
+        trilab::experiments::ExperimentSpec::RealReconstruction(_)
+    );
+    let cells: Vec<String> = result
+        .series
+        .iter()
+        .filter(|s| !real || s.configuration == ALL_SUBSETS)
+        .filter_map(|s| {
+            let c = s.certified?;
+            let place = if real {
+                "every subset".to_owned()
+            } else {
+                format!("`{}`, {} {}", s.configuration, result.level_label, s.level)
+            };
+            Some(format!(
+                "{place}: {} of {}{}",
+                c.certified,
+                c.points,
+                c.fraction
+                    .map_or(String::new(), |f| format!(" ({:.1} %)", 100.0 * f))
+            ))
+        })
+        .collect();
+    if cells.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\nL2 points proven the global optimum (`certified`, or `exact` for two views): {}.\n",
+        cells.join("; ")
+    )
 }
 
 /// The series of a result grouped by (configuration, level), in order.
