@@ -5,6 +5,7 @@
         [--opencv FILE] [--scale-out FILE] [--load-test FILE] [--soak FILE]
         [--command TEXT] [--load TEXT]
     scripts/benchmarks-page.py --soak FILE --section   # the soak section alone, to stdout
+    scripts/benchmarks-page.py --group linf --section  # criterion groups alone, to stdout
 
 Reads every target/criterion/**/new/benchmark.json with its estimates.json (criterion's
 median and its 95 % confidence interval, per iteration) and writes one table per benchmark
@@ -12,7 +13,9 @@ group, with per-element times where the group declares a throughput. Optional in
 --opencv, the JSON of `scripts/bench_opencv.py --json`; --scale-out, the JSON of
 `scripts/bench_scale_out.py --json`; --load-test, the text output of `scripts/load-test.sh`
 (wrk); --soak, the JSON of `scripts/soak.py --json` (--section prints that section alone,
-without criterion's results, for a page whose other figures are kept). The page states the machine (CPU model, logical CPUs, memory, kernel, rustc), when
+without criterion's results, for a page whose other figures are kept); --group NAME
+--section, likewise, prints the sections of the named criterion groups alone (with the
+load average, given --load), for one bench run after the page's. The page states the machine (CPU model, logical CPUs, memory, kernel, rustc), when
 each group was measured (the modification time of its estimates) and, given --load, the
 load average before the run. `scripts/benchmarks.sh` runs everything and then this script;
 the page says which command produced it. Standard library only.
@@ -43,6 +46,18 @@ GROUPS = {
     "ten_view_ns_per_point": (
         "benches/triangulation.rs",
         "As above with ten views.",
+    ),
+    "linf": (
+        "benches/linf.rs",
+        "`l2`, `linf` (the local path with its optimality check) and `angular-linf` on 1000 "
+        "seeded three-view points per iteration (1 px noise), and the bisection path alone "
+        "(`linf_by_bisection`, Clarabel) on 50, one thread.",
+    ),
+    "l2_certificate": (
+        "benches/linf.rs",
+        "The L2 global-minimum certificate alone (`certifies_global_l2`, the `View` list "
+        "included) at each point's `l2` optimum, and the whole of `l2`, on 1000 seeded points "
+        "per iteration (1 px noise) with 3 and 10 views, one thread.",
     ),
     "batch_million_two_view_midpoint": (
         "benches/triangulation.rs",
@@ -202,13 +217,23 @@ def table(header, rows):
     return lines
 
 
-def group_section(group, benches):
+def group_section(group, benches, load=None):
+    """One group's table; given `load` (a group measured apart from the page's run), the
+    load average before its run and whether the cores were shared."""
     source, description = GROUPS.get(group, (None, None))
     when = span(min(b["measured"] for b in benches), max(b["measured"] for b in benches))
     lines = [f"### `{group}`", ""]
     if description:
         lines += [f"{description} Source: `{source}`.", ""]
-    lines += [f"Measured {when}.", ""]
+    if load is None:
+        lines += [f"Measured {when}.", ""]
+    else:
+        cores = os.cpu_count() or 1
+        shared = float(load.split()[0]) > cores / 2
+        lines += [f"Measured {when}, apart from the rest of the page, load average {load} "
+                  "(1, 5, 15 min) before the run"
+                  + (f": other work shared the {cores} cores, so the times are upper bounds "
+                     "of what the code takes on an idle machine." if shared else "."), ""]
     if any(b["elements"] for b in benches):
         header = ["benchmark", "elements per iteration", "median per element",
                   "95 % interval per element", "median per iteration"]
@@ -454,15 +479,30 @@ def main():
     parser.add_argument("--load-test", type=pathlib.Path)
     parser.add_argument("--soak", type=pathlib.Path)
     parser.add_argument("--section", action="store_true",
-                        help="with --soak: print the soak section alone and write nothing")
+                        help="with --soak or --group: print those sections alone and write "
+                             "nothing")
+    parser.add_argument("--group", action="append", default=[],
+                        help="with --section: a criterion group to print (repeatable)")
     parser.add_argument("--command", default="scripts/benchmarks.sh",
                         help="the command that produced the measurements, for the header")
     parser.add_argument("--load", help="the load average (1, 5, 15 min) before the run")
     args = parser.parse_args()
     if args.section:
-        if args.soak is None:
-            parser.error("--section renders the --soak section: give --soak FILE")
-        print("\n".join(soak_section(args.soak)).rstrip("\n"))
+        if args.soak is None and not args.group:
+            parser.error("--section renders the --soak section or --group sections: give one")
+        lines = []
+        if args.group:
+            by_group = {}
+            for bench in read_criterion(args.criterion):
+                by_group.setdefault(bench["group"], []).append(bench)
+            absent = [g for g in args.group if g not in by_group]
+            if absent:
+                sys.exit(f"no criterion results of {', '.join(absent)} under {args.criterion}")
+            for group in args.group:
+                lines += group_section(group, by_group[group], args.load)
+        if args.soak is not None:
+            lines += soak_section(args.soak)
+        print("\n".join(lines).rstrip("\n"))
         return
 
     benches = read_criterion(args.criterion)

@@ -18,8 +18,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .iter()
         .map(|info| {
             format!(
-                "{:<14} {:<22} {}: {}\n",
-                info.id, info.views, info.name, info.cost
+                "{:<14} {:<22} {}: {}\n{:<37} {}\n",
+                info.id, info.views, info.name, info.cost, "", info.reference
             )
         })
         .collect();
