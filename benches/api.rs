@@ -4,6 +4,8 @@
 //! serialisation of the response, and reading it back.
 //!
 //! - `triangulate_100k_midpoint`: 100 000 two-view points, `midpoint`;
+//! - `triangulate_100k_midpoint_fields`: the same asking for `position,status` only;
+//! - `triangulate_100k_midpoint_arrow`: the same points as an Arrow IPC stream in and out;
 //! - `triangulate_1_point`: one two-view point, one request at a time (latency; throughput
 //!   under concurrent requests is measured with wrk by `scripts/load-test.sh`).
 //!
@@ -16,6 +18,30 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 use trilab::api::{App, Config};
+use trilab::io::arrow::{ObservationTable, write_observations};
+
+const ARROW: &str = "application/vnd.apache.arrow.stream";
+
+/// The Arrow body of a JSON body of [`body`]: its observations as rows, the rest as the
+/// metadata's JSON.
+fn arrow_body(json: &[u8]) -> Vec<u8> {
+    let mut request: Value = serde_json::from_slice(json).expect("a body");
+    let points = request["points"].take();
+    let mut table = ObservationTable::default();
+    for (i, point) in points.as_array().expect("points").iter().enumerate() {
+        for observation in point["observations"].as_array().expect("observations") {
+            table.point.push(i as u32);
+            table
+                .camera
+                .push(observation["camera"].as_u64().expect("an index") as u32);
+            table.u.push(observation["pixel"][0].as_f64().expect("u"));
+            table.v.push(observation["pixel"][1].as_f64().expect("v"));
+        }
+    }
+    request.as_object_mut().expect("an object").remove("points");
+    table.request = Some(request.to_string());
+    write_observations(&table).expect("a stream")
+}
 
 /// Two cameras one unit apart looking down +z at points 4 to 8 units away.
 fn body(points: usize, seed: u64) -> Vec<u8> {
@@ -59,7 +85,7 @@ fn body(points: usize, seed: u64) -> Vec<u8> {
 fn bench(c: &mut Criterion) {
     let runtime = tokio::runtime::Runtime::new().expect("tokio runtime");
     let data_dir = tempfile::tempdir().expect("temporary directory");
-    let address = runtime.block_on(async {
+    let base = runtime.block_on(async {
         let config = Config::new("127.0.0.1:0".parse().unwrap(), data_dir.path());
         let app = App::build(config).await.expect("app builds");
         let address = format!("http://127.0.0.1:{}/v1/triangulate", app.port());
@@ -67,10 +93,11 @@ fn bench(c: &mut Criterion) {
         address
     });
     let client = reqwest::Client::new();
-    let post = |body: Vec<u8>| {
+    let send = |query: &str, content_type: &'static str, accept: &'static str, body: Vec<u8>| {
         let request = client
-            .post(&address)
-            .header("content-type", "application/json")
+            .post(format!("{base}{query}"))
+            .header("content-type", content_type)
+            .header("accept", accept)
             .body(body);
         async move {
             let response = request.send().await.expect("request sent");
@@ -82,6 +109,7 @@ fn bench(c: &mut Criterion) {
             response.bytes().await.expect("response body")
         }
     };
+    let post = |body: Vec<u8>| send("", "application/json", "application/json", body);
 
     let mut group = c.benchmark_group("api");
     group.sample_size(20);
@@ -93,6 +121,25 @@ fn bench(c: &mut Criterion) {
     );
     group.bench_function("triangulate_100k_midpoint", |b| {
         b.to_async(&runtime).iter(|| post(large.clone()));
+    });
+    group.bench_function("triangulate_100k_midpoint_fields", |b| {
+        b.to_async(&runtime).iter(|| {
+            send(
+                "?fields=position,status",
+                "application/json",
+                "application/json",
+                large.clone(),
+            )
+        });
+    });
+    let arrow = arrow_body(&large);
+    eprintln!(
+        "100k-point arrow request body: {:.1} MB",
+        arrow.len() as f64 / 1e6
+    );
+    group.bench_function("triangulate_100k_midpoint_arrow", |b| {
+        b.to_async(&runtime)
+            .iter(|| send("", ARROW, ARROW, arrow.clone()));
     });
     group.sample_size(100);
     group.measurement_time(Duration::from_secs(5));

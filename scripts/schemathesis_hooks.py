@@ -384,10 +384,13 @@ def _key_per_body(case):
 
 @schemathesis.hook
 def after_call(ctx, case, response):
-    """Counts the answers per operation and generation mode, for the acceptance summary."""
-    key = f"{ctx.operation.method.upper()} {ctx.operation.path} {_mode(case)}"
+    """Counts the answers per operation and generation mode, for the acceptance summary.
+    Arrow bodies (generated as text, never a valid stream) are counted apart."""
+    arrow = str(getattr(case, "media_type", None) or "").startswith("application/vnd.apache.arrow")
+    mode = f"{_mode(case)}-arrow" if arrow else _mode(case)
+    key = f"{ctx.operation.method.upper()} {ctx.operation.path} {mode}"
     reason = None
-    if _mode(case) == "positive" and response.status_code in (400, 422):
+    if mode == "positive" and response.status_code in (400, 422):
         try:
             problem = response.json()
             pointer = re.sub(r"/\d+", "/*", str(problem.get("pointer", "")))

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of trilab, as CI runs it (README, "The two commands"):
 #   1. the Python tools the tests drive (schemathesis, openapi-python-client,
-#      openapi-spec-validator, pycolmap, plyfile; pinned in scripts/requirements-ci.txt) in
+#      openapi-spec-validator, pycolmap, plyfile, pyarrow; pinned in scripts/requirements-ci.txt) in
 #      .venv, and the committed spec checked by openapi-spec-validator;
 #   2. a throwaway PostgreSQL cluster (scripts/ci-postgres.sh: installs the server from
 #      Debian's packages when missing, which needs root) for the PostgreSQL store and
@@ -14,7 +14,8 @@
 #   4. the running server against its own spec: schemathesis (seeded, bounded, stateful; on
 #      the file store and on PostgreSQL) and two clients generated from
 #      openapi/openapi.json driving it, one in Python and one in TypeScript
-#      (scripts/ts-client-test.sh: node and npm);
+#      (scripts/ts-client-test.sh: node and npm); the Arrow example
+#      (scripts/arrow-example.sh: pyarrow) checking Arrow results against the JSON;
 #   5. report pages in headless Chromium (scripts/browser-check.sh: installs Debian's
 #      chromium when missing, as root): no console error, no request to another origin,
 #      every figure shown; screenshots in target/ci-logs.
@@ -43,5 +44,6 @@ TRILAB_BIN=target/debug/trilab scripts/io-roundtrip.sh
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh
 TRILAB_BIN=target/debug/trilab scripts/schemathesis.sh --postgres
 TRILAB_BIN=target/debug/trilab scripts/openapi-client-test.sh
+TRILAB_BIN=target/debug/trilab scripts/arrow-example.sh
 TRILAB_BIN=target/debug/trilab scripts/ts-client-test.sh
 TRILAB_BIN=target/debug/trilab scripts/browser-check.sh

@@ -11,6 +11,8 @@
 #[allow(clippy::collapsible_if)]
 mod common;
 
+#[path = "api/arrow.rs"]
+mod arrow;
 #[path = "api/connections.rs"]
 mod connections;
 #[path = "api/datasets.rs"]

@@ -42,6 +42,9 @@ pub enum ApiError {
     /// The body is not JSON (syntax error, truncated).
     #[error("malformed json: {0}")]
     MalformedJson(String),
+    /// The body is not an Arrow IPC stream (truncated, corrupt, not arrow).
+    #[error("malformed arrow stream: {0}")]
+    MalformedArrow(String),
     /// A field is missing, has the wrong type or an invalid value.
     #[error("{pointer}: {reason}")]
     Invalid {
@@ -95,6 +98,12 @@ pub enum ApiError {
     UnsupportedMediaType,
     #[error("content type must be multipart/form-data")]
     NotMultipart,
+    /// A body in none of the media types a route reads (the list).
+    #[error("content type must be {0}")]
+    UnsupportedBodyType(&'static str),
+    /// An `Accept` that excludes every media type the route can answer in (the list).
+    #[error("accept: the response can be {0} only")]
+    NotAcceptable(String),
     /// A `Content-Encoding` the server does not decode.
     #[error("content-encoding: '{0}' is not supported, give gzip, br, zstd or identity")]
     UnsupportedContentEncoding(String),
@@ -181,6 +190,7 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             ApiError::MalformedJson(_)
+            | ApiError::MalformedArrow(_)
             | ApiError::MalformedMultipart(_)
             | ApiError::InvalidQuery(_)
             | ApiError::InvalidContentEncoding { .. }
@@ -195,7 +205,9 @@ impl ApiError {
             ApiError::PayloadTooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::UnsupportedMediaType
             | ApiError::NotMultipart
+            | ApiError::UnsupportedBodyType(_)
             | ApiError::UnsupportedContentEncoding(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::NotAcceptable(_) => StatusCode::NOT_ACCEPTABLE,
             ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal => StatusCode::INTERNAL_SERVER_ERROR,
@@ -212,6 +224,8 @@ impl ApiError {
     pub fn problem(&self) -> Problem {
         let (slug, title) = match self {
             ApiError::MalformedJson(_) => ("malformed-json", "malformed json"),
+            ApiError::MalformedArrow(_) => ("malformed-arrow", "malformed arrow stream"),
+            ApiError::NotAcceptable(_) => ("not-acceptable", "not acceptable"),
             ApiError::MalformedMultipart(_) => ("malformed-multipart", "malformed multipart body"),
             ApiError::Invalid { kind, .. } => kind.slug(),
             ApiError::InvalidColmapModel(_) => ("invalid-colmap-model", "invalid colmap model"),
@@ -226,7 +240,9 @@ impl ApiError {
             ApiError::MethodNotAllowed(_) => ("method-not-allowed", "method not allowed"),
             ApiError::Conflict(_) => ("conflict", "conflict"),
             ApiError::PayloadTooLarge { .. } => ("payload-too-large", "payload too large"),
-            ApiError::UnsupportedMediaType | ApiError::NotMultipart => {
+            ApiError::UnsupportedMediaType
+            | ApiError::NotMultipart
+            | ApiError::UnsupportedBodyType(_) => {
                 ("unsupported-media-type", "unsupported media type")
             }
             ApiError::UnsupportedContentEncoding(_) => (

@@ -2,6 +2,7 @@
 //!
 //! [`App::build`] gives a bound server; `trilab serve` builds it from flags and runs it.
 
+pub mod accept;
 mod app;
 mod auth;
 mod body_limit;
@@ -14,6 +15,7 @@ pub mod dto;
 mod encoding;
 pub mod error;
 pub mod extract;
+pub mod extract_arrow;
 pub mod idempotency_key;
 pub mod kinds;
 mod metrics;

@@ -459,7 +459,8 @@ pub struct InvalidDownload;
 impl IntoResponses for InvalidDownload {
     fn responses() -> Responses {
         let format = ApiError::InvalidQuery(
-            "format: unknown format 'xyz': give one of json, csv, ply, ply-ascii, colmap".into(),
+            "format: unknown format 'xyz': give one of json, csv, ply, ply-ascii, colmap, arrow"
+                .into(),
         );
         let method = ApiError::invalid(
             InvalidKind::Method,
@@ -484,7 +485,33 @@ pub struct RejectedTriangulation;
 impl IntoResponses for RejectedTriangulation {
     fn responses() -> Responses {
         let body = merged(RejectedBody::responses(), InvalidTriangulation::responses());
-        merged(body, InvalidDownload::responses())
+        with_triangulation_body(merged(body, InvalidDownload::responses()))
+    }
+}
+
+/// `responses` with the 415 of a triangulation body (JSON or Arrow).
+fn with_triangulation_body(mut responses: Responses) -> Responses {
+    responses.extend(problem(
+        "the content type is neither application/json nor application/vnd.apache.arrow.stream",
+        &ApiError::UnsupportedBodyType("application/json or application/vnd.apache.arrow.stream"),
+        Vec::new(),
+    ));
+    responses
+}
+
+/// 406: an `Accept` that takes neither JSON nor an Arrow IPC stream.
+#[derive(Debug)]
+pub struct NotAcceptableResult;
+
+impl IntoResponses for NotAcceptableResult {
+    fn responses() -> Responses {
+        problem(
+            "`Accept` takes none of the media types of the result (without `format`)",
+            &ApiError::NotAcceptable(
+                "application/json, application/vnd.apache.arrow.stream".to_owned(),
+            ),
+            Vec::new(),
+        )
     }
 }
 
@@ -535,7 +562,7 @@ pub struct TriangulationSubmission;
 
 impl IntoResponses for TriangulationSubmission {
     fn responses() -> Responses {
-        submission(InvalidTriangulation::responses())
+        with_triangulation_body(submission(InvalidTriangulation::responses()))
     }
 }
 

@@ -1,12 +1,15 @@
-//! `trilab triangulate`: a `POST /v1/triangulate` body triangulated in-process, with the
-//! server's default limits, written in any of the API's output formats.
+//! `trilab triangulate`: a `POST /v1/triangulate` body (JSON, or an Arrow IPC stream)
+//! triangulated in-process, with the server's default limits, written in any of the API's
+//! output formats.
 
 use std::io::{IsTerminal, Read};
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use trilab::api::config::Limits;
+use trilab::api::dto::arrow_request::request_from_arrow;
 use trilab::api::dto::export::Format;
+use trilab::api::dto::fields::{FieldName, Fields};
 use trilab::api::dto::method::MethodId;
 use trilab::api::dto::triangulate::{MethodResultDto, TriangulateRequest, TriangulateResponse};
 use trilab::api::kinds::triangulation::CHUNK;
@@ -17,14 +20,20 @@ use crate::cli::output::{CliError, write_stdout};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The request JSON (the body of POST /v1/triangulate), or `-` for standard input.
+    /// The request (the body of POST /v1/triangulate: JSON, or an Arrow IPC stream), or `-`
+    /// for standard input.
     request: String,
     /// Methods to run instead of the request's, comma separated (`l2,midpoint`).
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
-    /// json, csv, ply, ply-ascii or colmap (a zip of the COLMAP text model).
+    /// json, csv, ply, ply-ascii, colmap (a zip of the COLMAP text model) or arrow (an Arrow
+    /// IPC stream of every method).
     #[arg(long, default_value = "json")]
     format: String,
+    /// The per-point fields of a json or arrow result, comma separated (`position,status`),
+    /// instead of the request's `options.fields`.
+    #[arg(long, value_delimiter = ',')]
+    fields: Option<Vec<String>>,
     /// The method whose points a format other than json holds, when there are several.
     #[arg(long)]
     method: Option<String>,
@@ -47,7 +56,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
     } else {
         &args.request
     };
-    let mut request = read_request(&args.request, name)?;
+    let limits = Limits::default();
+    let mut request = read_request(&args.request, name, &limits)?;
+    if let Some(fields) = args.fields {
+        let fields = fields
+            .iter()
+            .map(|f| FieldName::parse(f.trim()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("--fields: {e}"))?;
+        request.options.fields = Some(Fields::of(fields));
+    }
     if let Some(methods) = args.methods {
         request.methods = methods
             .into_iter()
@@ -55,7 +73,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .collect::<Result<_, _>>()
             .map_err(|e| format!("--methods: {e}"))?;
     }
-    let limits = Limits::default();
     let response = triangulate(&request, &limits).map_err(|e| format!("{name}: {e}"))?;
     let method = args.method.as_deref();
     let mut bytes = export(
@@ -83,18 +100,22 @@ pub fn run(args: Args) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The request of the file `path` (`-`: standard input); errors name `name` and the
-/// position, and the field of a data error.
-fn read_request(path: &str, name: &str) -> Result<TriangulateRequest, CliError> {
-    let text = if path == "-" {
-        let mut text = String::new();
+/// The request of the file `path` (`-`: standard input), JSON or an Arrow IPC stream (by
+/// its first bytes); errors name `name` and the position, and the field of a data error.
+fn read_request(path: &str, name: &str, limits: &Limits) -> Result<TriangulateRequest, CliError> {
+    let bytes = if path == "-" {
+        let mut bytes = Vec::new();
         std::io::stdin()
-            .read_to_string(&mut text)
+            .read_to_end(&mut bytes)
             .map_err(|e| format!("{name}: {e}"))?;
-        text
+        bytes
     } else {
-        std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?
+        std::fs::read(path).map_err(|e| format!("{name}: {e}"))?
     };
+    if trilab::io::arrow::looks_like_stream(&bytes) {
+        return request_from_arrow(&bytes, limits).map_err(|e| format!("{name}: {e}").into());
+    }
+    let text = String::from_utf8(bytes).map_err(|e| format!("{name}: {e}"))?;
     let mut deserializer = serde_json::Deserializer::from_str(&text);
     let request = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
         let pointer = trilab::api::extract::pointer(error.path());

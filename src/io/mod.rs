@@ -1,7 +1,9 @@
 //! File formats shared by the CLI and the HTTP API: COLMAP sparse models, PLY point
-//! clouds, CSV tables of triangulated points and HTML report pages. Plain bytes in and out: nothing here
+//! clouds, CSV tables of triangulated points, Arrow IPC streams (feature `arrow`) and HTML report pages. Plain bytes in and out: nothing here
 //! knows of HTTP or of the API's types.
 
+#[cfg(feature = "arrow")]
+pub mod arrow;
 pub mod colmap;
 mod csv;
 mod ply;

@@ -292,7 +292,7 @@ async fn an_unknown_format_is_a_problem_naming_format(store: Store) {
     let detail = bad["detail"].as_str().unwrap();
     assert!(detail.contains("format: unknown format 'xyz'"), "{detail}");
     assert!(
-        detail.contains("json, csv, ply, ply-ascii, colmap"),
+        detail.contains("json, csv, ply, ply-ascii, colmap, arrow"),
         "{detail}"
     );
 }

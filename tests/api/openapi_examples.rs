@@ -213,6 +213,9 @@ fn mismatch(spec: &Value, declared: &Declared, answer: &Answer) -> Option<String
         }
         "image/png" => (!answer.body.starts_with(b"\x89PNG")).then(|| "not a PNG".to_owned()),
         "application/zip" => (!answer.body.starts_with(b"PK")).then(|| "not a zip".to_owned()),
+        "application/vnd.apache.arrow.stream" => {
+            (!answer.body.starts_with(&[0xff; 4])).then(|| "not an arrow ipc stream".to_owned())
+        }
         _ => {
             let example = example.and_then(Value::as_str).unwrap_or_default();
             let start = example.lines().next().unwrap_or_default();

@@ -289,6 +289,22 @@ impl Servers {
                     .unwrap();
                 Answer::of(response).await
             }
+            (406, _) => {
+                // An `Accept` the route cannot answer in.
+                let target = if path.ends_with("/result") {
+                    concrete(&self.triangulation)
+                } else {
+                    path.to_owned()
+                };
+                let mut request = main
+                    .client
+                    .request(http, format!("{}{target}", main.address))
+                    .header("accept", "text/csv");
+                if has_body {
+                    request = request.json(&valid_body(path, &self.spec));
+                }
+                Answer::of(request.send().await.unwrap()).await
+            }
             (400 | 408 | 413 | 415 | 422 | 429, true) if path == RERUN => {
                 return Some(self.rerun(status).await);
             }
@@ -419,6 +435,7 @@ impl Servers {
             "text/csv; charset=utf-8" => "?format=csv&method=l2",
             "application/x-ply" => "?format=ply&method=l2",
             "application/zip" => "?format=colmap&method=l2",
+            "application/vnd.apache.arrow.stream" => "?format=arrow",
             _ => "",
         };
         let response = match path {

@@ -9,14 +9,19 @@ use crate::api::error::ApiError;
 #[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct ExportQuery {
-    /// `json` (default), `csv`, `ply` (binary little-endian), `ply-ascii` or `colmap` (a zip
-    /// of the COLMAP text model); see docs/api.md, Output formats.
+    /// `json` (default), `csv`, `ply` (binary little-endian), `ply-ascii`, `colmap` (a zip
+    /// of the COLMAP text model) or `arrow` (an Arrow IPC stream of every method); see
+    /// docs/api.md, Output formats. Without it, `Accept` chooses between json and arrow.
     #[param(example = "csv")]
     pub format: Option<String>,
     /// The method whose points a format other than json holds; needed when the result has
-    /// several.
+    /// several (for arrow, it keeps that method's batch alone).
     #[param(example = "midpoint")]
     pub method: Option<String>,
+    /// The per-point fields of the result, comma separated (`position,status`); the same
+    /// as `options.fields` of the request (400 when both give them).
+    #[param(example = "position,status")]
+    pub fields: Option<String>,
 }
 
 impl ExportQuery {
@@ -25,12 +30,42 @@ impl ExportQuery {
     /// # Errors
     /// 400 naming `format` and listing the formats.
     pub fn format(&self) -> Result<Format, ApiError> {
-        match &self.format {
-            None => Ok(Format::Json),
-            Some(name) => {
+        Ok(self.format_given()?.unwrap_or(Format::Json))
+    }
+
+    /// The format `format` names, if it names one.
+    ///
+    /// # Errors
+    /// 400 naming `format` and listing the formats.
+    pub fn format_given(&self) -> Result<Option<Format>, ApiError> {
+        self.format
+            .as_deref()
+            .map(|name| {
                 Format::parse(name).map_err(|e| ApiError::InvalidQuery(format!("format: {e}")))
-            }
+            })
+            .transpose()
+    }
+
+    /// The format asked for: `format`, else json or arrow as `Accept` prefers, of the
+    /// media types in `offered` (json first).
+    ///
+    /// # Errors
+    /// 400 for an unknown `format`, 406 for an `Accept` that takes none of `offered`.
+    pub fn negotiate(
+        &self,
+        headers: &axum::http::HeaderMap,
+        offered: &[Format],
+    ) -> Result<Format, ApiError> {
+        if let Some(format) = self.format_given()? {
+            return Ok(format);
         }
+        let media: Vec<&'static str> = offered.iter().map(|f| f.content_type()).collect();
+        let chosen = crate::api::accept::negotiate(headers, &media)?;
+        Ok(offered
+            .iter()
+            .copied()
+            .find(|f| f.content_type() == chosen)
+            .unwrap_or(Format::Json))
     }
 }
 
@@ -42,15 +77,17 @@ pub enum Format {
     Ply,
     PlyAscii,
     Colmap,
+    Arrow,
 }
 
 impl Format {
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 6] = [
         Self::Json,
         Self::Csv,
         Self::Ply,
         Self::PlyAscii,
         Self::Colmap,
+        Self::Arrow,
     ];
 
     /// The name of `format=` and `--format`.
@@ -61,6 +98,7 @@ impl Format {
             Self::Ply => "ply",
             Self::PlyAscii => "ply-ascii",
             Self::Colmap => "colmap",
+            Self::Arrow => "arrow",
         }
     }
 
@@ -70,6 +108,7 @@ impl Format {
             Self::Csv => "text/csv; charset=utf-8",
             Self::Ply | Self::PlyAscii => "application/x-ply",
             Self::Colmap => "application/zip",
+            Self::Arrow => crate::io::arrow::ARROW_STREAM,
         }
     }
 
@@ -80,12 +119,13 @@ impl Format {
             Self::Csv => "csv",
             Self::Ply | Self::PlyAscii => "ply",
             Self::Colmap => "zip",
+            Self::Arrow => "arrows",
         }
     }
 
     /// Binary formats, not for a terminal.
     pub const fn is_binary(self) -> bool {
-        matches!(self, Self::Ply | Self::Colmap)
+        matches!(self, Self::Ply | Self::Colmap | Self::Arrow)
     }
 
     /// The format of a name.

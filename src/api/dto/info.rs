@@ -20,7 +20,7 @@ use utoipa::ToSchema;
     "methods": ["midpoint", "irmp", "dlt", "l2", "l1", "lindstrom", "angular-l1",
                 "angular-l2", "angular-linf", "wmidpoint", "uncertainty", "linf"],
     "job_kinds": ["experiment", "reconstruction", "triangulation"],
-    "formats": {"exports": ["json", "csv", "ply", "ply-ascii", "colmap"],
+    "formats": {"exports": ["json", "csv", "ply", "ply-ascii", "colmap", "arrow"],
                 "request_encodings": ["gzip", "br", "zstd"],
                 "response_encodings": ["gzip", "br", "zstd"]},
     "auth": {"tokens": false, "scopes": ["read", "write"], "metrics_public": false,

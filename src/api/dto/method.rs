@@ -5,6 +5,7 @@ use utoipa::openapi::RefOr;
 use utoipa::openapi::schema::{ObjectBuilder, Schema, Type};
 use utoipa::{PartialSchema, ToSchema};
 
+use super::fields::Fields;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::triangulation::{Method, Status, TriangulationOptions, ViewCount};
 
@@ -126,6 +127,30 @@ pub enum StatusDto {
     UndistortionFailed,
 }
 
+impl StatusDto {
+    /// Every status, in declaration order.
+    pub const ALL: [Self; 6] = [
+        Self::Ok,
+        Self::BehindCamera,
+        Self::LowParallax,
+        Self::Degenerate,
+        Self::NotConverged,
+        Self::UndistortionFailed,
+    ];
+
+    /// The status as the JSON spells it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::BehindCamera => "behind_camera",
+            Self::LowParallax => "low_parallax",
+            Self::Degenerate => "degenerate",
+            Self::NotConverged => "not_converged",
+            Self::UndistortionFailed => "undistortion_failed",
+        }
+    }
+}
+
 impl From<Status> for StatusDto {
     fn from(status: Status) -> Self {
         match status {
@@ -156,6 +181,11 @@ pub struct OptionsDto {
     /// every method. Default false.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub covariance: Option<bool>,
+    /// The per-point fields of the result, for `POST /v1/triangulate` and
+    /// `POST /v1/triangulations` (or the `fields` query parameter, not both); `id` is kept
+    /// when the point has one, the summary is always there. Default every field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fields: Option<Fields>,
 }
 
 /// Largest accepted `max_iterations` (keeps a request's cost bounded).

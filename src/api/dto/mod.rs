@@ -1,8 +1,11 @@
 //! Request and response bodies of the API and their conversion to library types.
 
+pub mod arrow_request;
+pub mod arrow_response;
 pub mod camera;
 pub mod dataset;
 pub mod export;
+pub mod fields;
 pub mod import;
 pub mod info;
 pub mod job;

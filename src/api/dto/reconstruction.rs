@@ -452,10 +452,17 @@ impl ReconstructionOptionsDto {
             },
             rotation_averaging,
             seed: self.seed.unwrap_or(0),
-            triangulation: self
-                .triangulation
-                .unwrap_or_default()
-                .to_options("/options/triangulation")?,
+            triangulation: {
+                let triangulation = self.triangulation.unwrap_or_default();
+                if triangulation.fields.is_some() {
+                    return Err(bad(
+                        "triangulation/fields",
+                        "only a triangulation takes it (POST /v1/triangulate, POST /v1/triangulations)"
+                            .to_owned(),
+                    ));
+                }
+                triangulation.to_options("/options/triangulation")?
+            },
         })
     }
 }

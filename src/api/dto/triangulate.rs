@@ -68,18 +68,24 @@ impl JsonBody for TriangulateRequest {
     }
 }
 
-/// One triangulated point with its per-view diagnostics (in observation order).
+/// One triangulated point with its per-view diagnostics (in observation order). Every
+/// field is there, unless the request's `fields` (`options.fields` or `?fields=`) chose
+/// some: then the point holds those and its `id` when it has one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PointResultDto {
     pub id: Option<String>,
     /// World coordinates, or null when the method produced no point.
     pub position: Option<[f64; 3]>,
+    #[schema(required = false)]
     pub status: StatusDto,
     /// `|project(X) - pixel|` per observation; null when the point is in the camera plane.
+    #[schema(required = false)]
     pub reprojection_errors_px: Vec<Option<f64>>,
     /// Angle between the observed ray and the ray to the point, per observation.
+    #[schema(required = false)]
     pub angular_errors_deg: Vec<f64>,
     /// Depth (`z` in camera coordinates) per observation; negative behind the camera.
+    #[schema(required = false)]
     pub depths: Vec<f64>,
     /// Largest angle between two rays to the point; null without a position.
     pub parallax_deg: Option<f64>,

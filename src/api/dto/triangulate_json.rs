@@ -1,10 +1,13 @@
 //! The body of a `POST /v1/triangulate` response, written with the points of each method
 //! serialised in parallel (rayon) for large requests: the same bytes as
 //! `serde_json::to_vec` of the [`TriangulateResponse`] (a test pins that), in a fraction of
-//! the wall time on a multi-core machine.
+//! the wall time on a multi-core machine. With [`Fields`] other than every field, each
+//! point holds its `id` (when it has one) and those fields only.
 
 use rayon::prelude::*;
+use serde::ser::{Serialize, SerializeMap, Serializer};
 
+use super::fields::{FieldName, Fields};
 use super::triangulate::{MethodResultDto, PointResultDto, TriangulateResponse};
 use crate::triangulation::PARALLEL_THRESHOLD;
 
@@ -14,13 +17,13 @@ const CHUNK: usize = 2048;
 /// A little more than the compact JSON of a two-view point without covariance.
 const BYTES_PER_POINT: usize = 320;
 
-/// The response as compact JSON.
+/// The response as compact JSON, its points holding `fields`.
 ///
 /// # Errors
 /// Those of `serde_json` (none for these types: every map key is a string).
-pub fn to_json(response: &TriangulateResponse) -> serde_json::Result<Vec<u8>> {
+pub fn to_json(response: &TriangulateResponse, fields: Fields) -> serde_json::Result<Vec<u8>> {
     let points: usize = response.results.iter().map(|r| r.points.len()).sum();
-    if points < PARALLEL_THRESHOLD {
+    if points < PARALLEL_THRESHOLD && fields.is_all() {
         return serde_json::to_vec(response);
     }
     let mut out = Vec::with_capacity(points * BYTES_PER_POINT);
@@ -29,22 +32,35 @@ pub fn to_json(response: &TriangulateResponse) -> serde_json::Result<Vec<u8>> {
         if k > 0 {
             out.push(b',');
         }
-        method_result(&mut out, result)?;
+        method_result(&mut out, result, fields)?;
     }
     out.extend_from_slice(b"]}");
     Ok(out)
 }
 
 /// One [`MethodResultDto`], field by field in declaration order (as serde derives it).
-fn method_result(out: &mut Vec<u8>, result: &MethodResultDto) -> serde_json::Result<()> {
+fn method_result(
+    out: &mut Vec<u8>,
+    result: &MethodResultDto,
+    fields: Fields,
+) -> serde_json::Result<()> {
     out.extend_from_slice(br#"{"method":"#);
     serde_json::to_writer(&mut *out, &result.method)?;
     out.extend_from_slice(br#","points":["#);
-    let chunks = result
-        .points
-        .par_chunks(CHUNK)
-        .map(points)
-        .collect::<serde_json::Result<Vec<_>>>()?;
+    let write = |chunk: &[PointResultDto]| points(chunk, fields);
+    let chunks = if result.points.len() < PARALLEL_THRESHOLD {
+        result
+            .points
+            .chunks(CHUNK)
+            .map(write)
+            .collect::<serde_json::Result<Vec<_>>>()?
+    } else {
+        result
+            .points
+            .par_chunks(CHUNK)
+            .map(write)
+            .collect::<serde_json::Result<Vec<_>>>()?
+    };
     for (c, chunk) in chunks.iter().enumerate() {
         if c > 0 {
             out.push(b',');
@@ -58,15 +74,65 @@ fn method_result(out: &mut Vec<u8>, result: &MethodResultDto) -> serde_json::Res
 }
 
 /// Comma-separated points, without the brackets.
-fn points(points: &[PointResultDto]) -> serde_json::Result<Vec<u8>> {
+fn points(points: &[PointResultDto], fields: Fields) -> serde_json::Result<Vec<u8>> {
     let mut out = Vec::with_capacity(points.len() * BYTES_PER_POINT);
     for (i, point) in points.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
-        serde_json::to_writer(&mut out, point)?;
+        if fields.is_all() {
+            serde_json::to_writer(&mut out, point)?;
+        } else {
+            serde_json::to_writer(&mut out, &Projected { point, fields })?;
+        }
     }
     Ok(out)
+}
+
+/// A point with its `id` (when it has one) and the fields of `fields` (`covariance` and
+/// `optimality` where the point has them), in declaration order.
+struct Projected<'a> {
+    point: &'a PointResultDto,
+    fields: Fields,
+}
+
+impl Serialize for Projected<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let (p, has) = (self.point, |f| self.fields.contains(f));
+        let mut map = serializer.serialize_map(None)?;
+        if let Some(id) = &p.id {
+            map.serialize_entry("id", id)?;
+        }
+        if has(FieldName::Position) {
+            map.serialize_entry("position", &p.position)?;
+        }
+        if has(FieldName::Status) {
+            map.serialize_entry("status", &p.status)?;
+        }
+        if has(FieldName::ReprojectionErrorsPx) {
+            map.serialize_entry("reprojection_errors_px", &p.reprojection_errors_px)?;
+        }
+        if has(FieldName::AngularErrorsDeg) {
+            map.serialize_entry("angular_errors_deg", &p.angular_errors_deg)?;
+        }
+        if has(FieldName::Depths) {
+            map.serialize_entry("depths", &p.depths)?;
+        }
+        if has(FieldName::ParallaxDeg) {
+            map.serialize_entry("parallax_deg", &p.parallax_deg)?;
+        }
+        if has(FieldName::Covariance)
+            && let Some(covariance) = &p.covariance
+        {
+            map.serialize_entry("covariance", covariance)?;
+        }
+        if has(FieldName::Optimality)
+            && let Some(optimality) = &p.optimality
+        {
+            map.serialize_entry("optimality", optimality)?;
+        }
+        map.end()
+    }
 }
 
 #[cfg(test)]
@@ -130,9 +196,37 @@ mod tests {
         ] {
             let response = TriangulateResponse { results: methods };
             assert_eq!(
-                to_json(&response).unwrap(),
+                to_json(&response, Fields::ALL).unwrap(),
                 serde_json::to_vec(&response).unwrap()
             );
+        }
+    }
+
+    #[test]
+    fn a_projection_keeps_ids_and_the_chosen_fields_of_every_point() {
+        for points in [10, PARALLEL_THRESHOLD + 3] {
+            let response = TriangulateResponse {
+                results: vec![method(Method::Midpoint, points)],
+            };
+            let fields = Fields::of([FieldName::Status, FieldName::Covariance]);
+            let json: serde_json::Value =
+                serde_json::from_slice(&to_json(&response, fields).unwrap()).unwrap();
+            let full = serde_json::to_value(&response).unwrap();
+            let got = json["results"][0]["points"].as_array().unwrap();
+            assert_eq!(got.len(), points);
+            for (got, full) in got
+                .iter()
+                .zip(full["results"][0]["points"].as_array().unwrap())
+            {
+                let mut expected = serde_json::Map::new();
+                for key in ["id", "status", "covariance"] {
+                    if !full[key].is_null() || (key == "covariance" && full.get(key).is_some()) {
+                        expected.insert(key.to_owned(), full[key].clone());
+                    }
+                }
+                assert_eq!(got, &serde_json::Value::Object(expected));
+            }
+            assert_eq!(json["results"][0]["summary"], full["results"][0]["summary"]);
         }
     }
 }

@@ -1,4 +1,5 @@
-//! The examples of the result downloads (`format=csv|ply|colmap`) in the spec.
+//! The examples of the result downloads (`format=csv|ply|colmap|arrow`) and of an Arrow
+//! request body in the spec.
 
 /// A CSV download.
 pub fn csv_example() -> serde_json::Value {
@@ -19,4 +20,18 @@ pub fn ply_example() -> serde_json::Value {
 /// A COLMAP download.
 pub fn zip_example() -> serde_json::Value {
     "<zip of cameras.txt, images.txt and points3D.txt>".into()
+}
+
+/// An Arrow IPC stream of a result (binary; docs/api.md, Arrow IPC streams).
+pub fn arrow_example() -> serde_json::Value {
+    "<arrow ipc stream: one record batch per method; columns method, status, point, id, x, y, \
+     z and the chosen fields; metadata trilab.results>"
+        .into()
+}
+
+/// An Arrow IPC stream of a request (binary; docs/api.md, Arrow IPC streams).
+pub fn arrow_request_example() -> serde_json::Value {
+    "<arrow ipc stream: columns point, camera (uint32), u, v (float64), rows grouped by point; \
+     metadata trilab.request: the request's JSON without points>"
+        .into()
 }

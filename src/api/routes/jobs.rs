@@ -13,6 +13,7 @@ use futures::StreamExt;
 use crate::api::capacity;
 use crate::api::dto::export::ExportQuery;
 use crate::api::dto::export::Format;
+use crate::api::dto::fields::resolve;
 use crate::api::dto::job::{
     DEFAULT_PAGE, FigureLinkDto, JobDto, JobListDto, JobQuery, MAX_PAGE, parse_label_query,
     parse_page_token,
@@ -25,7 +26,7 @@ use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes
 use crate::api::kinds::KIND_NAMES;
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
-use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
+use crate::api::routes::downloads::{arrow_example, csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::export::export;
@@ -150,24 +151,28 @@ pub async fn get_job(
 }
 
 /// The stored result document of a succeeded job (its schema is that of the job's kind:
-/// [`JobResultDto`]); a triangulation job's also as one method's points in another
-/// `format` (docs/api.md, Output formats).
+/// [`JobResultDto`]); a triangulation job's with the `fields` of its input (or of the
+/// query), also as an Arrow IPC stream (`format=arrow` or by `Accept`) or one method's
+/// points in another `format` (docs/api.md, Output formats).
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = uuid::Uuid, Path, description = "job id"), ExportQuery),
     responses((status = 200, description = "the result JSON as stored, or a triangulation's \
-               points as a download with `Content-Disposition: attachment`",
+               as an Arrow IPC stream (one record batch per method), or its points as a \
+               download with `Content-Disposition: attachment`",
                content((JobResultDto = "application/json"),
+                       (String = "application/vnd.apache.arrow.stream", example = arrow_example),
                        (String = "text/csv; charset=utf-8", example = csv_example),
                        (String = "application/x-ply", example = ply_example),
                        (String = "application/zip", example = zip_example))),
-        problems::InvalidDownload, problems::JobNotFound, problems::JobConflict,
-        problems::StoreUnavailable, problems::Internal))]
+        problems::InvalidDownload, problems::NotAcceptableResult, problems::JobNotFound,
+        problems::JobConflict, problems::StoreUnavailable, problems::Internal))]
 pub async fn get_result(
     State(state): State<AppState>,
     JobId(id): JobId,
     ApiQuery(query): ApiQuery<ExportQuery>,
+    headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    let format = query.format()?;
+    query.format_given()?;
     let job = record(&state, id).await?;
     if job.status != JobStatus::Succeeded {
         let why = match (&job.status, &job.error) {
@@ -179,10 +184,23 @@ pub async fn get_result(
             job.status
         )));
     }
-    if format != Format::Json && job.kind != TriangulationJob::NAME {
+    let triangulation = job.kind == TriangulationJob::NAME;
+    let offered: &[Format] = if triangulation {
+        &[Format::Json, Format::Arrow]
+    } else {
+        &[Format::Json]
+    };
+    let format = query.negotiate(&headers, offered)?;
+    if format != Format::Json && !triangulation {
         return Err(ApiError::InvalidQuery(format!(
             "format: {} is for triangulation jobs, job {id} is a {} job: give format=json",
             format.id(),
+            job.kind
+        )));
+    }
+    if query.fields.is_some() && !triangulation {
+        return Err(ApiError::InvalidQuery(format!(
+            "fields: is for triangulation jobs, job {id} is a {} job",
             job.kind
         )));
     }
@@ -192,21 +210,28 @@ pub async fn get_result(
         .await
         .map_err(store_error)?
         .ok_or_else(|| internal("reading a result", format!("job {id} has no result file")))?;
-    if format == Format::Json {
+    if !triangulation {
         return Ok(json_bytes(StatusCode::OK, bytes));
     }
     let input = store.input(id).await.map_err(store_error)?;
+    let stored_fields = input.pointer("/options/fields").is_some();
+    if format == Format::Json && !stored_fields && query.fields.is_none() {
+        return Ok(json_bytes(StatusCode::OK, bytes));
+    }
     let limits = state.limits;
     tokio::task::spawn_blocking(move || {
-        let request: TriangulateRequest =
+        let mut request: TriangulateRequest =
             serde_json::from_value(input).map_err(|e| internal("reading a job's input", e))?;
+        request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
         let response: TriangulateResponse =
             serde_json::from_slice(&bytes).map_err(|e| internal("reading a job's result", e))?;
         let method = query.method.as_deref();
         let stem = format!("triangulation-{id}");
-        Ok(download(export(
-            &request, &response, format, method, &limits, &stem,
-        )?))
+        let export = export(&request, &response, format, method, &limits, &stem)?;
+        if format == Format::Json {
+            return Ok(json_bytes(StatusCode::OK, export.bytes));
+        }
+        Ok(download(export))
     })
     .await
     .map_err(|e| internal("exporting a result", e))?

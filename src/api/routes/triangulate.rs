@@ -4,20 +4,24 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::extract::State;
-use axum::http::StatusCode;
+use axum::http::{HeaderMap, StatusCode};
 use axum::response::Response;
 
 use crate::api::config::Limits;
 use crate::api::dto::export::ExportQuery;
 use crate::api::dto::export::Format;
+use crate::api::dto::fields::{FieldsQuery, resolve};
 use crate::api::dto::job_meta::{CarriesJobMeta, JobMeta};
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
 use crate::api::dto::triangulate_json::to_json;
 use crate::api::error::{ApiError, InvalidKind, internal};
-use crate::api::extract::{ApiJson, ApiQuery, download, json_bytes};
+use crate::api::extract::{ApiQuery, download, json_bytes};
+use crate::api::extract_arrow::TriangulateBody;
 use crate::api::kinds::triangulation::TriangulationJob;
 use crate::api::problems;
-use crate::api::routes::downloads::{csv_example, ply_example, zip_example};
+use crate::api::routes::downloads::{
+    arrow_example, arrow_request_example, csv_example, ply_example, zip_example,
+};
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
@@ -27,8 +31,12 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Triangulates every point with every requested method and reports per-view diagnostics.
 ///
-/// `format` gives the result as JSON (default), or one method's points as CSV, PLY or a
-/// COLMAP model (docs/api.md, Output formats). Large requests are computed and serialised
+/// The body is JSON, or an Arrow IPC stream of the observations with the rest of the
+/// request as JSON in its metadata (docs/api.md, Arrow IPC streams). `format` gives the
+/// result as JSON (default), an Arrow IPC stream, or one method's points as CSV, PLY or a
+/// COLMAP model (docs/api.md, Output formats); without `format`, `Accept` chooses between
+/// JSON and Arrow (406 when it takes neither). `fields` (or `options.fields`) selects
+/// the per-point fields. Large requests are computed and serialised
 /// on the blocking pool (rayon inside), so the runtime keeps answering other requests
 /// meanwhile. Concurrent requests share a budget of points in flight
 /// (`--max-points-in-flight`): one that would exceed it is a 503 `/problems/overloaded`
@@ -36,22 +44,29 @@ use crate::triangulation::PARALLEL_THRESHOLD;
 /// still computing after `--triangulate-time-budget` seconds stops with a 503
 /// `/problems/time-budget-exceeded`.
 #[utoipa::path(post, path = "/v1/triangulate", tag = "triangulation",
-    request_body = TriangulateRequest, params(ExportQuery),
-    responses((status = 200, description = "one result per method (json), or one method's \
-               points as a download with `Content-Disposition: attachment`",
+    request_body(content(
+        (TriangulateRequest = "application/json"),
+        (String = "application/vnd.apache.arrow.stream", example = arrow_request_example))),
+    params(ExportQuery),
+    responses((status = 200, description = "one result per method (json, or arrow: one record \
+               batch per method), or one method's points as a download with \
+               `Content-Disposition: attachment`",
                content((TriangulateResponse = "application/json"),
+                       (String = "application/vnd.apache.arrow.stream", example = arrow_example),
                        (String = "text/csv; charset=utf-8", example = csv_example),
                        (String = "application/x-ply", example = ply_example),
                        (String = "application/zip", example = zip_example))),
-        problems::RejectedTriangulation, problems::Overloaded, problems::Unauthorized,
-        problems::Internal),
+        problems::RejectedTriangulation, problems::NotAcceptableResult, problems::Overloaded,
+        problems::Unauthorized, problems::Internal),
     security((), ("bearer" = [])))]
 pub async fn triangulate(
     State(state): State<AppState>,
     ApiQuery(query): ApiQuery<ExportQuery>,
-    ApiJson(mut request): ApiJson<TriangulateRequest>,
+    headers: HeaderMap,
+    TriangulateBody(mut request): TriangulateBody,
 ) -> Result<Response, ApiError> {
-    let format = query.format()?;
+    let format = query.negotiate(&headers, &[Format::Json, Format::Arrow])?;
+    request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
     refuse_job_fields(request.take_meta())?;
     let held = state.budget.admit(request.points.len())?;
     let limits = state.limits;
@@ -66,7 +81,8 @@ pub async fn triangulate(
                 }
             })?;
             let reply = if format == Format::Json {
-                let bytes = to_json(&response).map_err(|e| internal("serialising", e))?;
+                let fields = request.options.fields.unwrap_or_default();
+                let bytes = to_json(&response, fields).map_err(|e| internal("serialising", e))?;
                 json_bytes(StatusCode::OK, bytes)
             } else {
                 let method = query.method.as_deref();
@@ -98,11 +114,14 @@ pub async fn triangulate(
     .map_err(|e| internal("triangulating a request", e))?
 }
 
-/// Submits the same body as `POST /v1/triangulate` as a job, for batches too large to wait
-/// for: `202 Accepted` and `Location: /v1/jobs/{id}`; the result is the same document.
+/// Submits the same body as `POST /v1/triangulate` (JSON or Arrow) as a job, for batches
+/// too large to wait for: `202 Accepted` and `Location: /v1/jobs/{id}`; the result is the
+/// same document. The job's input is the request as JSON, `fields` in its options.
 #[utoipa::path(post, path = "/v1/triangulations", tag = "triangulation",
-    request_body = TriangulateRequest,
-    params(("Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 255,
+    request_body(content(
+        (TriangulateRequest = "application/json"),
+        (String = "application/vnd.apache.arrow.stream", example = arrow_request_example))),
+    params(FieldsQuery, ("Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 255,
         pattern = r"^[!-~]([ -~]*[!-~])?$",
         description = "a key of the client's choosing (draft-ietf-httpapi-idempotency-key-header), \
         as is or as a quoted string: the same key with the same body within the retention \
@@ -116,8 +135,10 @@ pub async fn triangulate(
 pub async fn submit_triangulation(
     State(state): State<AppState>,
     headers: SubmissionHeaders,
-    ApiJson(mut request): ApiJson<TriangulateRequest>,
+    ApiQuery(query): ApiQuery<FieldsQuery>,
+    TriangulateBody(mut request): TriangulateBody,
 ) -> Result<axum::response::Response, ApiError> {
+    request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
     let limits = state.limits;
     let meta = request.take_meta();
     submit_checked(&state, TriangulationJob::NAME, headers, meta, move || {

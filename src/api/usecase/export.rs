@@ -1,11 +1,13 @@
-//! A triangulation's result in a download format: the [`TriangulateResponse`] as JSON, or
-//! one method's points as CSV, PLY or a COLMAP model (with the request's cameras).
+//! A triangulation's result in a download format: the [`TriangulateResponse`] as JSON or
+//! an Arrow IPC stream (the request's `fields`), or one method's points as CSV, PLY or a
+//! COLMAP model (with the request's cameras).
 //!
 //! `POST /v1/triangulate?format=`, `GET /v1/jobs/{id}/result?format=` and
 //! `trilab triangulate --format` come here; it turns wire types into bytes through
 //! [`crate::io`] and knows nothing of HTTP.
 
 use crate::api::config::Limits;
+use crate::api::dto::arrow_response::response_to_arrow;
 use crate::api::dto::export::Format;
 use crate::api::dto::method::StatusDto;
 use crate::api::dto::triangulate::{
@@ -39,16 +41,33 @@ pub fn export(
     limits: &Limits,
     stem: &str,
 ) -> Result<Export, ApiError> {
+    let fields = request.options.fields.unwrap_or_default();
     if format == Format::Json {
         return Ok(Export {
-            bytes: to_json(response).map_err(|e| internal("serialising", e))?,
+            bytes: to_json(response, fields).map_err(|e| internal("serialising", e))?,
             content_type: format.content_type(),
             filename: format!("{stem}.json"),
         });
     }
+    if format == Format::Arrow {
+        let bytes = match method {
+            None => response_to_arrow(response, fields)?,
+            Some(_) => {
+                let one = TriangulateResponse {
+                    results: vec![select(response, format, method)?.clone()],
+                };
+                response_to_arrow(&one, fields)?
+            }
+        };
+        return Ok(Export {
+            bytes,
+            content_type: format.content_type(),
+            filename: format!("{stem}.{}", format.extension()),
+        });
+    }
     let result = select(response, format, method)?;
     let bytes = match format {
-        Format::Json | Format::Csv => csv(result).into_bytes(),
+        Format::Json | Format::Arrow | Format::Csv => csv(result).into_bytes(),
         Format::Ply => ply(&result.points, false),
         Format::PlyAscii => ply(&result.points, true),
         Format::Colmap => colmap_zip(request, &result.points, limits)?,
