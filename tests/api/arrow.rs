@@ -441,7 +441,7 @@ async fn bad_arrow_requests_are_problems_naming_the_column_and_row(store: Store)
             }),
             422,
             "/observations/2/point",
-            "point index 1 out of range (the metadata gives 1 point ids)",
+            "column 'point', row 2: point index 1 out of range (the metadata gives 1 point ids)",
         ),
         (
             edited(|t| {
