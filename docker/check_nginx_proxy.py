@@ -11,6 +11,7 @@ server-sent event stream of two events 1.5 s apart.
 Usage: python3 check_nginx_proxy.py WORK_DIR NGINX   (WORK_DIR holds nginx-run.conf)
 """
 
+import gzip
 import http.client
 import json
 import subprocess
@@ -54,6 +55,28 @@ def stand_in(name):
             ).encode()
             self.send_response(200)
             self.send_header("Content-Type", "application/json")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def do_POST(self):
+            received = self.rfile.read(int(self.headers.get("Content-Length", "0")))
+            body = json.dumps(
+                {
+                    "replica": name,
+                    "headers": {
+                        h: self.headers.get(h)
+                        for h in ("Authorization", "Idempotency-Key", "Content-Encoding",
+                                  "Accept", "Accept-Encoding", "X-Request-Id")
+                    },
+                    "body": received.hex(),
+                }
+            ).encode()
+            self.send_response(202)
+            self.send_header("Content-Type", "application/json")
+            self.send_header("Location", "/v1/jobs/0c5e")
+            self.send_header("Retry-After", "7")
+            self.send_header("X-Request-Id", self.headers.get("X-Request-Id", ""))
             self.send_header("Content-Length", str(len(body)))
             self.end_headers()
             self.wfile.write(body)
@@ -108,7 +131,33 @@ def main(work, nginx):
         first = answered[0][1]
         check(first["host"] == "trilab.example", "the Host header reaches the replica")
         check(first["forwarded_for"] == "127.0.0.1", "X-Forwarded-For reaches the replica")
-        check(bool(first["request_id"]), "X-Request-Id reaches the replica")
+        check(bool(first["request_id"]), "nginx gives a request without X-Request-Id one")
+
+        # A submission as a client sends it: its headers and compressed body reach the
+        # replica unchanged, and the replica's headers reach the client.
+        sent = {
+            "Authorization": "Bearer t0ken",
+            "Idempotency-Key": "order-7781",
+            "Content-Encoding": "gzip",
+            "Accept": "application/json",
+            "Accept-Encoding": "zstd, br, gzip",
+            "X-Request-Id": "pipeline-run-42",
+        }
+        payload = gzip.compress(b'{"preset": "fig3", "trials": 5}')
+        connection = http.client.HTTPConnection(*LISTEN, timeout=10)
+        connection.request("POST", "/v1/experiments", body=payload,
+                           headers={**sent, "Content-Type": "application/json"})
+        response = connection.getresponse()
+        posted = json.loads(response.read())
+        for header, value in sent.items():
+            check(posted["headers"].get(header) == value,
+                  f"{header} reaches the replica unchanged ({posted['headers'].get(header)!r})")
+        check(posted["body"] == payload.hex(), "a compressed request body reaches the replica unchanged")
+        check(response.status == 202, "the replica's status reaches the client")
+        for header, value in (("Location", "/v1/jobs/0c5e"), ("Retry-After", "7"),
+                              ("X-Request-Id", "pipeline-run-42")):
+            check(response.getheader(header) == value,
+                  f"the replica's {header} reaches the client ({response.getheader(header)!r})")
 
         connection = http.client.HTTPConnection(*LISTEN, timeout=10)
         started = time.monotonic()

@@ -34,7 +34,7 @@ if [ "${1:-}" = --postgres ]; then
     store_args=(--database-url "${server_url%/*}/$database")
 fi
 
-start_server --workers 1 --max-queued-jobs 100000 "${store_args[@]}"
+start_server --workers 1 --max-queued-jobs 100000 --webhook-allow 127.0.0.1 "${store_args[@]}"
 # Run from a temporary directory: schemathesis keeps a cache in ./.schemathesis.
 work=$(mktemp -d)
 hooks_dir=$PWD/scripts

@@ -325,11 +325,47 @@ def _experiment(body):
                 spec[key] = int(min(max(_number(spec.get(key), 2), 1), MAX_TRIALS))
 
 
+def _label_part(text, first):
+    """A label key or value by the server's rule: lowercase letters, digits and `-_./`
+    (a value may also hold uppercase), at most 63 bytes; a key starts alphanumeric."""
+    text = text if isinstance(text, str) else ""
+    allowed = re.sub(r"[^a-z0-9\-_./]" if first else r"[^A-Za-z0-9\-_.]", "", text)[:63]
+    if first and not re.match(r"[a-z0-9]", allowed):
+        allowed = ("k" + allowed)[:63]
+    return allowed
+
+
+def _job_fields(body):
+    """A job's name without control characters, labels by their rules, and a webhook to the
+    loopback address the server under test allows (nothing listens there: each delivery
+    fails and is retried, in the background)."""
+    if isinstance(body.get("name"), str):
+        name = "".join(c for c in body["name"] if c.isprintable())[:200]
+        if name:
+            body["name"] = name
+        else:
+            body.pop("name")
+    if isinstance(body.get("labels"), dict):
+        labels = {}
+        for key, value in list(body["labels"].items())[:32]:
+            labels[_label_part(key, True)] = _label_part(value, False)
+        body["labels"] = labels
+    if isinstance(body.get("notify"), dict):
+        body["notify"]["url"] = "http://127.0.0.1:9/trilab-hook"
+
+
+def _job(repair):
+    def both(body):
+        repair(body)
+        _job_fields(body)
+    return both
+
+
 REPAIRS = {
     ("POST", "/v1/triangulate"): _triangulation,
-    ("POST", "/v1/triangulations"): lambda body: _triangulation(body, MAX_JOB_POINTS),
-    ("POST", "/v1/reconstructions"): _reconstruction,
-    ("POST", "/v1/experiments"): _experiment,
+    ("POST", "/v1/triangulations"): _job(lambda body: _triangulation(body, MAX_JOB_POINTS)),
+    ("POST", "/v1/reconstructions"): _job(_reconstruction),
+    ("POST", "/v1/experiments"): _job(_experiment),
 }
 
 

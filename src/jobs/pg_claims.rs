@@ -439,7 +439,9 @@ pub(crate) async fn finish(
     record_from_row(&row).map(Some)
 }
 
-/// Stores a shard's output; the worker storing the last one takes the assembly lease.
+/// Stores a shard's output and the stage it last named (the job's, when it named one);
+/// the worker storing the last one takes the assembly lease.
+#[allow(clippy::too_many_arguments)]
 pub(crate) async fn finish_shard(
     pool: &PgPool,
     id: Uuid,
@@ -448,6 +450,7 @@ pub(crate) async fn finish_shard(
     lease: Duration,
     output: String,
     done: u64,
+    stage: Option<&str>,
 ) -> StoreResult<ShardDone> {
     let mut tx = pool.begin().await.map_err(db)?;
     // The job row first: completions of one job's shards are serialised, so exactly one
@@ -480,6 +483,7 @@ pub(crate) async fn finish_shard(
     }
     let remaining: i64 = sqlx::query_scalar(
         "UPDATE jobs SET progress_done = (SELECT coalesce(sum(done), 0) FROM job_shards WHERE job_id = $1), \
+           progress_stage = coalesce($4, progress_stage), \
            lease_owner = CASE WHEN NOT EXISTS (SELECT 1 FROM job_shards WHERE job_id = $1 AND status <> 'done') \
              THEN $2 ELSE lease_owner END, \
            lease_expires_at = CASE WHEN NOT EXISTS (SELECT 1 FROM job_shards WHERE job_id = $1 AND status <> 'done') \
@@ -490,6 +494,7 @@ pub(crate) async fn finish_shard(
     .bind(id)
     .bind(token)
     .bind(secs(lease))
+    .bind(stage)
     .fetch_one(&mut *tx)
     .await
     .map_err(db)?;

@@ -399,7 +399,8 @@ impl SharedQueue {
                 let sharded = kind
                     .sharded()
                     .ok_or_else(|| JobFailure::Failed("not sharded".into()))?;
-                sharded.run_shard(&input, &key, progress)
+                let output = sharded.run_shard(&input, &key, progress)?;
+                Ok((output, progress.stage()))
             })
             .await;
         match outcome {
@@ -407,7 +408,7 @@ impl SharedQueue {
             Some(Err(JobFailure::Failed(reason))) => {
                 pg_claims::fail_sharded(self.pg.pool(), id, &reason).await
             }
-            Some(Ok(output)) => {
+            Some(Ok((output, stage))) => {
                 let stored = pg_claims::finish_shard(
                     self.pg.pool(),
                     id,
@@ -416,6 +417,7 @@ impl SharedQueue {
                     self.config.lease,
                     output,
                     done.done,
+                    stage,
                 )
                 .await?;
                 if stored == ShardDone::Last {

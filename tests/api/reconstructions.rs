@@ -106,7 +106,8 @@ async fn a_noise_free_scene_is_recovered_exactly(store: Store) {
     let (job, result) = run(&app, &body(&scene, &["midpoint", "l2"], json!({}))).await;
     assert_eq!(job["status"], "succeeded", "{job}");
     // 6 camera pairs, the viewing graph, 2 methods triangulated and evaluated.
-    assert_eq!(job["progress"], json!({"done": 11, "total": 11}));
+    assert_eq!(job["progress"]["done"], 11);
+    assert_eq!(job["progress"]["total"], 11);
     let id = job["id"].as_str().unwrap();
     let figures: Vec<Value> = app.get_job_figures(id).await.json().await.unwrap();
     let names: Vec<&str> = figures
@@ -244,12 +245,29 @@ async fn the_event_stream_counts_the_pipeline_steps(store: Store) {
     assert_eq!(last_name, "end");
     assert_eq!(last["status"], "succeeded", "{last}");
     // 10 camera pairs, the viewing graph, 3 methods triangulated and evaluated.
-    assert_eq!(last["progress"], json!({"done": 17, "total": 17}));
+    assert_eq!(last["progress"]["done"], 17);
+    assert_eq!(last["progress"]["total"], 17);
     let done: Vec<u64> = events
         .iter()
         .map(|(_, e)| e["progress"]["done"].as_u64().unwrap())
         .collect();
     assert!(done.windows(2).all(|w| w[0] <= w[1]), "{done:?}");
+    // Every stage a progress event names is one of the reconstruction's, in their order;
+    // the end event names none.
+    let order = [
+        "estimating pairs",
+        "averaging the viewing graph",
+        "triangulating",
+        "evaluating",
+    ];
+    let stages: Vec<usize> = events
+        .iter()
+        .filter_map(|(_, e)| e["progress"]["stage"].as_str())
+        .map(|stage| order.iter().position(|s| *s == stage).expect(stage))
+        .collect();
+    assert!(stages.windows(2).all(|w| w[0] <= w[1]), "{stages:?}");
+    assert!(last["progress"]["stage"].is_null(), "{last}");
+    assert_eq!(last["progress"]["fraction"], 1.0);
 }
 
 async fn all_points_estimation_uses_every_point_and_without_ground_truth_evaluates_nothing(
@@ -267,7 +285,8 @@ async fn all_points_estimation_uses_every_point_and_without_ground_truth_evaluat
     let (job, result) = run(&app, &request).await;
     assert_eq!(job["status"], "succeeded", "{job}");
     // 3 camera pairs and the viewing graph; no method, no evaluation, no figure.
-    assert_eq!(job["progress"], json!({"done": 4, "total": 4}));
+    assert_eq!(job["progress"]["done"], 4);
+    assert_eq!(job["progress"]["total"], 4);
     let figures: Vec<Value> = app
         .get_job_figures(job["id"].as_str().unwrap())
         .await

@@ -62,7 +62,11 @@ impl ProgressDto {
             done: p.done,
             total: p.total,
             fraction,
-            stage: record.stage.clone(),
+            // A stage describes running work: an ended job names none, whichever way it
+            // ended (a cancelled shard may leave its last stage stored).
+            stage: (!record.status.is_finished())
+                .then(|| record.stage.clone())
+                .flatten(),
             estimated_finish_at,
         }
     }
