@@ -8,8 +8,7 @@ use time::format_description::well_known::Rfc3339;
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
-use super::job_meta::NotificationDto;
-use crate::jobs::{JobPage, JobRecord, JobStatus};
+use crate::jobs::{DeliveryAttempt, DeliveryState, JobPage, JobRecord, JobStatus, Notification};
 
 /// Where to find a job's parts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -284,3 +283,27 @@ impl utoipa::PartialSchema for JobEventDto {
 }
 
 impl ToSchema for JobEventDto {}
+/// A job's notification as the API shows it (never its secret).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct NotificationDto {
+    pub url: String,
+    /// Whether the requests are signed.
+    pub signed: bool,
+    pub state: DeliveryState,
+    /// Every attempt so far, oldest first.
+    pub attempts: Vec<DeliveryAttempt>,
+    /// When the next attempt is due, for a pending notification of an ended job.
+    pub next_attempt_at: Option<String>,
+}
+
+impl From<&Notification> for NotificationDto {
+    fn from(n: &Notification) -> Self {
+        Self {
+            url: n.url.clone(),
+            signed: n.secret.is_some(),
+            state: n.state,
+            attempts: n.attempts.clone(),
+            next_attempt_at: n.next_attempt_at.map(rfc3339),
+        }
+    }
+}

@@ -9,7 +9,7 @@ use utoipa::ToSchema;
 
 use crate::api::error::{ApiError, InvalidKind};
 use crate::api::webhooks::WebhookAllow;
-use crate::jobs::{DeliveryAttempt, DeliveryState, JobRecord, Notification};
+use crate::jobs::{JobRecord, Notification};
 
 /// Longest job name, characters.
 pub const MAX_NAME_CHARS: usize = 200;
@@ -171,30 +171,5 @@ pub fn check_label_value(value: &str) -> Result<(), String> {
             "label value '{}' must be up to {MAX_LABEL_LEN} of A-Z, a-z, 0-9, '-', '_', '.'",
             value.escape_debug()
         ))
-    }
-}
-
-/// A job's notification as the API shows it (never its secret).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct NotificationDto {
-    pub url: String,
-    /// Whether the requests are signed.
-    pub signed: bool,
-    pub state: DeliveryState,
-    /// Every attempt so far, oldest first.
-    pub attempts: Vec<DeliveryAttempt>,
-    /// When the next attempt is due, for a pending notification of an ended job.
-    pub next_attempt_at: Option<String>,
-}
-
-impl From<&Notification> for NotificationDto {
-    fn from(n: &Notification) -> Self {
-        Self {
-            url: n.url.clone(),
-            signed: n.secret.is_some(),
-            state: n.state,
-            attempts: n.attempts.clone(),
-            next_attempt_at: n.next_attempt_at.map(super::job::rfc3339),
-        }
     }
 }

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::parametrization::{CameraParameters, Parametrization, has_single_focal};
 use super::problem::{PointTracks, validate};
 use super::{BundleAdjustmentError, BundleAdjustmentOptions, BundleAdjustmentProblem, loss};
-use super::{projection, projection::CameraJacobian};
+use super::{parametrization::CameraJacobian, projection};
 use crate::geometry::{CameraModel, Intrinsics, LensCamera, Pose, rotation};
 
 /// Why the iteration stopped (see [`BundleAdjustmentOptions`] for the tests).
