@@ -361,8 +361,16 @@ def _job(repair):
     return both
 
 
+def _synchronous(body):
+    """The synchronous triangulation shares the job's body schema, but it is no job: its
+    name, labels and notification are a 422 by rule."""
+    _triangulation(body)
+    for field in ("name", "labels", "notify"):
+        body.pop(field, None)
+
+
 REPAIRS = {
-    ("POST", "/v1/triangulate"): _triangulation,
+    ("POST", "/v1/triangulate"): _synchronous,
     ("POST", "/v1/triangulations"): _job(lambda body: _triangulation(body, MAX_JOB_POINTS)),
     ("POST", "/v1/reconstructions"): _job(_reconstruction),
     ("POST", "/v1/experiments"): _job(_experiment),

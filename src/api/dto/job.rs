@@ -163,9 +163,13 @@ pub struct JobQuery {
     pub status: Option<JobStatus>,
     /// Only jobs with every one of these labels: comma-separated `key=value` pairs
     /// (`team=vision,run=7`).
+    #[param(
+        pattern = r"^[a-z0-9][a-z0-9._/-]{0,62}=[A-Za-z0-9._-]{0,63}(,[a-z0-9][a-z0-9._/-]{0,62}=[A-Za-z0-9._-]{0,63})*$"
+    )]
     pub label: Option<String>,
     /// The `next_page_token` of the page before: the page after it (keyset paging, stable
     /// while jobs are added). Not with `offset`.
+    #[param(pattern = r"^[0-9]{1,16}\.[0-9a-f]{32}$")]
     pub page_token: Option<String>,
     /// Jobs to skip (newest first). Default 0.
     #[param(minimum = 0)]
