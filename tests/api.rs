@@ -47,6 +47,8 @@ mod operations;
 mod process;
 #[path = "api/reconstructions.rs"]
 mod reconstructions;
+#[path = "api/reconstructions_adjusted.rs"]
+mod reconstructions_adjusted;
 #[path = "api/report_page.rs"]
 mod report_page;
 #[path = "api/reruns.rs"]

@@ -258,6 +258,7 @@ fn incomplete_or_misshapen_outputs_do_not_assemble() {
     let mut wrong_kind = outputs.clone();
     let empty_run = ReconstructionRun {
         methods: Vec::new(),
+        adjusted: Vec::new(),
         pose_error: None,
     };
     wrong_kind[0].outcomes = Outcomes::Runs(vec![empty_run; outputs[0].key.work() as usize]);
@@ -271,6 +272,7 @@ fn incomplete_or_misshapen_outputs_do_not_assemble() {
         "std": null, "min": 1.0, "max": 1.0});
     let full_run = ReconstructionRun {
         methods: vec![serde_json::from_value(run).unwrap(); methods],
+        adjusted: Vec::new(),
         pose_error: None,
     };
     wrong_kind[0].outcomes = Outcomes::Runs(vec![full_run; outputs[0].key.work() as usize]);

@@ -751,6 +751,7 @@ mod tests {
                     certified,
                     fraction: None,
                 }),
+                adjustment: None,
             })
             .collect();
         r.series.push(l2);

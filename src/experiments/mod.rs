@@ -8,6 +8,8 @@
 //! same run across processes with a byte-identical result; [`presets`] lists one spec per
 //! paper figure; [`figures`] draws a result as SVG.
 
+mod adjusted_presets;
+mod adjustment_claims;
 pub mod claims;
 pub mod comparison;
 mod error;
@@ -36,6 +38,13 @@ mod stream;
 mod sweep;
 mod told_noise;
 
+pub use adjusted_presets::{
+    ADJUSTED_BASES, ADJUSTED_PRESET_SUFFIX, adjustment_settings, is_adjusted,
+};
+pub use adjustment_claims::{
+    ADJUSTMENT_IMPROVES_CLAIM, AFTER_ADJUSTMENT_CLAIM, AdjustmentMeasure, AdjustmentRow,
+    adjustment_claims, adjustment_convergence, adjustment_values,
+};
 pub use error::{ExperimentError, SpecError};
 pub use figures::{Figure, figures};
 pub use l2_optimality::{BEATEN_RELATIVE_DECREASE, FAR_FACTOR, L2Optimality, l2_optimality};
@@ -49,8 +58,8 @@ pub use progress::{AtomicProgress, NoProgress, Progress};
 pub use real_reconstruction::{ALL_SUBSETS, RealReconstructionSpec, subset_label};
 pub use reproduction::{L2OptimalityRow, Reproduction, reproduce, run_presets};
 pub use result::{
-    Certified, ExperimentResult, PoseError, ReconstructionRun, RunPose, RunSummary, SCHEMA_VERSION,
-    Series,
+    ADJUSTED_SUFFIX, Certified, ExperimentResult, PoseError, ReconstructionRun, RunPose,
+    RunSummary, SCHEMA_VERSION, Series, adjusted_id,
 };
 pub use robust_presets::{MSAC_SUFFIX, msac_options};
 pub use run::{run, run_with};

@@ -2,13 +2,13 @@
 //! Optimal", as the contrasts of [`super::claims`] that test them, over trilab's presets.
 
 use super::claims::{Claim, Contrast, EVERY_OTHER, Finding, PoseMeasure, PoseTertile};
-use super::{ALL_SUBSETS, ExperimentSpec, Preset};
+use super::{ALL_SUBSETS, ExperimentSpec, Preset, is_adjusted};
 
 /// The sensitivity presets of figs 3 to 5 and their configurations.
 const SENSITIVITY: [&str; 3] = ["fig3-position", "fig4-distance", "fig5-angle"];
 const CONFIGURATIONS: [&str; 3] = ["conf1", "conf2", "conf3"];
 
-fn contrast(preset: &str, configuration: &str, first: &str, second: &str) -> Contrast {
+pub(super) fn contrast(preset: &str, configuration: &str, first: &str, second: &str) -> Contrast {
     Contrast {
         preset: preset.to_owned(),
         configuration: configuration.to_owned(),
@@ -21,7 +21,7 @@ fn contrast(preset: &str, configuration: &str, first: &str, second: &str) -> Con
 
 /// The configuration a reconstruction preset's claims are measured on: the rig, or every
 /// run of every subset of a real scene.
-fn reconstruction_configuration(preset: &Preset) -> Option<String> {
+pub(super) fn reconstruction_configuration(preset: &Preset) -> Option<String> {
     match &preset.spec {
         ExperimentSpec::SyntheticReconstruction(s) => Some(s.rig.name()),
         ExperimentSpec::RealReconstruction(_) => Some(ALL_SUBSETS.to_owned()),
@@ -30,12 +30,13 @@ fn reconstruction_configuration(preset: &Preset) -> Option<String> {
 }
 
 /// The summary presets of full reconstructions (figs 8, 11, 13, 14, other real scenes, the
-/// MSAC variants), with their configuration.
+/// MSAC variants; not the bundle adjustment variants, whose runs before adjustment are
+/// those of their bases), with their configuration.
 fn summaries(presets: &[Preset]) -> Vec<(String, String)> {
     presets
         .iter()
         .filter(|p| p.figure_name == "summary" || p.figure_name == "real_summary")
-        .filter(|p| !p.id.contains("uncertainty"))
+        .filter(|p| !p.id.contains("uncertainty") && !is_adjusted(p))
         .filter_map(|p| Some((p.id.clone(), reconstruction_configuration(p)?)))
         .collect()
 }

@@ -2,6 +2,7 @@
 
 use crate::datasets::{CASTLE_P19_ID, HERZ_JESUS_P8_ID, HERZ_JESUS_P8_VIEWS, all_subsets};
 
+use super::adjusted_presets::adjusted_presets;
 use super::preset::Preset;
 use super::robust_presets::msac_presets;
 use super::{
@@ -95,6 +96,8 @@ pub fn presets() -> Vec<Preset> {
     all.extend(real_presets());
     all.extend(other_scene_presets());
     all.extend(msac_presets());
+    let adjusted = adjusted_presets(&all);
+    all.extend(adjusted);
     all
 }
 
@@ -408,6 +411,8 @@ mod tests {
             "fig12-fountain-pairs",
             "fig13-fountain-two-view-summary",
             "fig14-fountain-three-view-summary",
+            "fig8-two-camera-summary-ba",
+            "fig14-castle-three-view-summary-ba",
         ] {
             assert!(preset(id).is_some(), "{id}");
         }

@@ -7,11 +7,13 @@ use std::sync::Arc;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::spec_checks::{default_methods, parse_methods, validate_methods, validate_trials};
+use super::spec_checks::{
+    default_methods, parse_methods, validate_adjustment, validate_methods, validate_trials,
+};
 use super::stream::trial_rng;
 use super::{
     Certified, ExperimentError, PoseError, ReconstructionRun, RunPose, RunSummary, Series,
-    SpecError, Statistics,
+    SpecError, Statistics, adjusted_id,
 };
 use crate::datasets::{BundledDatasets, Dataset, DatasetSource, FOUNTAIN_P11_ID, all_subsets};
 use crate::sfm::{
@@ -175,6 +177,7 @@ impl RealReconstructionSpec {
             .estimation
             .validate()
             .map_err(|e| SpecError::new("/options/estimation", e.to_string()))?;
+        validate_adjustment(&self.options)?;
         if self.correspondences < 8 {
             return Err(SpecError::new(
                 "/correspondences",
@@ -290,12 +293,13 @@ impl<'a> RealReconstructionSweep<'a> {
     /// The series of every work unit's outcome, given in unit order.
     pub(super) fn series(&self, runs: &[ReconstructionRun]) -> Vec<Series> {
         let spec = self.spec;
+        let columns = self.columns();
         let mut series = Vec::new();
         for (s, views) in spec.subsets.iter().enumerate() {
             let label = subset_label(&self.dataset, views);
-            for (m, id) in spec.methods.iter().enumerate() {
+            for (id, column) in &columns {
                 let summaries: Vec<RunSummary> = (0..spec.runs)
-                    .map(|r| runs[s * spec.runs + r].methods[m].clone())
+                    .map(|r| column(&runs[s * spec.runs + r]))
                     .collect();
                 let values: Vec<Option<f64>> = summaries.iter().map(RunSummary::value).collect();
                 let certified = (id == Method::L2.id())
@@ -312,8 +316,9 @@ impl<'a> RealReconstructionSweep<'a> {
                 });
             }
         }
-        for (m, id) in spec.methods.iter().enumerate() {
-            let values: Vec<Option<f64>> = runs.iter().map(|run| run.methods[m].value()).collect();
+        for (id, column) in &columns {
+            let summaries: Vec<RunSummary> = runs.iter().map(column).collect();
+            let values: Vec<Option<f64>> = summaries.iter().map(RunSummary::value).collect();
             series.push(Series {
                 configuration: ALL_SUBSETS.into(),
                 level: 0.0,
@@ -322,12 +327,37 @@ impl<'a> RealReconstructionSweep<'a> {
                 values,
                 runs: Vec::new(),
                 told: None,
-                certified: (id == Method::L2.id()).then(|| {
-                    Certified::sum(runs.iter().filter_map(|r| r.methods[m].certified.as_ref()))
-                }),
+                certified: (id == Method::L2.id())
+                    .then(|| Certified::sum(summaries.iter().filter_map(|r| r.certified.as_ref()))),
             });
         }
         series
+    }
+
+    /// The series ids in order, each with the run summary it takes from a work unit: every
+    /// method, then with bundle adjustment every method after it.
+    #[allow(clippy::type_complexity)]
+    fn columns(&self) -> Vec<(String, Box<dyn Fn(&ReconstructionRun) -> RunSummary + '_>)> {
+        let spec = self.spec;
+        let mut columns: Vec<(String, Box<dyn Fn(&ReconstructionRun) -> RunSummary + '_>)> =
+            Vec::new();
+        for (m, id) in spec.methods.iter().enumerate() {
+            columns.push((
+                id.clone(),
+                Box::new(move |run: &ReconstructionRun| run.methods[m].clone()),
+            ));
+        }
+        if spec.options.bundle_adjustment.is_some() {
+            for (m, id) in spec.methods.iter().enumerate() {
+                columns.push((
+                    adjusted_id(id),
+                    Box::new(move |run: &ReconstructionRun| {
+                        run.adjusted_summary(m, spec.correspondences)
+                    }),
+                ));
+            }
+        }
+        columns
     }
 }
 
@@ -343,8 +373,14 @@ fn one_run(
     subset: usize,
     run: usize,
 ) -> ReconstructionRun {
+    let adjusting = spec.options.bundle_adjustment.is_some();
     let failed = |error: String| ReconstructionRun {
-        methods: vec![RunSummary::failed(spec.correspondences, error); methods.len()],
+        methods: vec![RunSummary::failed(spec.correspondences, error.clone()); methods.len()],
+        adjusted: if adjusting {
+            vec![RunSummary::failed(spec.correspondences, error); methods.len()]
+        } else {
+            Vec::new()
+        },
         pose_error: None,
     };
     let reconstruction = match reconstruct_run(dataset, views, spec, methods, subset, run) {
@@ -360,9 +396,8 @@ fn one_run(
                     let certified = (m.method == Method::L2).then(|| Certified::of(&m.points));
                     match &m.evaluation {
                         Some(evaluation) => RunSummary {
-                            statistics: Statistics::of(&evaluation.errors),
-                            error: None,
                             certified,
+                            ..RunSummary::evaluated(evaluation)
                         },
                         None => RunSummary {
                             certified,
@@ -376,6 +411,22 @@ fn one_run(
                     }
                 })
                 .collect(),
+            adjusted: if adjusting {
+                reconstruction
+                    .methods
+                    .iter()
+                    .map(|m| {
+                        let refined = m.adjustment.as_ref().ok_or_else(|| {
+                            m.adjustment_error
+                                .clone()
+                                .unwrap_or_else(|| "no bundle adjustment".to_owned())
+                        });
+                        RunSummary::adjusted(spec.correspondences, refined)
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
             pose_error: reconstruction
                 .camera_errors
                 .as_deref()

@@ -8,12 +8,12 @@ use super::stream::trial_rng;
 use super::told_noise::{ToldNoise, draw_run};
 use super::{
     Certified, ExperimentError, PoseError, ReconstructionRun, ReconstructionSpec, RunPose,
-    RunSummary, Series, Statistics,
+    RunSummary, Series, Statistics, adjusted_id,
 };
 use crate::geometry::Camera;
 use crate::sfm::{
     EstimatedCamera, GroundTruth, Reconstruction, ReconstructionInput, ReconstructionOptions,
-    SfmError, evaluate_points, reconstruct,
+    SfmError, adjust_reconstruction, evaluate_points, reconstruct,
 };
 use crate::triangulation::{
     BatchUncertainty, Method, PointResult, Track, triangulate_tracks_with_uncertainty,
@@ -32,7 +32,10 @@ use crate::triangulation::{
 /// align each method's points onto the truth by the least-squares similarity (Umeyama)
 /// and take every point's error. The `uncertainty` method is told the pixel noise and the
 /// pose noise of [`ToldNoise::of`] (exact poses unless `uncertainty_pose` is `calibrated`);
-/// its series carries that model (`told`).
+/// its series carries that model (`told`). With `options.bundle_adjustment`, every
+/// method's points and the estimated cameras are then bundle-adjusted together and the
+/// refined points evaluated the same way: one more series per method (`<method>+ba`, after
+/// the methods' own), its runs carrying what each adjustment did.
 ///
 /// # Reference
 /// Nasiri, Hosseini, Moradi, section "Full Reconstruction Procedure on Synthetic
@@ -83,28 +86,48 @@ impl<'a> ReconstructionSweep<'a> {
             .collect()
     }
 
-    /// The series of every run's outcome, given in run order.
+    /// The series of every run's outcome, given in run order: one per method, then with
+    /// bundle adjustment one per method after it.
     pub(super) fn series(&self, runs: &[ReconstructionRun]) -> Vec<Series> {
-        self.methods
+        let mut series: Vec<Series> = self
+            .methods
             .iter()
             .enumerate()
             .map(|(m, method)| {
                 let runs: Vec<RunSummary> = runs.iter().map(|r| r.methods[m].clone()).collect();
-                let values: Vec<Option<f64>> = runs.iter().map(RunSummary::value).collect();
                 let certified = (*method == Method::L2)
                     .then(|| Certified::sum(runs.iter().filter_map(|r| r.certified.as_ref())));
                 Series {
-                    configuration: self.spec.rig.name(),
-                    level: self.spec.pixel_sigma_px,
-                    method: method.id().to_owned(),
-                    statistics: Statistics::of(&values),
-                    values,
-                    runs,
                     told: (*method == Method::Uncertainty).then(|| self.told.clone()),
                     certified,
+                    ..self.one_series(method.id().to_owned(), runs)
                 }
             })
-            .collect()
+            .collect();
+        if self.spec.options.bundle_adjustment.is_some() {
+            for (m, method) in self.methods.iter().enumerate() {
+                let adjusted = runs
+                    .iter()
+                    .map(|r| r.adjusted_summary(m, self.spec.num_points))
+                    .collect();
+                series.push(self.one_series(adjusted_id(method.id()), adjusted));
+            }
+        }
+        series
+    }
+
+    fn one_series(&self, method: String, runs: Vec<RunSummary>) -> Series {
+        let values: Vec<Option<f64>> = runs.iter().map(RunSummary::value).collect();
+        Series {
+            configuration: self.spec.rig.name(),
+            level: self.spec.pixel_sigma_px,
+            method,
+            statistics: Statistics::of(&values),
+            values,
+            runs,
+            told: None,
+            certified: None,
+        }
     }
 }
 
@@ -157,8 +180,14 @@ fn run_once(
     let failed = |error: String| RunSummary::failed(spec.num_points, error);
     let reconstruction = match reconstruction {
         Err(error) => {
+            let adjusted = if options.bundle_adjustment.is_some() {
+                vec![failed(error.to_string()); methods.len()]
+            } else {
+                Vec::new()
+            };
             return Ok(ReconstructionRun {
                 methods: vec![failed(error.to_string()); methods.len()],
+                adjusted,
                 pose_error: None,
             });
         }
@@ -169,18 +198,48 @@ fn run_once(
         .as_ref()
         .and_then(|g| g.points.as_deref())
         .unwrap_or_default();
+    let truth_cameras = input
+        .ground_truth
+        .as_ref()
+        .and_then(|g| g.cameras.as_deref());
     let mut others = reconstruction.methods.iter();
+    let mut adjusted = Vec::new();
     let per_method = methods
         .iter()
         .map(|&method| {
             let mut certified = None;
             let evaluated = if method == Method::Uncertainty {
-                told_points(&reconstruction, &input.tracks, told, &options)
-                    .and_then(|points| evaluate_points(&points, truth).map_err(|e| e.to_string()))
+                let points = told_points(&reconstruction, &input.tracks, told, &options);
+                if let Some(settings) = &options.bundle_adjustment {
+                    let refined = points.as_ref().map_err(Clone::clone).and_then(|points| {
+                        adjust_reconstruction(
+                            &reconstruction.cameras,
+                            &input.tracks,
+                            points,
+                            settings,
+                            Some(truth),
+                            truth_cameras,
+                        )
+                    });
+                    adjusted.push(RunSummary::adjusted(
+                        spec.num_points,
+                        refined.as_ref().map_err(Clone::clone),
+                    ));
+                }
+                points.and_then(|points| evaluate_points(&points, truth).map_err(|e| e.to_string()))
             } else {
                 let result = others.next().expect("one pipeline result per method");
                 if method == Method::L2 {
                     certified = Some(Certified::of(&result.points));
+                }
+                if options.bundle_adjustment.is_some() {
+                    let refined = result.adjustment.as_ref().ok_or_else(|| {
+                        result
+                            .adjustment_error
+                            .clone()
+                            .unwrap_or_else(|| "no bundle adjustment".to_owned())
+                    });
+                    adjusted.push(RunSummary::adjusted(spec.num_points, refined));
                 }
                 result.evaluation.clone().ok_or_else(|| {
                     result
@@ -191,9 +250,8 @@ fn run_once(
             };
             match evaluated {
                 Ok(evaluation) => RunSummary {
-                    statistics: Statistics::of(&evaluation.errors),
-                    error: None,
                     certified,
+                    ..RunSummary::evaluated(&evaluation)
                 },
                 Err(error) => RunSummary {
                     certified,
@@ -204,6 +262,7 @@ fn run_once(
         .collect();
     Ok(ReconstructionRun {
         methods: per_method,
+        adjusted,
         pose_error: reconstruction
             .camera_errors
             .as_deref()

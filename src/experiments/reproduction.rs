@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use super::claims::{ClaimOutcome, Results, measure};
 use super::{
-    ExperimentError, ExperimentSpec, L2Optimality, NoProgress, Preset, SpecOverrides,
-    certified_l2_claims, l2_optimality, paper_claims, run,
+    AdjustmentRow, ExperimentError, ExperimentSpec, L2Optimality, NoProgress, Preset,
+    SpecOverrides, adjustment_claims, adjustment_convergence, certified_l2_claims, is_adjusted,
+    l2_optimality, paper_claims, run,
 };
 
 /// What the reproduction report states, as data.
@@ -25,6 +26,14 @@ pub struct Reproduction {
     /// ([`certified_l2_claims`]), a family of its own.
     #[serde(default)]
     pub certified_l2: Vec<ClaimOutcome>,
+    /// The error contrasts of the bundle adjustment variants ([`adjustment_claims`]), a
+    /// family of their own.
+    #[serde(default)]
+    pub after_bundle_adjustment: Vec<ClaimOutcome>,
+    /// The bundle adjustment started from mid-point's points against L2's, on the final
+    /// cost and the iterations ([`adjustment_convergence`]).
+    #[serde(default)]
+    pub adjustment_convergence: Vec<AdjustmentRow>,
 }
 
 /// The multi-start measurement of one preset, every seed.
@@ -76,6 +85,10 @@ pub fn reproduce(
         measure(&paper_claims(presets), results, seeds).map_err(ExperimentError::Assembly)?;
     let certified_l2 = measure(&certified_l2_claims(presets), results, seeds)
         .map_err(ExperimentError::Assembly)?;
+    let after_bundle_adjustment =
+        measure(&adjustment_claims(presets), results, seeds).map_err(ExperimentError::Assembly)?;
+    let convergence =
+        adjustment_convergence(presets, results, seeds).map_err(ExperimentError::Assembly)?;
     let mut l2 = Vec::new();
     for preset in presets {
         let views = match &preset.spec {
@@ -84,7 +97,7 @@ pub fn reproduce(
             ExperimentSpec::Sensitivity(_) => 0,
         };
         let summary = preset.figure_name == "summary" || preset.figure_name == "real_summary";
-        if views < 3 || !summary || preset.id.contains("uncertainty") {
+        if views < 3 || !summary || preset.id.contains("uncertainty") || is_adjusted(preset) {
             continue;
         }
         let per_seed = seeds
@@ -101,5 +114,7 @@ pub fn reproduce(
         claims,
         l2_optimality: l2,
         certified_l2,
+        after_bundle_adjustment,
+        adjustment_convergence: convergence,
     })
 }

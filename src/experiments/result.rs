@@ -3,7 +3,18 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ExperimentSpec, Statistics, ToldNoise};
+use crate::sfm::bundle_adjustment::BundleAdjustmentReport;
+use crate::sfm::{AdjustedMethod, PointEvaluation};
 use crate::triangulation::{Certificate, PointResult};
+
+/// Appended to a method's id to name the series of its points after bundle adjustment
+/// (`midpoint+ba`: the adjustment started from the mid-point points).
+pub const ADJUSTED_SUFFIX: &str = "+ba";
+
+/// The id of the series of `method`'s points after bundle adjustment.
+pub fn adjusted_id(method: &str) -> String {
+    format!("{method}{ADJUSTED_SUFFIX}")
+}
 
 /// Version of the result schema; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -125,6 +136,10 @@ pub struct RunSummary {
     /// `l2` only: its points with a proof of global optimality.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certified: Option<Certified>,
+    /// Series after bundle adjustment only: what the adjustment of the run did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Option<Object>))]
+    pub adjustment: Option<BundleAdjustmentReport>,
 }
 
 /// One reconstruction run: the statistics of every method's point errors, and how far
@@ -133,6 +148,10 @@ pub struct RunSummary {
 pub struct ReconstructionRun {
     /// One per method of the spec.
     pub methods: Vec<RunSummary>,
+    /// With bundle adjustment: one per method of the spec, the point errors after the
+    /// adjustment started from that method's points; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adjusted: Vec<RunSummary>,
     /// `None` when the pipeline failed before estimating the poses.
     pub pose_error: Option<PoseError>,
 }
@@ -183,6 +202,39 @@ impl RunSummary {
             statistics: Statistics::of(&vec![None; points]),
             error: Some(error),
             certified: None,
+            adjustment: None,
+        }
+    }
+
+    /// The errors of a successful evaluation.
+    pub fn evaluated(evaluation: &PointEvaluation) -> Self {
+        Self {
+            statistics: Statistics::of(&evaluation.errors),
+            error: None,
+            certified: None,
+            adjustment: None,
+        }
+    }
+
+    /// The run of a method after bundle adjustment: its refined points' errors and what the
+    /// adjustment did, or why it or its evaluation failed.
+    pub fn adjusted(points: usize, adjusted: Result<&AdjustedMethod, String>) -> Self {
+        match adjusted {
+            Err(error) => Self::failed(points, error),
+            Ok(adjusted) => {
+                let mut summary = match &adjusted.evaluation {
+                    Some(evaluation) => Self::evaluated(evaluation),
+                    None => Self::failed(
+                        points,
+                        adjusted
+                            .evaluation_error
+                            .clone()
+                            .unwrap_or_else(|| "no evaluation".to_owned()),
+                    ),
+                };
+                summary.adjustment = Some(adjusted.report);
+                summary
+            }
         }
     }
 
@@ -192,6 +244,17 @@ impl RunSummary {
         (self.error.is_none() && self.statistics.failures == 0)
             .then_some(self.statistics.mean)
             .flatten()
+    }
+}
+
+impl ReconstructionRun {
+    /// Method `m`'s run after bundle adjustment (of `points` points; a failed run when the
+    /// outcome holds none).
+    pub fn adjusted_summary(&self, m: usize, points: usize) -> RunSummary {
+        self.adjusted
+            .get(m)
+            .cloned()
+            .unwrap_or_else(|| RunSummary::failed(points, "no bundle adjustment".to_owned()))
     }
 }
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::spec_checks::{default_methods, validate_methods, validate_trials};
+use super::spec_checks::{default_methods, validate_adjustment, validate_methods, validate_trials};
 use super::{NoiseSpec, RealReconstructionSpec, Region, Rig, SpecError};
 use crate::datasets::{BundledDatasets, DatasetSource};
 use crate::sfm::ReconstructionOptions;
@@ -232,6 +232,7 @@ impl ReconstructionSpec {
             .estimation
             .validate()
             .map_err(|e| SpecError::new("/options/estimation", e.to_string()))?;
+        validate_adjustment(&self.options)?;
         validate_methods(&self.methods, &[self.rig.len()])
     }
 }

@@ -2,6 +2,8 @@
 //! default method list and the parsing of a checked one.
 
 use super::SpecError;
+use crate::sfm::ReconstructionOptions;
+use crate::sfm::bundle_adjustment::BundleAdjustmentError;
 use crate::triangulation::{Method, UnknownMethod};
 
 /// Most trials (per configuration and level, or runs) one spec may ask for.
@@ -19,6 +21,24 @@ pub(super) fn validate_trials(pointer: &str, trials: usize) -> Result<(), SpecEr
 }
 
 /// Checks each id names a method of [`Method::ALL`] taking every view count, once.
+/// The bundle adjustment settings of a reconstruction spec's `options`, when given.
+pub(super) fn validate_adjustment(options: &ReconstructionOptions) -> Result<(), SpecError> {
+    let Some(settings) = &options.bundle_adjustment else {
+        return Ok(());
+    };
+    match settings.options().check() {
+        Ok(()) => Ok(()),
+        Err(BundleAdjustmentError::InvalidOption { field, reason }) => Err(SpecError::new(
+            format!("/options/bundle_adjustment/{field}"),
+            reason,
+        )),
+        Err(other) => Err(SpecError::new(
+            "/options/bundle_adjustment",
+            other.to_string(),
+        )),
+    }
+}
+
 pub(super) fn validate_methods(methods: &[String], view_counts: &[usize]) -> Result<(), SpecError> {
     for (i, id) in methods.iter().enumerate() {
         let pointer = format!("/methods/{i}");

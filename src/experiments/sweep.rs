@@ -22,9 +22,10 @@ use super::result::SCHEMA_VERSION;
 use super::sensitivity::SensitivitySweep;
 use super::{
     ExperimentError, ExperimentResult, ExperimentSpec, Progress, RealReconstructionSpec,
-    ReconstructionRun, ReconstructionSpec, SensitivitySpec,
+    ReconstructionRun, ReconstructionSpec, SensitivitySpec, adjusted_id,
 };
 use crate::datasets::DatasetSource;
+use crate::sfm::ReconstructionOptions;
 
 /// The outcomes of consecutive work units, each with one entry per method of the spec.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -195,7 +196,7 @@ impl<'a> Sweep<'a> {
             }
             (KindSweep::Synthetic(s, sweep), Outcomes::Runs(runs)) => ExperimentResult {
                 configurations: vec![s.rig.name()],
-                methods: s.methods.clone(),
+                methods: series_methods(&s.methods, &s.options),
                 series: sweep.series(runs),
                 poses: sweep.poses(runs),
                 ..base(
@@ -211,7 +212,7 @@ impl<'a> Sweep<'a> {
                 configurations.dedup();
                 ExperimentResult {
                     configurations,
-                    methods: s.methods.clone(),
+                    methods: series_methods(&s.methods, &s.options),
                     series,
                     poses: sweep.poses(runs),
                     ..base(
@@ -233,6 +234,16 @@ impl<'a> Sweep<'a> {
             }
         })
     }
+}
+
+/// The series' method ids of a reconstruction: the spec's methods, then with bundle
+/// adjustment each method's id after it ([`adjusted_id`]).
+fn series_methods(methods: &[String], options: &ReconstructionOptions) -> Vec<String> {
+    let mut ids = methods.to_vec();
+    if options.bundle_adjustment.is_some() {
+        ids.extend(methods.iter().map(|m| adjusted_id(m)));
+    }
+    ids
 }
 
 /// `unit` over `units` in parallel with progress and cancellation, in unit order.

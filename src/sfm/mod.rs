@@ -10,8 +10,10 @@ mod connectivity;
 mod eight_point;
 mod epipolar;
 mod error;
+mod evaluation;
 mod five_point;
 mod pipeline;
+mod pipeline_adjustment;
 mod ransac;
 mod refine;
 mod relative_pose;
@@ -24,12 +26,16 @@ pub use connectivity::unreached_from_first;
 pub use eight_point::{EIGHT_POINT_MIN, eight_point, project_to_essential};
 pub use epipolar::Correspondences;
 pub use error::SfmError;
+pub use evaluation::{
+    CameraError, EstimatedCamera, PointEvaluation, camera_errors, evaluate_points,
+    evaluate_positions,
+};
 pub use five_point::{FIVE_POINT_MIN, five_point};
 pub use pipeline::{
-    CameraError, EstimatedCamera, GroundTruth, MethodResult, PointEvaluation, Reconstruction,
-    ReconstructionInput, ReconstructionOptions, Step, camera_errors, evaluate_points, reconstruct,
-    reconstruct_observed,
+    GroundTruth, MethodResult, Reconstruction, ReconstructionInput, ReconstructionOptions, Step,
+    reconstruct, reconstruct_observed,
 };
+pub use pipeline_adjustment::{AdjustedMethod, AdjustmentSettings, adjust_reconstruction};
 pub use ransac::{EstimationOptions, RansacOptions, TwoViewEstimate, estimate_two_view};
 pub use refine::refine_essential;
 pub use relative_pose::{

@@ -1,18 +1,21 @@
 //! The calibrated reconstruction pipeline: tracks -> relative poses -> global cameras ->
-//! points per triangulation method -> evaluation against ground truth.
+//! points per triangulation method -> evaluation against ground truth -> (on request)
+//! bundle adjustment from each method's points, evaluated again.
 
 use std::ops::ControlFlow;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::evaluation::{
+    CameraError, EstimatedCamera, PointEvaluation, camera_errors, evaluate_points,
+};
+use super::pipeline_adjustment::{AdjustedMethod, AdjustmentSettings, adjust_reconstruction};
 use super::{
     EstimationOptions, PairEdge, RotationAveraging, SfmError, SkippedPair, estimate_pairs,
     global_poses,
 };
-use crate::geometry::alignment::{ErrorStats, Similarity, point_errors_after_alignment};
-use crate::geometry::rotation::{angle_between, angle_between_vectors};
-use crate::geometry::{Camera, GeometryError, Intrinsics, Pose};
+use crate::geometry::{Camera, Intrinsics, Pose};
 use crate::triangulation::{
     Method, PointResult, Track, TriangulationOptions, try_triangulate_tracks,
 };
@@ -52,19 +55,10 @@ pub struct ReconstructionOptions {
     /// Seed of the RANSAC streams (pair `(i, j)` uses stream `i * N + j`). Default 0.
     pub seed: u64,
     pub triangulation: TriangulationOptions,
-}
-
-/// An estimated camera: the given intrinsics and the estimated `cam_from_world` pose.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct EstimatedCamera {
-    pub intrinsics: Intrinsics,
-    pub cam_from_world: Pose,
-}
-
-impl EstimatedCamera {
-    pub fn camera(&self) -> Result<Camera, GeometryError> {
-        Camera::new(self.intrinsics, self.cam_from_world)
-    }
+    /// Bundle adjustment of the cameras and each method's points, starting from them.
+    /// Default (absent): none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bundle_adjustment: Option<AdjustmentSettings>,
 }
 
 /// The points of one triangulation method, and their evaluation.
@@ -77,27 +71,12 @@ pub struct MethodResult {
     pub evaluation: Option<PointEvaluation>,
     /// Why the evaluation is missing although ground-truth points were given.
     pub evaluation_error: Option<String>,
-}
-
-/// Point errors after aligning a method's points onto the true points (Umeyama).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PointEvaluation {
-    /// Maps the estimated points onto the truth: `truth ~ s R x + t`.
-    pub alignment: Similarity,
-    /// Per track: `|s R x + t - truth|`, `None` for tracks the method could not triangulate.
-    pub errors: Vec<Option<f64>>,
-    /// Over the triangulated tracks.
-    pub stats: ErrorStats,
-}
-
-/// Camera errors relative to camera 0 (the gauge of the estimate).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CameraError {
-    pub camera: usize,
-    /// Angle of `R_0i_est^T R_0i_true`, `R_0i = R_i R_0^T`, degrees.
-    pub rotation_error_deg: f64,
-    /// Angle between the relative translations `t_0i = t_i - R_0i t_0`, degrees.
-    pub translation_direction_error_deg: f64,
+    /// With `options.bundle_adjustment`: the cameras and these points refined together.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adjustment: Option<AdjustedMethod>,
+    /// Why `adjustment` is missing although bundle adjustment was requested.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adjustment_error: Option<String>,
 }
 
 /// The output of [`reconstruct`].
@@ -122,7 +101,10 @@ pub struct Reconstruction {
 ///    triangulated with every requested method. 4. With ground-truth points, each method's
 ///    points are aligned onto them by a least-squares similarity (Umeyama) and the
 ///    per-point errors summarised; with ground-truth cameras, the rotation and
-///    translation-direction errors relative to camera 0 are reported.
+///    translation-direction errors relative to camera 0 are reported. 5. With
+///    `options.bundle_adjustment`, the cameras and each method's points are refined
+///    together ([`adjust_reconstruction`]) and evaluated again; an adjustment that cannot
+///    run is reported as the method's `adjustment_error`, not as a failed reconstruction.
 ///
 /// # Reference
 /// Nasiri, Hosseini, Moradi, section 5.2; Hartley & Zisserman, 2nd ed., chapters 9 to 12.
@@ -148,19 +130,24 @@ pub enum Step {
     Triangulation(Method),
     /// The method's points aligned onto the ground-truth points and their errors measured.
     Evaluation(Method),
+    /// The cameras and the method's points bundle-adjusted (and evaluated again).
+    Adjustment(Method),
 }
 
 impl Step {
-    /// How many steps a successful reconstruction of `input` reports: one per camera pair,
-    /// the viewing graph, and per method its triangulation and, with ground-truth points,
-    /// its evaluation.
-    pub fn count(input: &ReconstructionInput) -> usize {
+    /// How many steps a successful reconstruction of `input` with `options` reports: one
+    /// per camera pair, the viewing graph, and per method its triangulation, with
+    /// ground-truth points its evaluation, and with bundle adjustment its adjustment.
+    pub fn count(input: &ReconstructionInput, options: &ReconstructionOptions) -> usize {
         let n = input.intrinsics.len();
         let evaluated = input
             .ground_truth
             .as_ref()
             .is_some_and(|g| g.points.is_some());
-        n * n.saturating_sub(1) / 2 + 1 + input.methods.len() * (1 + usize::from(evaluated))
+        let adjusted = options.bundle_adjustment.is_some();
+        n * n.saturating_sub(1) / 2
+            + 1
+            + input.methods.len() * (1 + usize::from(evaluated) + usize::from(adjusted))
     }
 }
 
@@ -222,6 +209,10 @@ pub fn reconstruct_observed(
         .ground_truth
         .as_ref()
         .and_then(|g| g.points.as_deref());
+    let truth_cameras = input
+        .ground_truth
+        .as_ref()
+        .and_then(|g| g.cameras.as_deref());
     let mut methods = Vec::with_capacity(input.methods.len());
     for &method in &input.methods {
         let points = try_triangulate_tracks(&built, &input.tracks, method, &options.triangulation)
@@ -242,18 +233,34 @@ pub fn reconstruct_observed(
                 evaluated
             }
         };
+        let (adjustment, adjustment_error) = match &options.bundle_adjustment {
+            None => (None, None),
+            Some(settings) => {
+                let adjusted = match adjust_reconstruction(
+                    &cameras,
+                    &input.tracks,
+                    &points,
+                    settings,
+                    truth_points,
+                    truth_cameras,
+                ) {
+                    Ok(adjusted) => (Some(adjusted), None),
+                    Err(error) => (None, Some(error)),
+                };
+                step(Step::Adjustment(method))?;
+                adjusted
+            }
+        };
         methods.push(MethodResult {
             method,
             points,
             evaluation,
             evaluation_error,
+            adjustment,
+            adjustment_error,
         });
     }
-    let camera_errors = input
-        .ground_truth
-        .as_ref()
-        .and_then(|g| g.cameras.as_deref())
-        .map(|truth| camera_errors(&poses, truth));
+    let camera_errors = truth_cameras.map(|truth| camera_errors(&poses, truth));
     Ok(Reconstruction {
         cameras,
         pairs,
@@ -261,57 +268,6 @@ pub fn reconstruct_observed(
         methods,
         camera_errors,
     })
-}
-
-/// Aligns the triangulated points onto the truth and measures each point's error.
-pub fn evaluate_points(
-    points: &[PointResult],
-    truth: &[Vector3<f64>],
-) -> Result<PointEvaluation, SfmError> {
-    let (mut estimated, mut matched) = (
-        Vec::with_capacity(points.len()),
-        Vec::with_capacity(points.len()),
-    );
-    for (p, t) in points.iter().zip(truth) {
-        if let Some(x) = p.position {
-            estimated.push(x);
-            matched.push(*t);
-        }
-    }
-    let (alignment, values) = point_errors_after_alignment(&estimated, &matched)?;
-    let mut values_iter = values.iter();
-    let errors = points
-        .iter()
-        .map(|p| p.position.and_then(|_| values_iter.next().copied()))
-        .collect();
-    let stats = ErrorStats::from_values(&values).ok_or(SfmError::Alignment(
-        crate::geometry::alignment::AlignmentError::TooFewPoints { got: 0 },
-    ))?;
-    Ok(PointEvaluation {
-        alignment,
-        errors,
-        stats,
-    })
-}
-
-/// Rotation and translation-direction errors of cameras 1.. relative to camera 0.
-pub fn camera_errors(estimated: &[Pose], truth: &[Pose]) -> Vec<CameraError> {
-    let relative = |poses: &[Pose], i: usize| {
-        let r = poses[i].rotation * poses[0].rotation.transpose();
-        (r, poses[i].translation - r * poses[0].translation)
-    };
-    (1..estimated.len().min(truth.len()))
-        .map(|camera| {
-            let (r_est, t_est) = relative(estimated, camera);
-            let (r_true, t_true) = relative(truth, camera);
-            CameraError {
-                camera,
-                rotation_error_deg: angle_between(&r_est, &r_true).to_degrees(),
-                translation_direction_error_deg: angle_between_vectors(&t_est, &t_true)
-                    .to_degrees(),
-            }
-        })
-        .collect()
 }
 
 fn validate(input: &ReconstructionInput) -> Result<(), SfmError> {

@@ -24,7 +24,7 @@ crate::on_each_store!(
 
 /// The request body of a scene: camera `i` named `c{i}`, track `t` named `t{t}`, observed
 /// by camera id; the ground truth of the scene's points and poses.
-fn body(scene: &Scene, methods: &[&str], options: Value) -> Value {
+pub(crate) fn body(scene: &Scene, methods: &[&str], options: Value) -> Value {
     let cameras: Vec<Value> = scene
         .cameras
         .iter()
@@ -64,12 +64,12 @@ fn body(scene: &Scene, methods: &[&str], options: Value) -> Value {
            "ground_truth": {"points": points, "cameras": poses}, "options": options})
 }
 
-fn seeded_scene(seed: u64, cameras: usize, points: usize, sigma: f64) -> Scene {
+pub(crate) fn seeded_scene(seed: u64, cameras: usize, points: usize, sigma: f64) -> Scene {
     scene(&mut ChaCha8Rng::seed_from_u64(seed), cameras, points, sigma)
 }
 
 /// Submits, checks the 202 and its Location, waits, and returns the job and its result.
-async fn run(app: &TestApp, body: &Value) -> (Value, Value) {
+pub(crate) async fn run(app: &TestApp, body: &Value) -> (Value, Value) {
     let response = app.post_reconstructions(body).await;
     assert_eq!(response.status(), 202);
     let location = response.headers()["location"].to_str().unwrap().to_owned();
@@ -316,7 +316,7 @@ async fn the_default_method_is_midpoint_and_points_alone_may_be_the_truth(store:
 }
 
 /// Sets `value` at `pointer` (which must exist) in a copy of `body`.
-fn with(body: &Value, pointer: &str, value: Value) -> Value {
+pub(crate) fn with(body: &Value, pointer: &str, value: Value) -> Value {
     let mut body = body.clone();
     *body
         .pointer_mut(pointer)

@@ -1,5 +1,7 @@
 //! Request and response bodies of the API and their conversion to library types.
 
+pub mod adjustment_result;
+pub mod bundle_adjustment;
 pub mod camera;
 pub mod dataset;
 pub mod export;
@@ -11,6 +13,7 @@ pub mod job_result;
 pub mod method;
 pub mod point;
 pub mod reconstruction;
+pub mod reconstruction_evaluation;
 pub mod reconstruction_result;
 pub mod triangulate;
 pub mod triangulate_json;

@@ -7,6 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::bundle_adjustment::BundleAdjustmentOptionsDto;
 use super::camera::{IntrinsicsDto, lens};
 use super::method::{MethodId, OptionsDto, default_methods};
 use super::point::{PointDto, check_view_counts, convert_points};
@@ -199,6 +200,10 @@ pub struct ReconstructionOptionsDto {
     /// Options of the triangulation methods run on the estimated cameras.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub triangulation: Option<OptionsDto>,
+    /// Bundle adjustment of the cameras and each method's points, started from them; each
+    /// method's result then carries an `adjustment`. Default (absent): none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bundle_adjustment: Option<BundleAdjustmentOptionsDto>,
 }
 
 /// Cameras (lenses only), tracks observed in them, the triangulation methods to run on
@@ -456,6 +461,10 @@ impl ReconstructionOptionsDto {
                 .triangulation
                 .unwrap_or_default()
                 .to_options("/options/triangulation")?,
+            bundle_adjustment: self
+                .bundle_adjustment
+                .map(|dto| dto.to_settings("/options/bundle_adjustment"))
+                .transpose()?,
         })
     }
 }

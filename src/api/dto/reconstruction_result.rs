@@ -1,39 +1,16 @@
 //! The result document of a reconstruction job, built from [`crate::sfm::Reconstruction`].
 
-use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::camera::IntrinsicsDto;
+use super::adjustment_result::AdjustmentDto;
 use super::method::MethodId;
 use super::reconstruction::ReconstructionRequest;
+use super::reconstruction_evaluation::{
+    CameraErrorDto, EstimatedCameraDto, PointEvaluationDto, array, rows,
+};
 use super::triangulate::{PointResultDto, SummaryDto};
-use crate::geometry::alignment::{ErrorStats, Similarity};
-use crate::sfm::{CameraError, MethodResult, PairEdge, PointEvaluation, Reconstruction};
-
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
-}
-
-fn array(v: &Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
-/// An estimated camera: the given intrinsics and the estimated `cam_from_world` pose.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct EstimatedCameraDto {
-    /// The request's camera id, when it had one.
-    pub id: Option<String>,
-    /// The `K` the pipeline used: the given intrinsics, or the pinhole part of the given
-    /// lens model (whose undistorted image the reprojection errors are measured in).
-    pub intrinsics: IntrinsicsDto,
-    /// `cam_from_world` rotation, row-major.
-    pub rotation: [[f64; 3]; 3],
-    /// `x_cam = R X + t`.
-    pub translation: [f64; 3],
-    /// Camera centre `c = -R^T t`.
-    pub center: [f64; 3],
-}
+use crate::sfm::{MethodResult, PairEdge, Reconstruction};
 
 /// A camera pair whose relative pose was estimated (an edge of the viewing graph).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -74,71 +51,6 @@ pub struct SkippedPairDto {
     pub reason: String,
 }
 
-/// The similarity `truth ~ scale R x + t` that best maps the estimated points onto the
-/// ground-truth points (least squares, Umeyama).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct SimilarityDto {
-    pub scale: f64,
-    /// Row-major.
-    pub rotation: [[f64; 3]; 3],
-    pub translation: [f64; 3],
-}
-
-impl From<&Similarity> for SimilarityDto {
-    fn from(s: &Similarity) -> Self {
-        Self {
-            scale: s.scale,
-            rotation: rows(&s.rotation),
-            translation: array(&s.translation),
-        }
-    }
-}
-
-/// Mean, median, population standard deviation, minimum and maximum.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct ErrorStatsDto {
-    pub count: usize,
-    pub mean: f64,
-    pub median: f64,
-    pub std: f64,
-    pub min: f64,
-    pub max: f64,
-}
-
-impl From<&ErrorStats> for ErrorStatsDto {
-    fn from(s: &ErrorStats) -> Self {
-        Self {
-            count: s.count,
-            mean: s.mean,
-            median: s.median,
-            std: s.std,
-            min: s.min,
-            max: s.max,
-        }
-    }
-}
-
-/// A method's points against the ground-truth points, after similarity alignment; errors
-/// in the units of the ground truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct PointEvaluationDto {
-    pub alignment: SimilarityDto,
-    /// Per track: `|s R x + t - truth|`, null where the method gave no point.
-    pub errors: Vec<Option<f64>>,
-    /// Over the tracks with a point.
-    pub stats: ErrorStatsDto,
-}
-
-impl From<&PointEvaluation> for PointEvaluationDto {
-    fn from(e: &PointEvaluation) -> Self {
-        Self {
-            alignment: (&e.alignment).into(),
-            errors: e.errors.clone(),
-            stats: (&e.stats).into(),
-        }
-    }
-}
-
 /// The points of one triangulation method on the estimated cameras.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ReconstructionMethodDto {
@@ -150,26 +62,12 @@ pub struct ReconstructionMethodDto {
     pub evaluation: Option<PointEvaluationDto>,
     /// Why `evaluation` is null although ground-truth points were given.
     pub evaluation_error: Option<String>,
-}
-
-/// Errors of camera `camera` relative to camera 0, against the ground-truth poses.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct CameraErrorDto {
-    pub camera: usize,
-    /// Angle of `R_0i_est^T R_0i_true` with `R_0i = R_i R_0^T`, degrees.
-    pub rotation_error_deg: f64,
-    /// Angle between the estimated and true relative translations, degrees.
-    pub translation_direction_error_deg: f64,
-}
-
-impl From<&CameraError> for CameraErrorDto {
-    fn from(e: &CameraError) -> Self {
-        Self {
-            camera: e.camera,
-            rotation_error_deg: e.rotation_error_deg,
-            translation_direction_error_deg: e.translation_direction_error_deg,
-        }
-    }
+    /// With `options.bundle_adjustment` only: the cameras and these points refined together.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adjustment: Option<AdjustmentDto>,
+    /// With `options.bundle_adjustment` only, when the adjustment could not run: why.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adjustment_error: Option<String>,
 }
 
 /// The result of a reconstruction job. Gauge: camera 0 is `[I | 0]`; with two cameras the
@@ -225,16 +123,7 @@ impl ReconstructionResultDto {
             .cameras
             .iter()
             .zip(&request.cameras)
-            .map(|(estimated, dto)| {
-                let pose = &estimated.cam_from_world;
-                EstimatedCameraDto {
-                    id: dto.id.clone(),
-                    intrinsics: estimated.intrinsics.into(),
-                    rotation: rows(&pose.rotation),
-                    translation: array(&pose.translation),
-                    center: array(&pose.center()),
-                }
-            })
+            .map(|(estimated, dto)| EstimatedCameraDto::new(estimated, dto.id.clone()))
             .collect();
         let results = reconstruction
             .methods
@@ -270,11 +159,17 @@ fn method_dto(result: MethodResult, request: &ReconstructionRequest) -> Reconstr
         .map(|(point, track)| PointResultDto::new(track.id.clone(), point))
         .collect();
     let summary = SummaryDto::of(&points);
+    let evaluation = result.evaluation.as_ref().map(PointEvaluationDto::from);
     ReconstructionMethodDto {
         method: MethodId(result.method),
         points,
         summary,
-        evaluation: result.evaluation.as_ref().map(PointEvaluationDto::from),
-        evaluation_error: result.evaluation_error.clone(),
+        adjustment: result
+            .adjustment
+            .as_ref()
+            .map(|a| AdjustmentDto::new(a, evaluation.clone(), request)),
+        adjustment_error: result.adjustment_error,
+        evaluation,
+        evaluation_error: result.evaluation_error,
     }
 }

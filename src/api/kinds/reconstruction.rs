@@ -33,8 +33,10 @@ impl JobKind for ReconstructionJob {
     }
 
     /// One unit of progress per step of the pipeline ([`Step`]: each camera pair, the
-    /// viewing graph, each method's triangulation and evaluation); a cancellation stops it
-    /// at the next step.
+    /// viewing graph, each method's triangulation, evaluation and bundle adjustment); a
+    /// cancellation stops it at the next step. Stages: `estimating pairs`, `averaging the
+    /// viewing graph`, then per method `triangulating`, `evaluating` (with ground-truth
+    /// points) and `adjusting` (with `options.bundle_adjustment`).
     fn run(
         &self,
         input: &serde_json::Value,
@@ -45,7 +47,7 @@ impl JobKind for ReconstructionJob {
         let (input, options) = request
             .to_input(&self.limits)
             .map_err(|e| JobFailure::Failed(e.to_string()))?;
-        progress.set_total(Step::count(&input) as u64);
+        progress.set_total(Step::count(&input, &options) as u64);
         progress.set_stage("estimating pairs");
         if progress.is_cancelled() {
             return Err(JobFailure::Cancelled);
@@ -54,6 +56,7 @@ impl JobKind for ReconstructionJob {
             .ground_truth
             .as_ref()
             .is_some_and(|g| g.points.is_some());
+        let adjusted = options.bundle_adjustment.is_some();
         let n = input.intrinsics.len();
         let pairs = n * n.saturating_sub(1) / 2;
         let mut pairs_done = 0;
@@ -67,9 +70,13 @@ impl JobKind for ReconstructionJob {
                     }
                 }
                 Step::Triangulation(_) if evaluated => progress.set_stage("evaluating"),
-                Step::ViewingGraph | Step::Triangulation(_) | Step::Evaluation(_) => {
-                    progress.set_stage("triangulating")
+                Step::Triangulation(_) | Step::Evaluation(_) if adjusted => {
+                    progress.set_stage("adjusting")
                 }
+                Step::ViewingGraph
+                | Step::Triangulation(_)
+                | Step::Evaluation(_)
+                | Step::Adjustment(_) => progress.set_stage("triangulating"),
             }
             progress.advance(1);
             if progress.is_cancelled() {
@@ -111,12 +118,17 @@ mod tests {
     struct Recorder {
         totals: Mutex<Vec<u64>>,
         done: Mutex<u64>,
+        stages: Mutex<Vec<String>>,
         cancel_after: Option<u64>,
     }
 
     impl JobProgress for Recorder {
         fn set_total(&self, total: u64) {
             self.totals.lock().unwrap().push(total);
+        }
+
+        fn set_stage(&self, stage: &'static str) {
+            self.stages.lock().unwrap().push(stage.to_owned());
         }
 
         fn advance(&self, units: u64) {
@@ -185,6 +197,38 @@ mod tests {
         assert_eq!(*recorder.done.lock().unwrap(), 8);
         let names: Vec<&str> = output.figures.iter().map(|f| f.name.as_str()).collect();
         assert_eq!(names, ["point_errors", "point_error_quantiles"]);
+    }
+
+    #[test]
+    fn bundle_adjustment_adds_an_adjusting_stage_and_a_step_per_method() {
+        let mut request = request();
+        request["options"] = json!({"bundle_adjustment": {}});
+        let recorder = Recorder::default();
+        let output = job().run(&request, &recorder).unwrap();
+        // 3 pairs, the viewing graph, 2 methods triangulated, evaluated and adjusted.
+        assert_eq!(*recorder.totals.lock().unwrap(), [10]);
+        assert_eq!(*recorder.done.lock().unwrap(), 10);
+        let stages = recorder.stages.lock().unwrap().clone();
+        assert_eq!(
+            stages,
+            [
+                "estimating pairs",
+                "averaging the viewing graph",
+                "triangulating",
+                "evaluating",
+                "adjusting",
+                "triangulating",
+                "evaluating",
+                "adjusting",
+                "triangulating",
+            ]
+        );
+        for method in output.result["results"].as_array().unwrap() {
+            let report = &method["adjustment"]["bundle_adjustment"];
+            assert!(
+                report["final_cost"].as_f64().unwrap() <= report["initial_cost"].as_f64().unwrap()
+            );
+        }
     }
 
     #[test]

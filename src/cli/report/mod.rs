@@ -2,6 +2,8 @@
 //! tables and measured claims) from the presets run with every report seed, or checks that
 //! the committed files are current.
 
+mod adjustment;
+mod findings;
 mod markdown;
 mod pages;
 mod tables;

@@ -44,6 +44,14 @@ pub enum BundleAdjustmentError {
     CoincidentGaugeCameras,
     #[error("observations[{observation}]: the point does not project in the starting cameras")]
     InitialProjection { observation: usize },
+    #[error(
+        "the information matrix is singular: the observations do not determine every point and camera"
+    )]
+    SingularInformation,
+    #[error(
+        "pixel_sigma_px: {residuals} residuals do not exceed the {parameters} free parameters, so the pixel noise cannot be estimated (give it)"
+    )]
+    TooFewResiduals { residuals: usize, parameters: usize },
     #[error("cameras[{camera}]: the refined camera is not valid: {reason}")]
     InvalidRefinedCamera { camera: usize, reason: String },
 }

@@ -4,10 +4,10 @@
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::parametrization::{CameraParameters, Parametrization, has_single_focal};
+use super::parametrization::{CameraJacobian, CameraParameters, Parametrization, has_single_focal};
 use super::problem::{PointTracks, validate};
+use super::projection;
 use super::{BundleAdjustmentError, BundleAdjustmentOptions, BundleAdjustmentProblem, loss};
-use super::{projection, projection::CameraJacobian};
 use crate::geometry::{CameraModel, Intrinsics, LensCamera, Pose, rotation};
 
 /// Why the iteration stopped (see [`BundleAdjustmentOptions`] for the tests).
@@ -49,11 +49,11 @@ const MAX_DIAGONAL: f64 = 1e32;
 /// The damping never falls below this, so the damped system stays positive definite.
 const MIN_DAMPING: f64 = 1e-15;
 
-type PointBlock = SMatrix<f64, 10, 3>;
+pub(super) type PointBlock = SMatrix<f64, 10, 3>;
 
 /// The Gauss-Newton model at the current estimate: `H = J^T W J` in blocks and
 /// `g = J^T W e`, `W` the loss weights `rho'(s)`.
-struct Linearization {
+pub(super) struct Linearization {
     /// Camera-camera blocks of `H` (block diagonal), dense.
     u: DMatrix<f64>,
     camera_gradient: DVector<f64>,
@@ -61,9 +61,21 @@ struct Linearization {
     v: Vec<Matrix3<f64>>,
     point_gradient: Vec<Vector3<f64>>,
     /// Per observation, `W_o = w J_c^T J_p` (first `count` rows of its camera).
-    w: Vec<PointBlock>,
+    pub(super) w: Vec<PointBlock>,
     /// `sum w s`, the squared norm of the weighted residual vector.
     weighted_squared: f64,
+}
+
+/// The reduced camera system `S h_c = rhs` of a damped model and what the back
+/// substitution of the points needs.
+pub(super) struct Reduced {
+    /// `U + D_c - sum_p W_p (V_p + D_p)^-1 W_p^T`.
+    pub(super) s: DMatrix<f64>,
+    rhs: DVector<f64>,
+    /// Per point, `(V_p + D_p)^-1`.
+    pub(super) inverses: Vec<Matrix3<f64>>,
+    camera_damping: DVector<f64>,
+    point_damping: Vec<Vector3<f64>>,
 }
 
 /// A damped Gauss-Newton step.
@@ -75,7 +87,7 @@ struct Step {
     squared_norm: f64,
 }
 
-struct Solver<'a> {
+pub(super) struct Solver<'a> {
     problem: &'a BundleAdjustmentProblem,
     options: &'a BundleAdjustmentOptions,
     tracks: PointTracks,
@@ -108,18 +120,7 @@ pub fn adjust(
     problem: &BundleAdjustmentProblem,
     options: &BundleAdjustmentOptions,
 ) -> Result<Adjustment, BundleAdjustmentError> {
-    options.check()?;
-    let tracks = validate(problem, options)?;
-    let mut cameras: Vec<CameraParameters> =
-        problem.cameras.iter().map(CameraParameters::of).collect();
-    let parametrization =
-        Parametrization::new(&problem.cameras, &cameras, &options.refine_intrinsics);
-    let solver = Solver {
-        problem,
-        options,
-        tracks,
-        parametrization,
-    };
+    let (solver, mut cameras) = Solver::new(problem, options)?;
     let mut points = problem.points_in_world.clone();
     let report = solver.run(&mut cameras, &mut points)?;
     let points_behind_camera = solver.points_behind(&cameras, &points);
@@ -138,7 +139,45 @@ pub fn adjust(
     })
 }
 
-impl Solver<'_> {
+impl<'a> Solver<'a> {
+    /// The solver of a checked problem, and its cameras' starting parameters.
+    pub(super) fn new(
+        problem: &'a BundleAdjustmentProblem,
+        options: &'a BundleAdjustmentOptions,
+    ) -> Result<(Self, Vec<CameraParameters>), BundleAdjustmentError> {
+        options.check()?;
+        let tracks = validate(problem, options)?;
+        let cameras: Vec<CameraParameters> =
+            problem.cameras.iter().map(CameraParameters::of).collect();
+        let parametrization =
+            Parametrization::new(&problem.cameras, &cameras, &options.refine_intrinsics);
+        Ok((
+            Self {
+                problem,
+                options,
+                tracks,
+                parametrization,
+            },
+            cameras,
+        ))
+    }
+
+    /// The free camera parameters (the size of the reduced camera system).
+    pub(super) fn camera_parameters(&self) -> usize {
+        self.parametrization.camera_parameters
+    }
+
+    /// Observation indices of point `p`.
+    pub(super) fn track(&self, p: usize) -> &[usize] {
+        &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]]
+    }
+
+    /// Where camera `camera`'s free parameters sit in the camera block: offset and count.
+    pub(super) fn layout(&self, camera: usize) -> (usize, usize) {
+        let layout = self.parametrization.layouts[camera];
+        (layout.offset, layout.count)
+    }
+
     fn run(
         &self,
         cameras: &mut [CameraParameters],
@@ -244,7 +283,7 @@ impl Solver<'_> {
         cost.is_finite().then_some(cost)
     }
 
-    fn linearize(
+    pub(super) fn linearize(
         &self,
         cameras: &[CameraParameters],
         points: &[Vector3<f64>],
@@ -292,9 +331,9 @@ impl Solver<'_> {
         Ok((cost, model))
     }
 
-    /// The damped step of `model` at damping `lambda`, `None` when a system is not
-    /// positive definite.
-    fn solve(&self, model: &Linearization, lambda: f64) -> Option<Step> {
+    /// The damped reduced camera system of `model` at damping `lambda` (the Schur
+    /// complement of the point blocks), `None` when a point block is not positive definite.
+    pub(super) fn reduce(&self, model: &Linearization, lambda: f64) -> Option<Reduced> {
         let n = self.parametrization.camera_parameters;
         let layouts = &self.parametrization.layouts;
         let observations = &self.problem.observations;
@@ -354,6 +393,27 @@ impl Solver<'_> {
                 }
             }
         }
+        Some(Reduced {
+            s,
+            rhs,
+            inverses,
+            camera_damping,
+            point_damping,
+        })
+    }
+
+    /// The damped step of `model` at damping `lambda`, `None` when a system is not
+    /// positive definite.
+    fn solve(&self, model: &Linearization, lambda: f64) -> Option<Step> {
+        let layouts = &self.parametrization.layouts;
+        let observations = &self.problem.observations;
+        let Reduced {
+            s,
+            rhs,
+            inverses,
+            camera_damping,
+            point_damping,
+        } = self.reduce(model, lambda)?;
         let cameras = s.cholesky()?.solve(&rhs);
         let mut predicted = -cameras.dot(&model.camera_gradient)
             + cameras.component_mul(&camera_damping).dot(&cameras);

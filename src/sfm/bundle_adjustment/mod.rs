@@ -8,6 +8,7 @@
 //! Vision Algorithms: Theory and Practice, 2000; Hartley & Zisserman, *Multiple View
 //! Geometry*, 2nd ed., appendix 6.
 
+mod covariance;
 mod error;
 mod levenberg_marquardt;
 mod loss;
@@ -16,6 +17,7 @@ mod parametrization;
 mod problem;
 mod projection;
 
+pub use covariance::{PointCovariances, point_covariances};
 pub use error::BundleAdjustmentError;
 pub use levenberg_marquardt::{Adjustment, BundleAdjustmentReport, Termination, adjust};
 pub use options::{BundleAdjustmentOptions, IntrinsicsRefinement, Loss, RefinedIntrinsics};

@@ -18,11 +18,14 @@
 //! additively, intrinsics additively in pixels; a step is always taken from the current
 //! estimate, so the angle-axis update stays small and away from its singularity.
 
-use nalgebra::{Matrix3, Matrix3x2, Vector3};
+use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector3};
 
-use super::projection::CameraJacobian;
 use super::{IntrinsicsRefinement, RefinedIntrinsics};
 use crate::geometry::{CameraModel, Intrinsics, LensCamera, rotation};
+
+/// The Jacobian of a residual with respect to a camera's full local tangent
+/// `[w (3), c (3), fx, fy, cx, cy]`.
+pub(crate) type CameraJacobian = SMatrix<f64, 2, 10>;
 
 /// The pose and the intrinsics of one camera during the adjustment.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -17,13 +17,9 @@
 
 use nalgebra::{Matrix2, Matrix2x3, SMatrix, Vector2, Vector3};
 
-use super::parametrization::CameraParameters;
+use super::parametrization::{CameraJacobian, CameraParameters};
 use crate::geometry::rotation::skew;
 use crate::geometry::{CameraModel, Intrinsics};
-
-/// The Jacobian of a residual with respect to a camera's full local tangent
-/// `[w (3), c (3), fx, fy, cx, cy]`.
-pub(crate) type CameraJacobian = SMatrix<f64, 2, 10>;
 
 /// `d` and `d d / d p` for a point in camera coordinates, `None` where it does not project.
 #[inline]
