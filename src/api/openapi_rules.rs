@@ -28,7 +28,7 @@ pub fn state_rules(document: &mut Value, preset_ids: &[String]) {
 
 /// Array properties of a fixed shape: `(schema, property, [rows, columns])`, 0 for a
 /// dimension of any length.
-const SHAPES: [(&str, &str, &[usize]); 31] = [
+const SHAPES: [(&str, &str, &[usize]); 32] = [
     ("CameraDto", "center", &[3]),
     ("CameraDto", "translation", &[3]),
     ("CameraDto", "rotation_vector", &[3]),
@@ -60,6 +60,7 @@ const SHAPES: [(&str, &str, &[usize]); 31] = [
     ("EstimatedCameraDto", "center", &[3]),
     ("PairDto", "rotation", &[3, 3]),
     ("PairDto", "translation", &[3]),
+    ("AdjustedPointDto", "position", &[3]),
 ];
 
 fn fixed_lengths(schemas: &mut Value) {
@@ -153,6 +154,12 @@ fn enums_and_ranges(schemas: &mut Value) {
             "confidence",
             "exclusiveMaximum",
             json!(1),
+        ),
+        (
+            "BundleAdjustmentOptionsDto",
+            "loss_scale_px",
+            "exclusiveMinimum",
+            json!(0),
         ),
         ("RansacOptionsDto", "max_iterations", "minimum", json!(1)),
         (

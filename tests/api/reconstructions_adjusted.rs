@@ -137,7 +137,7 @@ async fn invalid_adjustment_options_are_422_with_the_field_pointer(store: Store)
         ),
         (
             json!({"bundle_adjustment": {"damping": 1.0}}),
-            "/options/bundle_adjustment",
+            "/options/bundle_adjustment/damping",
             "unknown field `damping`",
         ),
     ];

@@ -15,7 +15,7 @@
 //! [`CameraModel::img_from_cam_with_jacobian`] with the model's own `K0`, then
 //! `d = K0^-1 pixel0`: the distortion stays the model's while `K` moves.
 
-use nalgebra::{Matrix2, Matrix2x3, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
 use super::parametrization::{CameraJacobian, CameraParameters};
 use crate::geometry::rotation::skew;
