@@ -8,8 +8,7 @@ use time::format_description::well_known::Rfc3339;
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
-use super::job_meta::NotificationDto;
-use crate::jobs::{JobPage, JobRecord, JobStatus};
+use crate::jobs::{DeliveryAttempt, DeliveryState, JobPage, JobRecord, JobStatus, Notification};
 
 /// Where to find a job's parts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -62,7 +61,11 @@ impl ProgressDto {
             done: p.done,
             total: p.total,
             fraction,
-            stage: record.stage.clone(),
+            // A stage describes running work: an ended job names none, whichever way it
+            // ended (a cancelled shard may leave its last stage stored).
+            stage: (!record.status.is_finished())
+                .then(|| record.stage.clone())
+                .flatten(),
             estimated_finish_at,
         }
     }
@@ -160,9 +163,13 @@ pub struct JobQuery {
     pub status: Option<JobStatus>,
     /// Only jobs with every one of these labels: comma-separated `key=value` pairs
     /// (`team=vision,run=7`).
+    #[param(
+        pattern = r"^[a-z0-9][a-z0-9._/-]{0,62}=[A-Za-z0-9._-]{0,63}(,[a-z0-9][a-z0-9._/-]{0,62}=[A-Za-z0-9._-]{0,63})*$"
+    )]
     pub label: Option<String>,
     /// The `next_page_token` of the page before: the page after it (keyset paging, stable
     /// while jobs are added). Not with `offset`.
+    #[param(pattern = r"^[0-9]{1,16}\.[0-9a-f]{32}$")]
     pub page_token: Option<String>,
     /// Jobs to skip (newest first). Default 0.
     #[param(minimum = 0)]
@@ -280,3 +287,27 @@ impl utoipa::PartialSchema for JobEventDto {
 }
 
 impl ToSchema for JobEventDto {}
+/// A job's notification as the API shows it (never its secret).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct NotificationDto {
+    pub url: String,
+    /// Whether the requests are signed.
+    pub signed: bool,
+    pub state: DeliveryState,
+    /// Every attempt so far, oldest first.
+    pub attempts: Vec<DeliveryAttempt>,
+    /// When the next attempt is due, for a pending notification of an ended job.
+    pub next_attempt_at: Option<String>,
+}
+
+impl From<&Notification> for NotificationDto {
+    fn from(n: &Notification) -> Self {
+        Self {
+            url: n.url.clone(),
+            signed: n.secret.is_some(),
+            state: n.state,
+            attempts: n.attempts.clone(),
+            next_attempt_at: n.next_attempt_at.map(rfc3339),
+        }
+    }
+}

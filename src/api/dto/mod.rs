@@ -1,7 +1,9 @@
 //! Request and response bodies of the API and their conversion to library types.
 
+pub mod adjustment_result;
 pub mod arrow_request;
 pub mod arrow_response;
+pub mod bundle_adjustment;
 pub mod camera;
 pub mod dataset;
 pub mod export;
@@ -14,6 +16,7 @@ pub mod job_result;
 pub mod method;
 pub mod point;
 pub mod reconstruction;
+pub mod reconstruction_evaluation;
 pub mod reconstruction_result;
 pub mod triangulate;
 pub mod triangulate_json;
