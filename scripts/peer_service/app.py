@@ -7,7 +7,11 @@ angular errors, depths, parallax) with a summary per method.
 It takes the subset of trilab's request that scripts/compare-peer.sh sends: pinhole cameras
 (`intrinsics` fx, fy, cx, cy and optional skew; `rotation` and `translation` or `center`),
 points whose observations name cameras by index, `methods` among `midpoint` and `dlt`
-(`dlt` two-view only), and `min_parallax_deg` in `options`.
+(`dlt` two-view only), and `min_parallax_deg` and `fields` in `options`. Like trilab it
+reads and writes Arrow IPC streams (pyarrow, no copy of the columns): the observations
+table `point`, `camera`, `u`, `v` with the rest of the request as JSON in the schema
+metadata under `trilab.request`, and one record batch per method back (`method`, `status`,
+`point`, `x`, `y`, `z`) when the client accepts `application/vnd.apache.arrow.stream`.
 
 Run: uvicorn --app-dir scripts/peer_service app:app --port 8090
 """
@@ -15,12 +19,14 @@ Run: uvicorn --app-dir scripts/peer_service app:app --port 8090
 import cv2
 import numpy as np
 import orjson
+import pyarrow as pa
 from fastapi import FastAPI, Request
 from fastapi.responses import Response
 
 app = FastAPI()
 
 STATUSES = ["ok", "behind_camera", "low_parallax", "degenerate"]
+ARROW = "application/vnd.apache.arrow.stream"
 
 
 def cameras_of(cameras):
@@ -122,11 +128,24 @@ def none_if_nan(values):
     return [None if v != v else v for v in values]
 
 
-def method_result(name, x, diag, point, views, ids):
+def method_points(x, diag, views, ids, fields):
+    """The JSON points: every field, or those of `fields`."""
     reprojection, angular, depth, parallax, status, positioned = diag
+    x_l, status_l, positioned_l = x.tolist(), status.tolist(), positioned.tolist()
+    if fields is not None and set(fields) <= {"position", "status"}:
+        keep_position, keep_status = "position" in fields, "status" in fields
+        points = []
+        for i in range(len(x_l)):
+            point = {"id": ids[i]}
+            if keep_position:
+                point["position"] = x_l[i] if positioned_l[i] else None
+            if keep_status:
+                point["status"] = STATUSES[status_l[i]]
+            points.append(point)
+        return points
     bounds = np.concatenate([[0], np.cumsum(views)]).tolist()
     reprojection_l, angular_l, depth_l = reprojection.tolist(), angular.tolist(), depth.tolist()
-    x_l, parallax_l, status_l, positioned_l = x.tolist(), parallax.tolist(), status.tolist(), positioned.tolist()
+    parallax_l = parallax.tolist()
     points = []
     for i in range(len(x_l)):
         a, b = bounds[i], bounds[i + 1]
@@ -141,10 +160,16 @@ def method_result(name, x, diag, point, views, ids):
                 "parallax_deg": parallax_l[i] if positioned_l[i] else None,
             }
         )
+    return points
+
+
+def summary_of(diag, point):
+    """The method's summary, as trilab's."""
+    reprojection, angular, depth, parallax, status, positioned = diag
     errors = reprojection[positioned[point] & np.isfinite(reprojection)]
     counts = np.bincount(status, minlength=len(STATUSES)).tolist()
     summary = {
-        "points": len(points),
+        "points": len(status),
         "ok": counts[0],
         "behind_camera": counts[1],
         "low_parallax": counts[2],
@@ -154,19 +179,66 @@ def method_result(name, x, diag, point, views, ids):
         "mean_reprojection_error_px": float(errors.mean()) if errors.size else None,
         "max_reprojection_error_px": float(errors.max()) if errors.size else None,
     }
-    return {"method": name, "points": points, "summary": summary}
+    return summary
+
+
+def arrow_request(data):
+    """The request's JSON and the observation columns of an Arrow IPC stream."""
+    table = pa.ipc.open_stream(data).read_all()
+    body = orjson.loads(table.schema.metadata[b"trilab.request"])
+    point = table.column("point").to_numpy().astype(np.int64)
+    camera = table.column("camera").to_numpy().astype(np.int64)
+    pixel = np.column_stack([table.column("u").to_numpy(), table.column("v").to_numpy()])
+    n = int(point[-1]) + 1 if len(point) else 0
+    views = np.bincount(point, minlength=n)
+    return body, point, camera, pixel, views
+
+
+def arrow_response(names, positions, statuses, summaries):
+    """One record batch per method: method, status, point, x, y, z."""
+    methods = pa.array(names, pa.string())
+    schema = pa.schema(
+        [
+            ("method", pa.dictionary(pa.int32(), pa.string())),
+            ("status", pa.dictionary(pa.int8(), pa.string())),
+            ("point", pa.uint32()),
+            ("x", pa.float64()),
+            ("y", pa.float64()),
+            ("z", pa.float64()),
+        ],
+        metadata={"trilab.results": orjson.dumps([{"method": m, "summary": s} for m, s in zip(names, summaries)])},
+    )
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, schema) as writer:
+        for k, (x, status) in enumerate(zip(positions, statuses)):
+            n = len(x)
+            missing = ~np.all(np.isfinite(x), axis=1)
+            columns = [
+                pa.DictionaryArray.from_arrays(pa.array(np.full(n, k, dtype=np.int32)), methods),
+                pa.DictionaryArray.from_arrays(pa.array(status.astype(np.int8)), pa.array(STATUSES)),
+                pa.array(np.arange(n, dtype=np.uint32)),
+            ] + [pa.array(x[:, axis], mask=missing) for axis in range(3)]
+            writer.write_batch(pa.RecordBatch.from_arrays(columns, schema=schema))
+    return sink.getvalue().to_pybytes()
 
 
 @app.post("/v1/triangulate")
 async def triangulate(request: Request):
-    body = orjson.loads(await request.body())
+    data = await request.body()
+    if request.headers.get("content-type", "").startswith(ARROW):
+        body, point, camera, pixel, views = arrow_request(data)
+        ids = [None] * len(views)
+    else:
+        body = orjson.loads(data)
+        points = body["points"]
+        point, camera, pixel, views = observations_of(points)
+        ids = [p.get("id") for p in points]
     k, r, t, centres = cameras_of(body["cameras"])
-    points = body["points"]
-    point, camera, pixel, views = observations_of(points)
-    ids = [p.get("id") for p in points]
     directions = rays(k, r, camera, pixel)
-    min_parallax = body.get("options", {}).get("min_parallax_deg", 0.01)
-    results = []
+    options = body.get("options", {})
+    min_parallax = options.get("min_parallax_deg", 0.01)
+    arrow_out = ARROW in request.headers.get("accept", "")
+    results, names, positions, statuses, summaries = [], [], [], [], []
     for name in body.get("methods", ["midpoint"]):
         if name == "midpoint":
             x = midpoint(point, camera, directions, centres, len(points))
@@ -179,5 +251,15 @@ async def triangulate(request: Request):
                 media_type="application/problem+json",
             )
         diag = diagnostics(x, k, r, t, point, camera, pixel, directions, views, min_parallax)
-        results.append(method_result(name, x, diag, point, views, ids))
+        summary = summary_of(diag, point)
+        if arrow_out:
+            names.append(name)
+            positions.append(x)
+            statuses.append(diag[4])
+            summaries.append(summary)
+        else:
+            points = method_points(x, diag, views, ids, options.get("fields"))
+            results.append({"method": name, "points": points, "summary": summary})
+    if arrow_out:
+        return Response(arrow_response(names, positions, statuses, summaries), media_type=ARROW)
     return Response(orjson.dumps({"results": results}), media_type="application/json")

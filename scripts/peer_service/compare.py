@@ -1,7 +1,12 @@
 #!/usr/bin/env python3
 """Times the same `POST /v1/triangulate` requests on trilab and on the Python peer
-(scripts/peer_service/app.py), prints each median and the ratio, and writes the table into
+(scripts/peer_service/app.py), prints each median and the ratios, and writes the table into
 docs/benchmarks.md between its peer-comparison markers.
+
+Each case is sent in one of three forms, to both servers alike: JSON with the full default
+document back, JSON with `options.fields = ["position", "status"]`, and Arrow IPC streams
+both ways. Two ratios are printed: against the peer answering the same form, and against
+the peer's full JSON answer to the same points (what a caller of the peer gets today).
 
 Usage: compare.py TRILAB_URL PEER_URL [--repeats N] [--no-write]
 
@@ -23,13 +28,23 @@ import time
 import urllib.request
 
 import numpy as np
+import pyarrow as pa
 
-CASES = [(1_000, "midpoint"), (100_000, "midpoint"), (100_000, "dlt")]
+ARROW = "application/vnd.apache.arrow.stream"
+FULL, FIELDS, BINARY = "JSON, full document", "JSON, position and status", "Arrow both ways"
+CASES = [
+    (1_000, "midpoint", FULL),
+    (100_000, "midpoint", FULL),
+    (100_000, "dlt", FULL),
+    (100_000, "midpoint", FIELDS),
+    (100_000, "midpoint", BINARY),
+]
 BEGIN = "<!-- peer comparison: begin (scripts/compare-peer.sh writes this section) -->"
 END = "<!-- peer comparison: end -->"
 
 
-def body(points, method, seed=1):
+def scene(points, method, seed=1):
+    """The cameras, the observations (per camera an (n, 2) array) and the methods."""
     rng = np.random.default_rng(seed)
     f, cx, cy = 800.0, 640.0, 480.0
     centres = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
@@ -49,21 +64,49 @@ def body(points, method, seed=1):
         z = world[:, 2] - centre[2]
         u = f * (world[:, 0] - centre[0]) / z + cx + rng.uniform(-0.5, 0.5, points)
         v = f * (world[:, 1] - centre[1]) / z + cy + rng.uniform(-0.5, 0.5, points)
-        observations.append(np.column_stack([u, v]).tolist())
+        observations.append(np.column_stack([u, v]))
+    return cameras, observations, [method]
+
+
+def body(points, method, form):
+    """The request body and its content type."""
+    cameras, observations, methods = scene(points, method)
+    if form == BINARY:
+        n = len(observations[0])
+        table = pa.table(
+            {
+                "point": pa.array(np.repeat(np.arange(n, dtype=np.uint32), 2)),
+                "camera": pa.array(np.tile(np.array([0, 1], dtype=np.uint32), n)),
+                "u": pa.array(np.column_stack([o[:, 0] for o in observations]).ravel()),
+                "v": pa.array(np.column_stack([o[:, 1] for o in observations]).ravel()),
+            }
+        ).replace_schema_metadata(
+            {"trilab.request": json.dumps({"cameras": cameras, "methods": methods})}
+        )
+        sink = pa.BufferOutputStream()
+        with pa.ipc.new_stream(sink, table.schema) as writer:
+            writer.write_table(table)
+        return sink.getvalue().to_pybytes(), ARROW
+    pixels = [o.tolist() for o in observations]
     request = {
         "cameras": cameras,
         "points": [
-            {"observations": [{"camera": c, "pixel": observations[c][i]} for c in (0, 1)]}
-            for i in range(points)
+            {"observations": [{"camera": c, "pixel": pixels[c][i]} for c in (0, 1)]}
+            for i in range(len(pixels[0]))
         ],
-        "methods": [method],
+        "methods": methods,
     }
-    return json.dumps(request).encode()
+    if form == FIELDS:
+        request["options"] = {"fields": ["position", "status"]}
+    return json.dumps(request).encode(), "application/json"
 
 
-def timed(url, data):
+def timed(url, data, content_type):
+    accept = ARROW if content_type == ARROW else "application/json"
     request = urllib.request.Request(
-        f"{url}/v1/triangulate", data=data, headers={"content-type": "application/json"}
+        f"{url}/v1/triangulate",
+        data=data,
+        headers={"content-type": content_type, "accept": accept},
     )
     start = time.perf_counter()
     with urllib.request.urlopen(request) as response:
@@ -72,18 +115,29 @@ def timed(url, data):
     return elapsed, payload
 
 
-def median_time(url, data, repeats):
-    _, payload = timed(url, data)
-    times = [timed(url, data)[0] for _ in range(repeats)]
+def median_time(url, data, content_type, repeats):
+    _, payload = timed(url, data, content_type)
+    times = [timed(url, data, content_type)[0] for _ in range(repeats)]
     return statistics.median(times), payload
 
 
-def same_positions(a, b):
-    """Largest distance between the two servers' positions (both JSON results)."""
-    pa = [p["position"] for p in json.loads(a)["results"][0]["points"]]
-    pb = [p["position"] for p in json.loads(b)["results"][0]["points"]]
-    both = [(x, y) for x, y in zip(pa, pb) if x is not None and y is not None]
-    return max(float(np.linalg.norm(np.subtract(x, y))) for x, y in both)
+def positions(payload, form):
+    """The first method's positions, (n, 3) with NaN where there is none."""
+    if form == BINARY:
+        table = pa.ipc.open_stream(payload).read_all()
+        return np.column_stack(
+            [table.column(axis).to_numpy(zero_copy_only=False) for axis in "xyz"]
+        ).astype(float)
+    points = json.loads(payload)["results"][0]["points"]
+    return np.array(
+        [p["position"] if p["position"] is not None else [np.nan] * 3 for p in points]
+    )
+
+
+def largest_difference(a, b, form):
+    """Largest distance between the two servers' positions, over points both position."""
+    distance = np.linalg.norm(positions(a, form) - positions(b, form), axis=1)
+    return float(np.nanmax(distance))
 
 
 def fmt(seconds):
@@ -101,16 +155,18 @@ def table(rows, repeats):
         "`scripts/compare-peer.sh`: trilab's release build and scripts/peer_service (FastAPI, "
         "orjson, numpy, OpenCV's `triangulatePoints`) answering the same JSON "
         f"`POST /v1/triangulate` requests on loopback; median client wall time of {repeats} "
-        "requests after one warm-up. The peer answers the fields of trilab's default "
-        "document (position, status, errors, depths, parallax, summary).",
+        "requests after one warm-up. Both answer the same form: the full default document "
+        "(position, status, errors, depths, parallax, summary), only position and status "
+        "(`options.fields`), or Arrow IPC streams both ways (pyarrow in the peer). The last "
+        "ratio is against the peer's full JSON answer to the same points.",
         "",
-        "| points | method | request | trilab | peer | peer / trilab | largest position difference |",
-        "|---|---|---|---|---|---|---|",
+        "| points | method | form | request | trilab | peer, same form | ratio | ratio to the peer's full JSON | largest position difference |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for points, method, size, ours, theirs, difference in rows:
+    for points, method, form, size, ours, theirs, full, difference in rows:
         lines.append(
-            f"| {points} | `{method}` | {size / 1e6:.1f} MB | {fmt(ours)} | {fmt(theirs)} "
-            f"| {theirs / ours:.1f} | {difference:.1e} |"
+            f"| {points} | `{method}` | {form} | {size / 1e6:.1f} MB | {fmt(ours)} "
+            f"| {fmt(theirs)} | {theirs / ours:.1f} | {full / ours:.1f} | {difference:.1e} |"
         )
     lines.append(END)
     return "\n".join(lines)
@@ -135,15 +191,20 @@ def main():
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     rows = []
-    for points, method in CASES:
-        data = body(points, method)
-        ours, our_payload = median_time(args.trilab, data, args.repeats)
-        theirs, their_payload = median_time(args.peer, data, args.repeats)
-        difference = same_positions(our_payload, their_payload)
-        rows.append((points, method, len(data), ours, theirs, difference))
+    peer_full = {}
+    for points, method, form in CASES:
+        data, content_type = body(points, method, form)
+        ours, our_payload = median_time(args.trilab, data, content_type, args.repeats)
+        theirs, their_payload = median_time(args.peer, data, content_type, args.repeats)
+        if form == FULL:
+            peer_full[(points, method)] = theirs
+        full = peer_full.get((points, method), theirs)
+        difference = largest_difference(our_payload, their_payload, form)
+        rows.append((points, method, form, len(data), ours, theirs, full, difference))
         print(
-            f"{points:>7} {method:<9} trilab {fmt(ours):>9}  peer {fmt(theirs):>9}  "
-            f"peer/trilab {theirs / ours:5.1f}  largest position difference {difference:.1e}"
+            f"{points:>7} {method:<9} {form:<26} trilab {fmt(ours):>9}  peer {fmt(theirs):>9}  "
+            f"ratio {theirs / ours:5.1f}  to the peer's full JSON {full / ours:5.1f}  "
+            f"largest position difference {difference:.1e}"
         )
     section = table(rows, args.repeats)
     if not args.no_write:

@@ -51,10 +51,11 @@ fn arrow_error(error: ArrowReadError) -> ApiError {
     }
 }
 
+/// The ids the metadata's `points` give, one per point (`None`: the point has no id).
+type PointIds = Vec<Option<String>>;
+
 /// The request of the metadata's JSON (its `points` empty) and the point ids it gives.
-fn metadata_request(
-    json: &str,
-) -> Result<(TriangulateRequest, Option<Vec<Option<String>>>), ApiError> {
+fn metadata_request(json: &str) -> Result<(TriangulateRequest, Option<PointIds>), ApiError> {
     let mut value: Value = serde_json::from_str(json)
         .map_err(|e| ApiError::MalformedJson(format!("{REQUEST_KEY}: {e}")))?;
     let Some(object) = value.as_object_mut() else {
@@ -71,7 +72,7 @@ fn metadata_request(
 }
 
 /// The ids of `points`: a list of objects with at most an `id` each.
-fn point_ids(points: Value) -> Result<Vec<Option<String>>, ApiError> {
+fn point_ids(points: Value) -> Result<PointIds, ApiError> {
     let bad = |pointer: String, reason: &str| {
         ApiError::invalid(InvalidKind::Schema, pointer, reason.to_owned())
     };
@@ -114,7 +115,7 @@ fn point_ids(points: Value) -> Result<Vec<Option<String>>, ApiError> {
 /// point index.
 fn points(
     table: &ObservationTable,
-    ids: Option<Vec<Option<String>>>,
+    ids: Option<PointIds>,
     cameras: usize,
     limits: &Limits,
 ) -> Result<Vec<PointDto>, ApiError> {
