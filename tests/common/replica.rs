@@ -114,7 +114,16 @@ pub async fn result_bytes(app: &TestApp, id: &str) -> Vec<u8> {
 pub async fn single_process_result(body: &Value) -> Vec<u8> {
     let app = TestApp::spawn_in(Backing::new(Store::File).await, |_| {}).await;
     let id = submit(&app, body).await;
-    let job = app.wait_until_finished(&id).await;
+    // One worker runs every shard and the paired statistics: minutes for the largest sweep
+    // on a loaded debug build.
+    let job = app
+        .wait_for_job(&id, std::time::Duration::from_secs(600), |job| {
+            matches!(
+                job["status"].as_str(),
+                Some("succeeded" | "failed" | "cancelled")
+            )
+        })
+        .await;
     assert_eq!(job["status"], "succeeded", "{job}");
     result_bytes(&app, &id).await
 }

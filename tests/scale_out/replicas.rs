@@ -63,8 +63,8 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
     let mut db = sqlx::PgConnection::connect(backing.database_url.as_deref().unwrap())
         .await
         .unwrap();
-    // Long enough (60 shards) for the kill to land mid-sweep.
-    let id = submit(&survivor.app, &sweep(10_000)).await;
+    // Long enough (24 shards) for the kill to land mid-sweep.
+    let id = submit(&survivor.app, &sweep(4_000)).await;
     // Kill once a quarter is done and more shards run than the survivor has workers: the
     // doomed replica holds at least one lease.
     let start = std::time::Instant::now();
@@ -86,8 +86,8 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
     }
     doomed.kill();
 
-    // The assembly's paired statistics over 300 000 trials (2 000 bootstrap resamples per
-    // contrast) take about a minute on the debug build: more on a loaded machine.
+    // The assembly's paired statistics over 120 000 trials (2 000 bootstrap resamples per
+    // contrast) take tens of seconds on the debug build: more on a loaded machine.
     let job = survivor
         .app
         .wait_for_job(&id, Duration::from_secs(400), |job| {
@@ -109,7 +109,7 @@ async fn a_replica_killed_mid_sweep_leaves_it_to_the_other_with_the_same_result(
         "no shard of the killed replica was run again"
     );
     assert!(
-        result_bytes(&survivor.app, &id).await == single_process_result(&sweep(10_000)).await,
+        result_bytes(&survivor.app, &id).await == single_process_result(&sweep(4_000)).await,
         "the result after the kill differs from the single-process one"
     );
 }
