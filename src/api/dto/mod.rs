@@ -1,10 +1,13 @@
 //! Request and response bodies of the API and their conversion to library types.
 
 pub mod adjustment_result;
+pub mod arrow_request;
+pub mod arrow_response;
 pub mod bundle_adjustment;
 pub mod camera;
 pub mod dataset;
 pub mod export;
+pub mod fields;
 pub mod import;
 pub mod info;
 pub mod job;
