@@ -18,7 +18,8 @@ without criterion's results, for a page whose other figures are kept); --group N
 load average, given --load), for one bench run after the page's. The page states the machine (CPU model, logical CPUs, memory, kernel, rustc), when
 each group was measured (the modification time of its estimates) and, given --load, the
 load average before the run. `scripts/benchmarks.sh` runs everything and then this script;
-the page says which command produced it. Standard library only.
+the page says which command produced it. The peer comparison section that
+`scripts/compare-peer.sh` writes is kept from the page being replaced. Standard library only.
 """
 
 import argparse
@@ -83,7 +84,15 @@ GROUPS = {
     "api": (
         "benches/api.rs",
         "`POST /v1/triangulate` end to end on loopback (in-process server, reqwest client): "
-        "100 000 two-view points with `midpoint`, and one point per request (latency).",
+        "100 000 two-view points with `midpoint` (the full JSON document, `?fields=position,status`, "
+        "Arrow IPC both ways), and one point per request (latency).",
+    ),
+    "api_stages_100k": (
+        "benches/api_stages.rs",
+        "The stages of the 100 000-point request one by one, in-process without HTTP: parsing "
+        "the JSON body (the route's parallel split, and serde_json alone on one thread) or the "
+        "Arrow body, triangulating with every diagnostic, and writing the response as JSON "
+        "(every field, or position and status) or as Arrow.",
     ),
     "camera_models": (
         "benches/camera_models.rs",
@@ -470,6 +479,22 @@ def soak_section(path):
     return lines + [""]
 
 
+PEER_BEGIN = "<!-- peer comparison: begin"
+PEER_END = "<!-- peer comparison: end -->"
+
+
+def kept_peer_section(page):
+    """The peer comparison of the page being replaced (scripts/compare-peer.sh writes it,
+    with its own date, between its markers), kept as it is; empty when there is none."""
+    if not page.exists():
+        return ""
+    text = page.read_text()
+    if PEER_BEGIN not in text or PEER_END not in text:
+        return ""
+    start = text.index(PEER_BEGIN)
+    return text[start:text.index(PEER_END, start) + len(PEER_END)]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--criterion", type=pathlib.Path, default=pathlib.Path("target/criterion"))
@@ -560,6 +585,9 @@ def main():
             not_run.append(name)
     if not_run:
         lines += ["## Not in this run", ""] + [f"- {item}" for item in not_run] + [""]
+    peer = kept_peer_section(args.out)
+    if peer:
+        lines += [peer, ""]
     args.out.write_text("\n".join(lines).rstrip("\n") + "\n")
     print(f"wrote {args.out}: {len(benches)} benchmarks in {len(by_group)} groups")
 

@@ -2,8 +2,9 @@
 # trilab against a Python peer (scripts/peer_service: FastAPI, orjson, numpy, OpenCV) on the
 # same POST /v1/triangulate requests: builds trilab's release binary, installs the peer's
 # packages (scripts/peer_service/requirements.txt) in .venv-peer, starts both on loopback,
-# prints each median and the ratio, and writes the table into docs/benchmarks.md
-# (scripts/peer_service/compare.py). Not part of CI: a measurement, run by hand.
+# measures both servers' resident memory, prints each median and the ratios, and writes the
+# tables into docs/benchmarks.md (scripts/peer_service/compare.py). Not part of CI: a
+# measurement, run by hand.
 #
 #   scripts/compare-peer.sh [--repeats N] [--no-write]
 set -euo pipefail
@@ -34,4 +35,5 @@ for _ in $(seq 1 100); do
     sleep 0.1
 done
 [ -n "$peer" ] || { echo "the peer did not start:"; cat "$peer_log"; exit 1; }
-"$VENV/bin/python" scripts/peer_service/compare.py "$BASE_URL" "$peer" "$@"
+"$VENV/bin/python" scripts/peer_service/compare.py "$BASE_URL" "$peer" \
+    --trilab-pid "$SERVER_PID" --peer-pid "$PEER_PID" "$@"

@@ -8,7 +8,12 @@ document back, JSON with `options.fields = ["position", "status"]`, and Arrow IP
 both ways. Two ratios are printed: against the peer answering the same form, and against
 the peer's full JSON answer to the same points (what a caller of the peer gets today).
 
-Usage: compare.py TRILAB_URL PEER_URL [--repeats N] [--no-write]
+Usage: compare.py TRILAB_URL PEER_URL [--trilab-pid P --peer-pid Q] [--repeats N] [--no-write]
+
+With the servers' process ids (scripts/compare-peer.sh gives them, the servers just
+started) it first measures each server's resident memory (VmRSS and the peak VmHWM of
+/proc/PID/status): idle, after one 100 000-point full JSON request, and after eight such
+requests sent at once.
 
 The requests are those of benches/api.rs: two cameras one unit apart (f = 800 px), points
 4 to 8 units away with uniform pixel noise of half a pixel, seeded. Each request is sent
@@ -17,6 +22,7 @@ the body to having read the whole response, both servers on this machine's loopb
 """
 
 import argparse
+import concurrent.futures
 import datetime
 import json
 import os
@@ -140,11 +146,76 @@ def largest_difference(a, b, form):
     return float(np.nanmax(distance))
 
 
+def arrow_job(url, data):
+    """Seconds from submitting an Arrow triangulation job to having read its Arrow result,
+    and the result's bytes."""
+    start = time.perf_counter()
+    request = urllib.request.Request(
+        f"{url}/v1/triangulations", data=data, headers={"content-type": ARROW}
+    )
+    with urllib.request.urlopen(request) as response:
+        job = json.loads(response.read())
+    while job["status"] in ("queued", "running"):
+        time.sleep(0.005)
+        with urllib.request.urlopen(f"{url}/v1/jobs/{job['id']}") as response:
+            job = json.loads(response.read())
+    if job["status"] != "succeeded":
+        raise RuntimeError(f"the job ended {job['status']}: {job.get('error')}")
+    request = urllib.request.Request(
+        f"{url}/v1/jobs/{job['id']}/result", headers={"accept": ARROW}
+    )
+    with urllib.request.urlopen(request) as response:
+        payload = response.read()
+    return time.perf_counter() - start, payload
+
+
+def memory_mb(pid):
+    """Resident and peak resident memory of a process, MB."""
+    fields = {}
+    for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "VmHWM"):
+            fields[key] = int(value.split()[0]) / 1024
+    return fields["VmRSS"], fields["VmHWM"]
+
+
+def memory(url, pid, data, content_type):
+    """Idle resident memory, the peak after one request and the peak after eight at once."""
+    idle, _ = memory_mb(pid)
+    _, response = timed(url, data, content_type)
+    one = memory_mb(pid)[1]
+    with concurrent.futures.ThreadPoolExecutor(8) as pool:
+        list(pool.map(lambda _: timed(url, data, content_type), range(8)))
+    eight = memory_mb(pid)[1]
+    return idle, one, eight, len(response)
+
+
+def memory_table(rows, request_bytes):
+    lines = [
+        "",
+        "### Resident memory",
+        "",
+        "Each server just started, then one 100 000-point full JSON request "
+        f"({request_bytes / 1e6:.1f} MB), then eight of them at once: the resident memory "
+        "when idle and the peak (VmHWM of /proc/PID/status) after each.",
+        "",
+        "| server | idle | peak, one request | peak, eight at once | one request's body + response | peak over idle / (body + response) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, (idle, one, eight, response_bytes) in rows:
+        io_mb = (request_bytes + response_bytes) / 1e6
+        lines.append(
+            f"| {name} | {idle:.0f} MB | {one:.0f} MB | {eight:.0f} MB | {io_mb:.1f} MB "
+            f"| {(one - idle) / io_mb:.1f} |"
+        )
+    return lines
+
+
 def fmt(seconds):
     return f"{seconds * 1e3:.1f} ms" if seconds >= 1e-3 else f"{seconds * 1e6:.0f} us"
 
 
-def table(rows, repeats):
+def table(rows, repeats, memory_rows, request_bytes, job):
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         BEGIN,
@@ -168,6 +239,19 @@ def table(rows, repeats):
             f"| {points} | `{method}` | {form} | {size / 1e6:.1f} MB | {fmt(ours)} "
             f"| {fmt(theirs)} | {theirs / ours:.1f} | {full / ours:.1f} | {difference:.1e} |"
         )
+    if memory_rows:
+        lines += memory_table(memory_rows, request_bytes)
+    if job:
+        seconds, size, result_size = job
+        lines += [
+            "",
+            "### A 1 000 000-point job as Arrow",
+            "",
+            f"`POST /v1/triangulations` with a 1 000 000-point Arrow body ({size / 1e6:.1f} MB), "
+            "polling `GET /v1/jobs/{id}` every 5 ms until it succeeds, then its result as "
+            f"Arrow ({result_size / 1e6:.1f} MB): {seconds:.2f} s from submission to the "
+            "last byte of the result (median of three; trilab only, the peer has no jobs).",
+        ]
     lines.append(END)
     return "\n".join(lines)
 
@@ -189,7 +273,17 @@ def main():
     parser.add_argument("peer")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--no-write", action="store_true")
+    parser.add_argument("--trilab-pid", type=int)
+    parser.add_argument("--peer-pid", type=int)
     args = parser.parse_args()
+    memory_rows = []
+    large, large_type = body(100_000, "midpoint", FULL)
+    if args.trilab_pid and args.peer_pid:
+        for name, url, pid in (("trilab", args.trilab, args.trilab_pid), ("peer", args.peer, args.peer_pid)):
+            measured = memory(url, pid, large, large_type)
+            memory_rows.append((name, measured))
+            idle, one, eight, _ = measured
+            print(f"{name}: idle {idle:.0f} MB, peak after one request {one:.0f} MB, after eight at once {eight:.0f} MB")
     rows = []
     peer_full = {}
     for points, method, form in CASES:
@@ -206,7 +300,12 @@ def main():
             f"ratio {theirs / ours:5.1f}  to the peer's full JSON {full / ours:5.1f}  "
             f"largest position difference {difference:.1e}"
         )
-    section = table(rows, args.repeats)
+    million, _ = body(1_000_000, "midpoint", BINARY)
+    runs = [arrow_job(args.trilab, million) for _ in range(3)]
+    seconds = statistics.median(run[0] for run in runs)
+    job = (seconds, len(million), len(runs[0][1]))
+    print(f"1 000 000-point arrow job: {seconds:.2f} s from submission to the result read")
+    section = table(rows, args.repeats, memory_rows, len(large), job)
     if not args.no_write:
         page = pathlib.Path(__file__).resolve().parents[2] / "docs" / "benchmarks.md"
         write(page, section)

@@ -35,7 +35,9 @@ pub use pipeline::{
     GroundTruth, MethodResult, Reconstruction, ReconstructionInput, ReconstructionOptions, Step,
     reconstruct, reconstruct_observed,
 };
-pub use pipeline_adjustment::{AdjustedMethod, AdjustmentSettings, adjust_reconstruction};
+pub use pipeline_adjustment::{
+    AdjustedCovariances, AdjustedMethod, AdjustmentSettings, adjust_reconstruction,
+};
 pub use ransac::{EstimationOptions, RansacOptions, TwoViewEstimate, estimate_two_view};
 pub use refine::refine_essential;
 pub use relative_pose::{

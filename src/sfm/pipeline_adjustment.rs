@@ -1,12 +1,12 @@
 //! Bundle adjustment inside the reconstruction pipeline: the estimated cameras and one
 //! triangulation method's points refined together, and evaluated against the truth.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::bundle_adjustment::{
     BundleAdjustmentOptions, BundleAdjustmentProblem, BundleAdjustmentReport, IntrinsicsRefinement,
-    Loss, Observation, RefinedIntrinsics, adjust,
+    Loss, Observation, RefinedIntrinsics, adjust, point_covariances,
 };
 use super::evaluation::{
     CameraError, EstimatedCamera, PointEvaluation, camera_errors, evaluate_positions,
@@ -28,6 +28,12 @@ pub struct AdjustmentSettings {
     pub refine_intrinsics: bool,
     /// Default 100.
     pub max_iterations: usize,
+    /// Also each refined point's first-order 3x3 covariance ([`point_covariances`]).
+    /// Default false.
+    pub covariance: bool,
+    /// The pixel noise (standard deviation per coordinate) the covariances assume; `None`
+    /// estimates it from the final cost. Default `None`.
+    pub pixel_sigma_px: Option<f64>,
 }
 
 impl Default for AdjustmentSettings {
@@ -38,6 +44,8 @@ impl Default for AdjustmentSettings {
             loss_scale_px: defaults.loss_scale_px,
             refine_intrinsics: false,
             max_iterations: defaults.max_iterations,
+            covariance: false,
+            pixel_sigma_px: None,
         }
     }
 }
@@ -79,6 +87,20 @@ pub struct AdjustedMethod {
     pub evaluation_error: Option<String>,
     /// With ground-truth cameras: the refined cameras' errors relative to camera 0.
     pub camera_errors: Option<Vec<CameraError>>,
+    /// With [`AdjustmentSettings::covariance`]: the refined points' covariances, or why
+    /// there are none.
+    pub covariances: Option<Result<AdjustedCovariances, String>>,
+}
+
+/// The first-order covariances of a reconstruction's refined points, in the adjustment's
+/// gauge (see [`point_covariances`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AdjustedCovariances {
+    /// Per track, its point's 3x3 covariance (world units squared); `None` for a track
+    /// left out of the adjustment.
+    pub per_track: Vec<Option<Matrix3<f64>>>,
+    /// The pixel noise they assume: the given one or the one estimated from the residuals.
+    pub pixel_sigma_px: f64,
 }
 
 /// Adjusts `cameras` and one method's `points` (one per track of `tracks`, pixels in the
@@ -121,7 +143,22 @@ pub fn adjust_reconstruction(
         }
     }
     let problem = BundleAdjustmentProblem::from_pinhole(&pinholes, positions, observations);
-    let adjustment = adjust(&problem, &settings.options()).map_err(|e| e.to_string())?;
+    let options = settings.options();
+    let adjustment = adjust(&problem, &options).map_err(|e| e.to_string())?;
+    let covariances = settings.covariance.then(|| {
+        point_covariances(&problem, &adjustment, &options, settings.pixel_sigma_px)
+            .map(|found| {
+                let mut per_track = vec![None; tracks.len()];
+                for (point, &track) in track_of_point.iter().enumerate() {
+                    per_track[track] = Some(found.covariances[point]);
+                }
+                AdjustedCovariances {
+                    per_track,
+                    pixel_sigma_px: found.pixel_sigma_px,
+                }
+            })
+            .map_err(|e| e.to_string())
+    });
     let refined: Vec<EstimatedCamera> = adjustment
         .cameras
         .iter()
@@ -154,5 +191,6 @@ pub fn adjust_reconstruction(
             .collect(),
         evaluation,
         evaluation_error,
+        covariances,
     })
 }

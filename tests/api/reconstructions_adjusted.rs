@@ -10,6 +10,7 @@ use crate::reconstructions::{body, run, seeded_scene, with};
 crate::on_each_store!(
     adjustment_lowers_the_cost_and_the_error_on_noisy_pixels,
     a_noise_free_scene_stays_exact_after_adjustment,
+    adjusted_points_carry_covariances_scaled_by_the_pixel_noise,
     invalid_adjustment_options_are_422_with_the_field_pointer,
 );
 
@@ -105,6 +106,73 @@ async fn a_noise_free_scene_stays_exact_after_adjustment(store: Store) {
     }
 }
 
+/// The covariances of every adjusted point, row-major.
+fn covariances(adjustment: &Value) -> Vec<[[f64; 3]; 3]> {
+    adjustment["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|point| serde_json::from_value(point["covariance"].clone()).expect("a 3x3 matrix"))
+        .collect()
+}
+
+async fn adjusted_points_carry_covariances_scaled_by_the_pixel_noise(store: Store) {
+    let app = TestApp::spawn(store).await;
+    // Gaussian pixel noise of 1 px per coordinate.
+    let scene = seeded_scene(7, 3, 80, 1.0);
+    let estimated = body(
+        &scene,
+        &["midpoint"],
+        json!({"estimation": "all_points", "bundle_adjustment": {"covariance": true}}),
+    );
+    let (job, result) = run(&app, &estimated).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let adjustment = &result["results"][0]["adjustment"];
+    assert!(adjustment.get("covariance_error").is_none(), "{adjustment}");
+    // sqrt(cost / (residuals - parameters)), with up to 480 residuals and about 250
+    // parameters: within four of its standard deviations (about 0.05) of the true 1 px.
+    let sigma = number(adjustment, "/covariance_pixel_sigma_px");
+    assert!((0.8..1.2).contains(&sigma), "estimated pixel noise {sigma}");
+    let found = covariances(adjustment);
+    assert_eq!(found.len(), 80);
+    for c in &found {
+        let m = nalgebra::Matrix3::from_fn(|r, k| c[r][k]);
+        assert!((m - m.transpose()).norm() <= 1e-12 * m.norm(), "{m}");
+        let eigen = m.symmetric_eigen().eigenvalues;
+        assert!(eigen.min() > 0.0, "not positive definite: {m}");
+    }
+    // A given pixel noise replaces the estimate: the covariances scale with its square.
+    let given = with(
+        &estimated,
+        "/options/bundle_adjustment",
+        json!({"covariance": true, "pixel_sigma_px": 2.0}),
+    );
+    let (_, result) = run(&app, &given).await;
+    let adjustment = &result["results"][0]["adjustment"];
+    assert_eq!(number(adjustment, "/covariance_pixel_sigma_px"), 2.0);
+    for (a, b) in found.iter().zip(covariances(adjustment)) {
+        for r in 0..3 {
+            for k in 0..3 {
+                let expected = a[r][k] * 4.0 / (sigma * sigma);
+                assert!(
+                    (b[r][k] - expected).abs()
+                        <= 1e-9 * a[r][r].max(a[k][k]) * 4.0 / (sigma * sigma),
+                    "{b:?} against {a:?} scaled"
+                );
+            }
+        }
+    }
+    // Without the option the points hold no covariance.
+    let plain = with(&estimated, "/options/bundle_adjustment", json!({}));
+    let (_, result) = run(&app, &plain).await;
+    let adjustment = &result["results"][0]["adjustment"];
+    assert!(
+        adjustment["points"][0].get("covariance").is_none(),
+        "{adjustment}"
+    );
+    assert!(adjustment.get("covariance_pixel_sigma_px").is_none());
+}
+
 async fn invalid_adjustment_options_are_422_with_the_field_pointer(store: Store) {
     let app = TestApp::spawn_with(store, |c| c.workers = 0).await;
     let scene = seeded_scene(5, 3, 12, 0.0);
@@ -134,6 +202,16 @@ async fn invalid_adjustment_options_are_422_with_the_field_pointer(store: Store)
             json!({"bundle_adjustment": {"refine_intrinsics": "yes"}}),
             "/options/bundle_adjustment/refine_intrinsics",
             "invalid type",
+        ),
+        (
+            json!({"bundle_adjustment": {"pixel_sigma_px": 1.0}}),
+            "/options/bundle_adjustment/pixel_sigma_px",
+            "only used with covariance: true",
+        ),
+        (
+            json!({"bundle_adjustment": {"covariance": true, "pixel_sigma_px": 0.0}}),
+            "/options/bundle_adjustment/pixel_sigma_px",
+            "must be a positive number of pixels, got 0",
         ),
         (
             json!({"bundle_adjustment": {"damping": 1.0}}),

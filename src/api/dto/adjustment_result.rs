@@ -1,6 +1,7 @@
 //! The bundle adjustment part of a reconstruction method's result, built from
 //! [`crate::sfm::AdjustedMethod`].
 
+use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -72,6 +73,12 @@ pub struct AdjustedPointDto {
     pub position: Option<[f64; 3]>,
     /// The refined point has depth `<= 0` in a camera that observes it.
     pub behind_camera: bool,
+    /// First-order 3x3 marginal covariance of `position` (world units squared, row-major)
+    /// in the adjustment's gauge, for the pixel noise `covariance_pixel_sigma_px`. Present
+    /// only with `options.bundle_adjustment.covariance: true`; null for a track left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[[f64; 3]; 3]>, nullable)]
+    pub covariance: Option<Option<[[f64; 3]; 3]>>,
 }
 
 /// The cameras and one method's points after bundle adjustment started from them, with
@@ -114,6 +121,14 @@ pub struct AdjustmentDto {
     pub evaluation_error: Option<String>,
     /// With ground-truth cameras: the refined cameras' errors relative to camera 0.
     pub camera_errors: Option<Vec<CameraErrorDto>>,
+    /// With `covariance: true`: the pixel noise (standard deviation per coordinate) the
+    /// points' covariances assume, given or estimated from the final cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance_pixel_sigma_px: Option<f64>,
+    /// With `covariance: true`: why the points have no covariance (the information is
+    /// singular: a point or a camera the observations do not determine).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance_error: Option<String>,
 }
 
 impl AdjustmentDto {
@@ -123,6 +138,7 @@ impl AdjustmentDto {
         evaluation_before: Option<PointEvaluationDto>,
         request: &ReconstructionRequest,
     ) -> Self {
+        let covariances = adjusted.covariances.as_ref().and_then(|c| c.as_ref().ok());
         let cameras = adjusted
             .cameras
             .iter()
@@ -138,6 +154,7 @@ impl AdjustmentDto {
                 id: track.id.clone(),
                 position: point.as_ref().map(array),
                 behind_camera: adjusted.points_behind_camera.binary_search(&index).is_ok(),
+                covariance: covariances.map(|c| c.per_track[index].as_ref().map(rows)),
             })
             .collect();
         Self {
@@ -152,6 +169,16 @@ impl AdjustmentDto {
                 .camera_errors
                 .as_ref()
                 .map(|errors| errors.iter().map(CameraErrorDto::from).collect()),
+            covariance_pixel_sigma_px: covariances.map(|c| c.pixel_sigma_px),
+            covariance_error: adjusted
+                .covariances
+                .as_ref()
+                .and_then(|c| c.as_ref().err().cloned()),
         }
     }
+}
+
+/// A 3x3 matrix as rows.
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }

@@ -31,7 +31,7 @@ pub enum LossDto {
 /// cameras 0 and 1 stay as estimated. Every field is optional with the stated default.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
-#[schema(example = json!({"loss": "huber", "loss_scale_px": 2.0, "refine_intrinsics": false, "max_iterations": 50}))]
+#[schema(example = json!({"loss": "huber", "loss_scale_px": 2.0, "refine_intrinsics": false, "max_iterations": 50, "covariance": true}))]
 pub struct BundleAdjustmentOptionsDto {
     /// Default `squared`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -47,6 +47,17 @@ pub struct BundleAdjustmentOptionsDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 1, maximum = 1000)]
     pub max_iterations: Option<usize>,
+    /// Also each refined point's first-order 3x3 marginal covariance (the inverse of the
+    /// Schur-reduced information at the solution, in the adjustment's gauge), in
+    /// `adjustment.points[].covariance`. Default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<bool>,
+    /// The pixel noise the covariances assume, the standard deviation of each pixel
+    /// coordinate, positive; with `covariance: true` only. Default: estimated from the
+    /// final cost as `sqrt(cost / (residuals - parameters))`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0.0)]
+    pub pixel_sigma_px: Option<f64>,
 }
 
 impl BundleAdjustmentOptionsDto {
@@ -85,11 +96,29 @@ impl BundleAdjustmentOptionsDto {
                 ),
             ));
         }
+        let covariance = self.covariance.unwrap_or(defaults.covariance);
+        let pixel_sigma_px = match (covariance, self.pixel_sigma_px) {
+            (false, Some(_)) => {
+                return Err(bad(
+                    "pixel_sigma_px",
+                    "only used with covariance: true".to_owned(),
+                ));
+            }
+            (_, Some(sigma)) if !(sigma.is_finite() && sigma > 0.0) => {
+                return Err(bad(
+                    "pixel_sigma_px",
+                    format!("must be a positive number of pixels, got {sigma}"),
+                ));
+            }
+            (_, sigma) => sigma,
+        };
         Ok(AdjustmentSettings {
             loss,
             loss_scale_px,
             refine_intrinsics: self.refine_intrinsics.unwrap_or(defaults.refine_intrinsics),
             max_iterations,
+            covariance,
+            pixel_sigma_px,
         })
     }
 }
