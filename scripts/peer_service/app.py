@@ -16,6 +16,8 @@ metadata under `trilab.request`, and one record batch per method back (`method`,
 Run: uvicorn --app-dir scripts/peer_service app:app --port 8090
 """
 
+import gc
+
 import cv2
 import numpy as np
 import orjson
@@ -60,18 +62,24 @@ def observations_of(points):
 def rays(k, r, camera, pixel):
     """Unit world directions of the observations' rays."""
     homogeneous = np.column_stack([pixel, np.ones(len(pixel))])
-    local = np.linalg.solve(k[camera], homogeneous[:, :, None])[:, :, 0]
-    world = np.einsum("nji,nj->ni", r[camera], local)
+    # World from pixel per camera, R^T K^-1, applied to every observation at once.
+    world_from_pixel = np.einsum("nji,njk->nik", r, np.linalg.inv(k))
+    world = np.einsum("nij,nj->ni", world_from_pixel[camera], homogeneous)
     return world / np.linalg.norm(world, axis=1, keepdims=True)
 
 
-def midpoint(point, camera, directions, centres, n):
+def first_of_each_point(views):
+    """Index of each point's first observation (observations are grouped by point)."""
+    return np.concatenate([[0], np.cumsum(views)[:-1]])
+
+
+def midpoint(point, camera, directions, centres, views):
     """Least-squares point closest to every ray of each point: sum (I - d d^T) X = sum (I - d d^T) c."""
+    n = len(views)
     projector = np.eye(3)[None] - directions[:, :, None] * directions[:, None, :]
-    a = np.zeros((n, 3, 3))
-    b = np.zeros((n, 3))
-    np.add.at(a, point, projector)
-    np.add.at(b, point, np.einsum("nij,nj->ni", projector, centres[camera]))
+    first = first_of_each_point(views)
+    a = np.add.reduceat(projector, first, axis=0)
+    b = np.add.reduceat(np.einsum("nij,nj->ni", projector, centres[camera]), first, axis=0)
     ok = np.abs(np.linalg.det(a)) > 1e-12
     x = np.full((n, 3), np.nan)
     x[ok] = np.linalg.solve(a[ok], b[ok][:, :, None])[:, :, 0]
@@ -112,12 +120,11 @@ def diagnostics(x, k, r, t, point, camera, pixel, directions, views, min_paralla
         angular = angle_deg(to_point, directions)
     reprojection[np.abs(projected[:, 2]) < 1e-12] = np.nan
     # Two-view parallax (the request's views are pairs): the angle between the two rays.
-    first = np.concatenate([[0], np.cumsum(views)[:-1]])
+    first = first_of_each_point(views)
     rays_a, rays_b = to_point[first], to_point[first + 1]
     parallax = angle_deg(rays_a, rays_b)
     positioned = np.all(np.isfinite(x), axis=1)
-    behind = np.zeros(len(x), dtype=bool)
-    np.logical_or.at(behind, point, depth <= 0)
+    behind = np.logical_or.reduceat(depth <= 0, first)
     status = np.where(
         ~positioned, 3, np.where(behind, 1, np.where(parallax < min_parallax_deg, 2, 0))
     )
@@ -224,6 +231,17 @@ def arrow_response(names, positions, statuses, summaries):
 
 @app.post("/v1/triangulate")
 async def triangulate(request: Request):
+    # A large request builds millions of short-lived acyclic objects (the parsed body, the
+    # result's points): the cyclic collector would rescan them again and again for nothing,
+    # so it is paused while a request is answered (reference counting still frees them).
+    gc.disable()
+    try:
+        return await answer(request)
+    finally:
+        gc.enable()
+
+
+async def answer(request):
     data = await request.body()
     if request.headers.get("content-type", "").startswith(ARROW):
         body, point, camera, pixel, views = arrow_request(data)
@@ -241,7 +259,7 @@ async def triangulate(request: Request):
     results, names, positions, statuses, summaries = [], [], [], [], []
     for name in body.get("methods", ["midpoint"]):
         if name == "midpoint":
-            x = midpoint(point, camera, directions, centres, len(points))
+            x = midpoint(point, camera, directions, centres, views)
         elif name == "dlt":
             x = dlt(k, r, t, camera, pixel, views)
         else:

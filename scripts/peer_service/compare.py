@@ -224,12 +224,15 @@ def table(rows, repeats, memory_rows, request_bytes, job):
         f"Measured {now} on this page's machine ({os.cpu_count()} logical cores, "
         f"{platform.python_implementation()} {platform.python_version()}) by "
         "`scripts/compare-peer.sh`: trilab's release build and scripts/peer_service (FastAPI, "
-        "orjson, numpy, OpenCV's `triangulatePoints`) answering the same JSON "
+        "orjson, numpy, OpenCV's `triangulatePoints`) answering the same "
         f"`POST /v1/triangulate` requests on loopback; median client wall time of {repeats} "
         "requests after one warm-up. Both answer the same form: the full default document "
         "(position, status, errors, depths, parallax, summary), only position and status "
         "(`options.fields`), or Arrow IPC streams both ways (pyarrow in the peer). The last "
-        "ratio is against the peer's full JSON answer to the same points.",
+        "ratio is against the peer's full JSON answer to the same points. The `dlt` points "
+        "differ by up to 1e-4 because the two DLTs differ: OpenCV's solves the raw pixel "
+        "rows, trilab's conditioned ones (docs/triangulation.md); the mid-points agree to "
+        "rounding.",
         "",
         "| points | method | form | request | trilab | peer, same form | ratio | ratio to the peer's full JSON | largest position difference |",
         "|---|---|---|---|---|---|---|---|---|",

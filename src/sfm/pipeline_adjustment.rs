@@ -29,10 +29,12 @@ pub struct AdjustmentSettings {
     /// Default 100.
     pub max_iterations: usize,
     /// Also each refined point's first-order 3x3 covariance ([`point_covariances`]).
-    /// Default false.
+    /// Default false (and then left out of the serialised settings).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub covariance: bool,
     /// The pixel noise (standard deviation per coordinate) the covariances assume; `None`
     /// estimates it from the final cost. Default `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pixel_sigma_px: Option<f64>,
 }
 
