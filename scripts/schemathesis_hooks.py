@@ -25,6 +25,7 @@ import re
 import threading
 import urllib.request
 
+import pyarrow as pa
 import schemathesis
 
 # Parameters per COLMAP model, in COLMAP's order (`src/colmap/sensor/models.h`).
@@ -399,6 +400,45 @@ def _mode(case):
     return str(meta.generation.mode) if meta is not None else "positive"
 
 
+ARROW = "application/vnd.apache.arrow.stream"
+
+
+def _arrow_triangulation():
+    """A valid Arrow IPC triangulation body: one point seen by two cameras one unit apart,
+    the cameras and methods as JSON in the schema metadata (docs/api.md)."""
+    camera = lambda x: {  # noqa: E731
+        "intrinsics": {"fx": 300.0, "fy": 300.0, "cx": 320.0, "cy": 240.0},
+        "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        "center": [x, 0.0, -5.0],
+    }
+    request = {"cameras": [camera(0.0), camera(1.0)], "methods": ["midpoint"]}
+    table = pa.table(
+        {
+            "point": pa.array([0, 0], pa.uint32()),
+            "camera": pa.array([0, 1], pa.uint32()),
+            "u": pa.array([320.0, 260.0], pa.float64()),
+            "v": pa.array([240.0, 240.0], pa.float64()),
+        }
+    ).replace_schema_metadata({"trilab.request": json.dumps(request)})
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, table.schema) as writer:
+        writer.write_table(table)
+    return sink.getvalue().to_pybytes()
+
+
+ARROW_TRIANGULATION = _arrow_triangulation()
+
+
+@schemathesis.serializer(ARROW)
+def arrow_serializer(ctx, value):
+    """The spec gives an Arrow body as a string (its example describes the layout), which
+    no generator can turn into a stream: a string becomes a valid stream, anything else
+    its JSON text, which the server refuses as a malformed stream."""
+    if isinstance(value, str):
+        return ARROW_TRIANGULATION
+    return json.dumps(value).encode()
+
+
 @schemathesis.hook
 def before_call(ctx, case, **kwargs):
     """Repairs the bodies of schema-valid cases; negative cases go out as generated."""
@@ -429,7 +469,7 @@ def _key_per_body(case):
 @schemathesis.hook
 def after_call(ctx, case, response):
     """Counts the answers per operation and generation mode, for the acceptance summary.
-    Arrow bodies (generated as text, never a valid stream) are counted apart."""
+    Arrow bodies (see `arrow_serializer`) are counted apart."""
     arrow = str(getattr(case, "media_type", None) or "").startswith("application/vnd.apache.arrow")
     mode = f"{_mode(case)}-arrow" if arrow else _mode(case)
     key = f"{ctx.operation.method.upper()} {ctx.operation.path} {mode}"
