@@ -15,12 +15,11 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use trilab::api::{App, Config};
+use trilab::io::arrow::ARROW_STREAM as ARROW;
 
 #[path = "support/requests.rs"]
 mod requests;
 use requests::{arrow_body, body};
-
-const ARROW: &str = "application/vnd.apache.arrow.stream";
 
 fn bench(c: &mut Criterion) {
     let runtime = tokio::runtime::Runtime::new().expect("tokio runtime");

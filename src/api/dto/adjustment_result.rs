@@ -1,13 +1,12 @@
 //! The bundle adjustment part of a reconstruction method's result, built from
 //! [`crate::sfm::AdjustedMethod`].
 
-use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::reconstruction::ReconstructionRequest;
 use super::reconstruction_evaluation::{
-    CameraErrorDto, EstimatedCameraDto, PointEvaluationDto, array,
+    CameraErrorDto, EstimatedCameraDto, PointEvaluationDto, array, rows,
 };
 use crate::sfm::AdjustedMethod;
 use crate::sfm::bundle_adjustment::{BundleAdjustmentReport, Termination};
@@ -176,9 +175,4 @@ impl AdjustmentDto {
                 .and_then(|c| c.as_ref().err().cloned()),
         }
     }
-}
-
-/// A 3x3 matrix as rows.
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
