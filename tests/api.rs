@@ -13,6 +13,8 @@ mod common;
 
 #[path = "api/arrow.rs"]
 mod arrow;
+#[path = "api/arrow_jobs.rs"]
+mod arrow_jobs;
 #[path = "api/connections.rs"]
 mod connections;
 #[path = "api/datasets.rs"]

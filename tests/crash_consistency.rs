@@ -297,20 +297,25 @@ fn scan_data_dir(dir: &Path) -> (usize, Vec<String>) {
     (files, leftovers)
 }
 
+/// A job row's status, input document and media type, and result document.
+type JobRow = (String, Option<Vec<u8>>, Option<String>, Option<Vec<u8>>);
+
 /// Rows of the jobs table: inputs and results present and readable.
 async fn scan_database(url: &str) -> usize {
     use sqlx::Connection;
     let mut conn = sqlx::PgConnection::connect(url).await.unwrap();
-    let rows: Vec<(String, Option<Value>, Option<String>)> =
-        sqlx::query_as("SELECT status, input, result FROM jobs")
+    let rows: Vec<JobRow> =
+        sqlx::query_as("SELECT status, input_document, input_type, result_document FROM jobs")
             .fetch_all(&mut conn)
             .await
             .unwrap();
-    for (status, input, result) in &rows {
-        assert!(input.is_some(), "a job row without its input");
+    for (status, input, input_type, result) in &rows {
+        let input = input.as_ref().expect("a job row without its input");
+        assert_eq!(input_type.as_deref(), Some("application/json"));
+        serde_json::from_slice::<Value>(input).expect("a stored input parses");
         if status == "succeeded" {
             let result = result.as_ref().expect("a succeeded job row has its result");
-            serde_json::from_str::<Value>(result).expect("a stored result parses");
+            serde_json::from_slice::<Value>(result).expect("a stored result parses");
         }
     }
     rows.len()

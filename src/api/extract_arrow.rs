@@ -15,9 +15,9 @@ use crate::io::arrow::ARROW_STREAM;
 /// The media types a triangulation body may have, as the 415 lists them.
 const BODY_TYPES: &str = "application/json or application/vnd.apache.arrow.stream";
 
-/// A triangulation request, from a JSON or an Arrow body.
+/// A triangulation request, from a JSON or an Arrow body (`true` for an Arrow one).
 #[derive(Debug, Clone)]
-pub struct TriangulateBody(pub TriangulateRequest);
+pub struct TriangulateBody(pub TriangulateRequest, pub bool);
 
 impl FromRequest<AppState> for TriangulateBody {
     type Rejection = ApiError;
@@ -25,7 +25,7 @@ impl FromRequest<AppState> for TriangulateBody {
     async fn from_request(request: Request, state: &AppState) -> Result<Self, Self::Rejection> {
         if is_json(request.headers()) {
             let ApiJson(body) = ApiJson::<TriangulateRequest>::from_request(request, state).await?;
-            return Ok(Self(body));
+            return Ok(Self(body, false));
         }
         if !is_arrow(request.headers()) {
             return Err(ApiError::UnsupportedBodyType(BODY_TYPES));
@@ -36,9 +36,9 @@ impl FromRequest<AppState> for TriangulateBody {
             tokio::task::spawn_blocking(move || request_from_arrow(&bytes, &limits))
                 .await
                 .map_err(|e| internal("reading an arrow body", e))?
-                .map(Self)
+                .map(|request| Self(request, true))
         } else {
-            request_from_arrow(&bytes, &limits).map(Self)
+            request_from_arrow(&bytes, &limits).map(|request| Self(request, true))
         }
     }
 }

@@ -1,7 +1,8 @@
 //! The embedded job store: JSON files in a data directory, written atomically.
 //!
-//! Layout: `<data_dir>/jobs/<id>/job.json` (the record), `input.json`, `result.json` and
-//! `figures/<name>.svg`; uploaded datasets in `<data_dir>/datasets/<id>/` (see
+//! Layout: `<data_dir>/jobs/<id>/job.json` (the record), the input and the result named by
+//! their media type (`input.json` or `input.arrow`, `result.json` or `result.arrow`: see
+//! [`FILE_TYPES`]) and `figures/<name>.svg`; uploaded datasets in `<data_dir>/datasets/<id>/` (see
 //! [`super::file_datasets`]). Every file is written to a hidden temporary file in the same
 //! directory, flushed to disk, renamed over the target and the directory flushed, so a crash
 //! leaves either the old or the new version, never a torn one. A new job is assembled in a
@@ -27,7 +28,8 @@ use uuid::Uuid;
 use super::idempotency::{PendingKeys, live_key};
 use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult, is_storage_full};
 use super::{
-    DeliveryState, Figure, Insertion, JobRecord, JobStatus, Notification, is_valid_figure_name,
+    DeliveryState, Document, Figure, Insertion, JobRecord, JobStatus, Notification,
+    is_valid_figure_name,
 };
 
 /// A [`JobStore`] on a directory.
@@ -49,6 +51,31 @@ struct Inner {
 
 /// Bytes the readiness probe writes: less room than this left counts as full.
 const PROBE_BYTES: usize = 64 * 1024;
+
+/// The file name extension of each media type a job document may have.
+const FILE_TYPES: [(&str, &str); 2] = [
+    ("json", super::JSON),
+    ("arrow", "application/vnd.apache.arrow.stream"),
+];
+
+/// `<stem>.<extension>` of a document of `media_type`.
+fn document_file(stem: &str, media_type: &str) -> StoreResult<String> {
+    FILE_TYPES
+        .iter()
+        .find(|(_, media)| *media == media_type)
+        .map(|(extension, _)| format!("{stem}.{extension}"))
+        .ok_or_else(|| StoreError::Corrupt(format!("no file name for a {media_type} document")))
+}
+
+/// The document `<stem>.<extension>` of `dir`, whichever of [`FILE_TYPES`] is there.
+fn read_document(dir: &Path, stem: &str) -> StoreResult<Option<Document>> {
+    for (extension, media_type) in FILE_TYPES {
+        if let Some(bytes) = read_optional(&dir.join(format!("{stem}.{extension}")))? {
+            return Ok(Some(Document::new(media_type, bytes)));
+        }
+    }
+    Ok(None)
+}
 
 /// A store error for an I/O error on `path`: [`StoreError::Full`] for a full device or quota.
 pub(super) fn io(error: std::io::Error, path: &Path) -> StoreError {
@@ -246,11 +273,7 @@ pub(super) fn read_optional(path: &Path) -> StoreResult<Option<Vec<u8>>> {
 }
 
 impl JobStore for FileStore {
-    fn insert(
-        &self,
-        record: JobRecord,
-        input: serde_json::Value,
-    ) -> BoxFuture<'_, StoreResult<Insertion>> {
+    fn insert(&self, record: JobRecord, input: Document) -> BoxFuture<'_, StoreResult<Insertion>> {
         self.blocking(move |store| {
             let now = OffsetDateTime::now_utc();
             // Held until the job is in the index, where the next submission finds it.
@@ -265,8 +288,7 @@ impl JobStore for FileStore {
                 },
                 None => None,
             };
-            let input =
-                serde_json::to_vec(&input).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+            let input_file = document_file("input", &input.media_type)?;
             let bytes = serde_json::to_vec_pretty(&record)
                 .map_err(|e| StoreError::Corrupt(e.to_string()))?;
             let jobs_dir = &store.inner.jobs_dir;
@@ -275,7 +297,7 @@ impl JobStore for FileStore {
             // Assembled aside and renamed into place: the job exists whole or not at all.
             let written = (|| {
                 fs::create_dir(&staging).map_err(|e| io(e, &staging))?;
-                write_atomically(&staging.join("input.json"), &input)?;
+                write_atomically(&staging.join(&input_file), &input.bytes)?;
                 write_atomically(&staging.join("job.json"), &bytes)?;
                 fs::rename(&staging, &dir).map_err(|e| io(e, &dir))?;
                 sync_dir(jobs_dir)
@@ -363,24 +385,22 @@ impl JobStore for FileStore {
         async move { Ok(counts) }.boxed()
     }
 
-    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>> {
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Document>> {
         self.blocking(move |store| {
-            let path = store.job_dir(id).join("input.json");
-            let bytes = read_optional(&path)?.ok_or(StoreError::NotFound(id))?;
-            serde_json::from_slice(&bytes)
-                .map_err(|e| StoreError::Corrupt(format!("{}: {e}", path.display())))
+            read_document(&store.job_dir(id), "input")?.ok_or(StoreError::NotFound(id))
         })
     }
 
     fn put_result(
         &self,
         id: Uuid,
-        result: Vec<u8>,
+        result: Document,
         figures: Vec<Figure>,
     ) -> BoxFuture<'_, StoreResult<()>> {
         self.blocking(move |store| {
             let dir = store.job_dir(id);
             let figures_dir = dir.join("figures");
+            let result_file = document_file("result", &result.media_type)?;
             let written = (|| {
                 fs::create_dir_all(&figures_dir).map_err(|e| io(e, &figures_dir))?;
                 for figure in &figures {
@@ -395,7 +415,7 @@ impl JobStore for FileStore {
                         figure.svg.as_bytes(),
                     )?;
                 }
-                write_atomically(&dir.join("result.json"), &result)
+                write_atomically(&dir.join(&result_file), &result.bytes)
             })();
             if written.is_err() {
                 // No half of an output: the figures go with the result that failed.
@@ -405,8 +425,8 @@ impl JobStore for FileStore {
         })
     }
 
-    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>> {
-        self.blocking(move |store| read_optional(&store.job_dir(id).join("result.json")))
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Document>>> {
+        self.blocking(move |store| read_document(&store.job_dir(id), "result"))
     }
 
     fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>> {
@@ -520,31 +540,24 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = FileStore::open(dir.path()).unwrap();
         let mut record = JobRecord::new("triangulation");
-        store
-            .insert(record.clone(), serde_json::json!({"points": []}))
-            .await
-            .unwrap();
+        let input = Document::json(br#"{"points": []}"#.to_vec());
+        store.insert(record.clone(), input.clone()).await.unwrap();
         record.status = JobStatus::Succeeded;
         store.update(record.clone()).await.unwrap();
         let figure = Figure {
             name: "top-view".to_owned(),
             svg: "<svg/>".to_owned(),
         };
+        let result = Document::json(b"{\"ok\":true}".to_vec());
         store
-            .put_result(record.id, b"{\"ok\":true}".to_vec(), vec![figure])
+            .put_result(record.id, result.clone(), vec![figure])
             .await
             .unwrap();
 
         let reopened = FileStore::open(dir.path()).unwrap();
         assert_eq!(reopened.get(record.id).await.unwrap(), Some(record.clone()));
-        assert_eq!(
-            reopened.input(record.id).await.unwrap(),
-            serde_json::json!({"points": []})
-        );
-        assert_eq!(
-            reopened.result(record.id).await.unwrap().unwrap(),
-            b"{\"ok\":true}"
-        );
+        assert_eq!(reopened.input(record.id).await.unwrap(), input);
+        assert_eq!(reopened.result(record.id).await.unwrap(), Some(result));
         assert_eq!(
             reopened
                 .figure(record.id, "top-view".into())
@@ -575,7 +588,7 @@ mod tests {
         let store = FileStore::open(dir.path()).unwrap();
         let record = JobRecord::new("triangulation");
         store
-            .insert(record.clone(), serde_json::json!({}))
+            .insert(record.clone(), Document::json(b"{}".to_vec()))
             .await
             .unwrap();
         let jobs = dir.path().join("jobs");
@@ -605,6 +618,40 @@ mod tests {
         files.sort();
         assert_eq!(files, ["figures", "input.json", "job.json"]);
         assert_eq!(fs::read_dir(job.join("figures")).unwrap().count(), 0);
+    }
+
+    #[tokio::test]
+    async fn documents_are_files_named_by_their_media_type() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = FileStore::open(dir.path()).unwrap();
+        let record = JobRecord::new("triangulation");
+        let arrow = |bytes: &[u8]| Document::new(FILE_TYPES[1].1, bytes.to_vec());
+        store.insert(record.clone(), arrow(b"in")).await.unwrap();
+        store
+            .put_result(record.id, arrow(b"out"), Vec::new())
+            .await
+            .unwrap();
+        let job = dir.path().join("jobs").join(record.id.to_string());
+        assert_eq!(fs::read(job.join("input.arrow")).unwrap(), b"in");
+        assert_eq!(fs::read(job.join("result.arrow")).unwrap(), b"out");
+        let reopened = FileStore::open(dir.path()).unwrap();
+        assert_eq!(reopened.input(record.id).await.unwrap(), arrow(b"in"));
+        assert_eq!(
+            reopened.result(record.id).await.unwrap(),
+            Some(arrow(b"out"))
+        );
+
+        let other = JobRecord::new("triangulation");
+        let refused = store
+            .insert(other.clone(), Document::new("text/csv", b"a,b".to_vec()))
+            .await
+            .unwrap_err();
+        assert_eq!(
+            refused,
+            StoreError::Corrupt("no file name for a text/csv document".to_owned())
+        );
+        assert_eq!(store.get(other.id).await.unwrap(), None);
+        assert_eq!(reopened.result(Uuid::new_v4()).await.unwrap(), None);
     }
 
     #[test]

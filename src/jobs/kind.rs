@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::Document;
+
 /// Progress and cancellation, seen from the CPU-bound work (called from a blocking thread).
 pub trait JobProgress: Sync {
     /// Sets the number of work units (may be called again when it becomes known better).
@@ -27,8 +29,8 @@ pub struct Figure {
 /// What a finished job leaves behind.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobOutput {
-    /// Stored and served as the job's result document.
-    pub result: serde_json::Value,
+    /// Stored as it is, and served as the job's result.
+    pub result: Document,
     pub figures: Vec<Figure>,
 }
 
@@ -46,12 +48,8 @@ pub enum JobFailure {
 pub trait JobKind: Send + Sync + 'static {
     /// Stable kind name, stored with each job.
     fn name(&self) -> &'static str;
-    /// Runs the job on a blocking thread; `input` is the JSON stored at submission.
-    fn run(
-        &self,
-        input: &serde_json::Value,
-        progress: &dyn JobProgress,
-    ) -> Result<JobOutput, JobFailure>;
+    /// Runs the job on a blocking thread; `input` is the document stored at submission.
+    fn run(&self, input: &Document, progress: &dyn JobProgress) -> Result<JobOutput, JobFailure>;
     /// The kind's split into shards, when it has one: a queue shared by several replicas
     /// then runs the shards anywhere and assembles the output (the one-process queue always
     /// calls [`JobKind::run`]).
@@ -63,22 +61,18 @@ pub trait JobKind: Send + Sync + 'static {
 /// The shards of a job: keys planned at submission, run independently (on any replica, again
 /// after a lost lease), assembled into the output [`JobKind::run`] would give, exactly.
 pub trait ShardedKind: Send + Sync {
-    /// The shard keys of `input` (opaque JSON) and the job's total work units.
-    fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure>;
+    /// The shard keys (opaque JSON) of `input` and the job's total work units.
+    fn plan(&self, input: &Document) -> Result<ShardPlan, JobFailure>;
     /// Runs one shard; `advance` counts its units, `set_total` is not called. The output is
     /// serialised JSON, stored as is and given back to [`ShardedKind::assemble`].
     fn run_shard(
         &self,
-        input: &serde_json::Value,
+        input: &Document,
         key: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<String, JobFailure>;
     /// The job's output from every shard's output, in plan order.
-    fn assemble(
-        &self,
-        input: &serde_json::Value,
-        outputs: Vec<String>,
-    ) -> Result<JobOutput, JobFailure>;
+    fn assemble(&self, input: &Document, outputs: Vec<String>) -> Result<JobOutput, JobFailure>;
 }
 
 /// What [`ShardedKind::plan`] gives.

@@ -6,6 +6,7 @@
 //! batch triangulations plug in as implementations registered by the API.
 
 mod dataset_store;
+mod document;
 mod error;
 mod file_datasets;
 mod file_store;
@@ -27,6 +28,7 @@ mod timings;
 pub use dataset_store::{
     DatasetEntry, DatasetStore, MAX_DATASET_ID_LEN, StoredDataset, is_valid_dataset_id,
 };
+pub use document::{Document, JSON};
 pub use error::QueueError;
 pub use file_store::{FileStore, write_atomically};
 pub use idempotency::Insertion;

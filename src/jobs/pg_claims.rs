@@ -15,11 +15,11 @@ use sqlx::postgres::{PgPool, PgRow};
 use uuid::Uuid;
 
 use super::pg_store::{
-    RECORD_COLUMNS, db, key_columns, key_holder, notify_columns, record_from_row,
-    release_expired_key, to_i64, write_result,
+    INPUT_COLUMNS, RECORD_COLUMNS, db, input_from_row, key_columns, key_holder, notify_columns,
+    record_from_row, release_expired_key, to_i64, write_result,
 };
 use super::{
-    Figure, Insertion, JobRecord, JobStatus, Progress, QueueError, ShardPlan, StoreError,
+    Document, Figure, Insertion, JobRecord, JobStatus, Progress, QueueError, ShardPlan, StoreError,
     StoreResult,
 };
 
@@ -33,21 +33,18 @@ pub(crate) enum Claim {
     /// runner died.
     Job {
         record: JobRecord,
-        input: serde_json::Value,
+        input: Document,
         cancel_requested: bool,
     },
     /// One shard of a sharded job.
     Shard {
         record: JobRecord,
-        input: serde_json::Value,
+        input: Document,
         index: i32,
         key: serde_json::Value,
     },
     /// A sharded job whose shards are all done.
-    Assembly {
-        record: JobRecord,
-        input: serde_json::Value,
-    },
+    Assembly { record: JobRecord, input: Document },
 }
 
 impl Claim {
@@ -86,8 +83,8 @@ fn secs(lease: Duration) -> f64 {
     lease.as_secs_f64()
 }
 
-fn with_input(row: &PgRow) -> StoreResult<(JobRecord, serde_json::Value)> {
-    Ok((record_from_row(row)?, row.try_get("input").map_err(db)?))
+fn with_input(row: &PgRow) -> StoreResult<(JobRecord, Document)> {
+    Ok((record_from_row(row)?, input_from_row(row)?))
 }
 
 /// Inserts a job (and its shards) unless `max_queued` jobs are queued already, or gives the
@@ -95,7 +92,7 @@ fn with_input(row: &PgRow) -> StoreResult<(JobRecord, serde_json::Value)> {
 pub(crate) async fn submit(
     pool: &PgPool,
     record: &JobRecord,
-    input: &serde_json::Value,
+    input: &Document,
     plan: Option<ShardPlan>,
     max_queued: usize,
 ) -> Result<Insertion, QueueError> {
@@ -127,17 +124,19 @@ pub(crate) async fn submit(
     // Under the lock no other submission holds the key; an insert outside it (the store's
     // own) may, and then this one stores nothing.
     let inserted = sqlx::query(
-        "INSERT INTO jobs (id, kind, status, progress_total, created_at, input, sharded, \
-         idempotency_key, idempotency_fingerprint, idempotency_expires_at, name, labels, \
-         request_id, notify, notify_state, notify_due_at) \
-         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15) \
+        "INSERT INTO jobs (id, kind, status, progress_total, created_at, input_document, \
+         input_type, sharded, idempotency_key, idempotency_fingerprint, idempotency_expires_at, \
+         name, labels, request_id, notify, notify_state, notify_due_at) \
+         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
+         $16) \
          ON CONFLICT (idempotency_key) DO NOTHING",
     )
     .bind(record.id)
     .bind(&record.kind)
     .bind(to_i64(plan.as_ref().map_or(0, |p| p.total)))
     .bind(record.created_at)
-    .bind(input)
+    .bind(&input.bytes)
+    .bind(&input.media_type)
     .bind(plan.is_some())
     .bind(key)
     .bind(fingerprint)
@@ -181,7 +180,7 @@ pub(crate) async fn claim(
          WHERE id = (SELECT id FROM jobs WHERE NOT sharded AND (status = 'queued' OR \
            (status = 'running' AND (lease_expires_at IS NULL OR lease_expires_at < now()))) \
            ORDER BY created_at, id LIMIT 1 FOR UPDATE SKIP LOCKED) \
-         RETURNING {RECORD_COLUMNS}, input, cancel_requested"
+         RETURNING {RECORD_COLUMNS}, {INPUT_COLUMNS}, cancel_requested"
     ))
     .bind(token)
     .bind(secs(lease))
@@ -202,7 +201,7 @@ pub(crate) async fn claim(
            AND (lease_expires_at IS NULL OR lease_expires_at < now()) \
            AND NOT EXISTS (SELECT 1 FROM job_shards s WHERE s.job_id = j.id AND s.status <> 'done') \
            ORDER BY created_at, id LIMIT 1 FOR UPDATE SKIP LOCKED) \
-         RETURNING {RECORD_COLUMNS}, input"
+         RETURNING {RECORD_COLUMNS}, {INPUT_COLUMNS}"
     ))
     .bind(token)
     .bind(secs(lease))
@@ -249,7 +248,7 @@ async fn claim_shard(pool: &PgPool, token: Uuid, lease: Duration) -> StoreResult
     .await
     .map_err(db)?;
     let row = sqlx::query(&format!(
-        "SELECT {RECORD_COLUMNS}, input FROM jobs WHERE id = $1"
+        "SELECT {RECORD_COLUMNS}, {INPUT_COLUMNS} FROM jobs WHERE id = $1"
     ))
     .bind(job_id)
     .fetch_one(&mut *tx)
@@ -368,7 +367,7 @@ pub(crate) async fn release(
 #[derive(Debug)]
 pub(crate) enum Ending {
     Succeeded {
-        result: Vec<u8>,
+        result: Document,
         figures: Vec<Figure>,
         progress: Progress,
     },

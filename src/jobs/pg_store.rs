@@ -1,9 +1,12 @@
 //! The shared job store: PostgreSQL tables (`migrations/`, applied at start-up) that every
 //! replica reads and writes.
 //!
-//! Records are columns of `jobs`; inputs are JSONB; results are kept as the exact serialised
-//! text (JSONB would reorder keys and lose `-0.0`, and the API serves the stored bytes);
-//! figures are rows of `job_figures`. The queue's claims and leases are in
+//! Records are columns of `jobs`; inputs and results are documents, kept as the exact bytes
+//! and the media type the API and the job kinds wrote (JSONB would reorder keys and lose
+//! `-0.0`, and the API serves the stored bytes): `input_document` and `input_type`,
+//! `result_document` and `result_type`. Rows written before those columns hold a JSONB
+//! `input` and a text `result`, read back as JSON documents. Figures are rows of
+//! `job_figures`. The queue's claims and leases are in
 //! [`super::SharedQueue`], on the same pool.
 
 use std::time::Duration;
@@ -16,8 +19,8 @@ use uuid::Uuid;
 
 use super::store::{JobFilter, JobPage, JobStore, StoreError, StoreResult};
 use super::{
-    DeliveryState, Figure, IdempotencyKey, Insertion, JobRecord, JobStatus, Notification, Progress,
-    is_valid_figure_name,
+    DeliveryState, Document, Figure, IdempotencyKey, Insertion, JobRecord, JobStatus, Notification,
+    Progress, is_valid_figure_name,
 };
 
 /// The columns of a [`JobRecord`], in the order [`record_from_row`] reads them.
@@ -25,6 +28,9 @@ pub(crate) const RECORD_COLUMNS: &str = "id, kind, status, progress_done, progre
      created_at, started_at, finished_at, error, figures, attempts, idempotency_key, \
      idempotency_fingerprint, idempotency_expires_at, name, labels, request_id, progress_stage, \
      notify";
+
+/// The columns of a job's input, in the order [`input_from_row`] reads them.
+pub(crate) const INPUT_COLUMNS: &str = "input, input_document, input_type";
 
 /// How long a request waits for a connection before the store reports itself unavailable.
 const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(3);
@@ -114,6 +120,20 @@ pub(crate) fn record_from_row(row: &PgRow) -> StoreResult<JobRecord> {
     })
 }
 
+/// The input of a row selected with [`INPUT_COLUMNS`]: its document, or the JSONB input of
+/// a row written before documents had columns of their own.
+pub(crate) fn input_from_row(row: &PgRow) -> StoreResult<Document> {
+    let bytes: Option<Vec<u8>> = row.try_get("input_document").map_err(db)?;
+    let media_type: Option<String> = row.try_get("input_type").map_err(db)?;
+    if let (Some(bytes), Some(media_type)) = (bytes, media_type) {
+        return Ok(Document::new(media_type, bytes));
+    }
+    let value: Option<serde_json::Value> = row.try_get("input").map_err(db)?;
+    value
+        .map(|value| Document::from_json(&value))
+        .ok_or_else(|| StoreError::Corrupt("a job row without its input".to_owned()))
+}
+
 /// A JSONB column read as `T` (none for SQL null).
 fn json_column<T: serde::de::DeserializeOwned>(row: &PgRow, name: &str) -> StoreResult<Option<T>> {
     let value: Option<serde_json::Value> = row.try_get(name).map_err(db)?;
@@ -192,15 +212,13 @@ pub(crate) fn to_i64(value: u64) -> i64 {
     i64::try_from(value).unwrap_or(i64::MAX)
 }
 
-/// Stores a job's result text and figures (in the caller's transaction).
+/// Stores a job's result document and figures (in the caller's transaction).
 pub(crate) async fn write_result(
     conn: &mut PgConnection,
     id: Uuid,
-    result: Vec<u8>,
+    result: Document,
     figures: &[Figure],
 ) -> StoreResult<()> {
-    let text = String::from_utf8(result)
-        .map_err(|e| StoreError::Corrupt(format!("result is not utf-8: {e}")))?;
     for figure in figures {
         if !is_valid_figure_name(&figure.name) {
             return Err(StoreError::Corrupt(format!(
@@ -219,12 +237,15 @@ pub(crate) async fn write_result(
         .await
         .map_err(db)?;
     }
-    let updated = sqlx::query("UPDATE jobs SET result = $2 WHERE id = $1")
-        .bind(id)
-        .bind(text)
-        .execute(&mut *conn)
-        .await
-        .map_err(db)?;
+    let updated = sqlx::query(
+        "UPDATE jobs SET result = NULL, result_document = $2, result_type = $3 WHERE id = $1",
+    )
+    .bind(id)
+    .bind(result.bytes)
+    .bind(result.media_type)
+    .execute(&mut *conn)
+    .await
+    .map_err(db)?;
     if updated.rows_affected() == 0 {
         return Err(StoreError::NotFound(id));
     }
@@ -283,11 +304,7 @@ fn push_filter<'a>(
 }
 
 impl JobStore for PgStore {
-    fn insert(
-        &self,
-        record: JobRecord,
-        input: serde_json::Value,
-    ) -> BoxFuture<'_, StoreResult<Insertion>> {
+    fn insert(&self, record: JobRecord, input: Document) -> BoxFuture<'_, StoreResult<Insertion>> {
         async move {
             let mut tx = self.pool.begin().await.map_err(db)?;
             if let Some(key) = &record.idempotency {
@@ -302,11 +319,11 @@ impl JobStore for PgStore {
             // nothing, and the other's job is the answer.
             let inserted = sqlx::query(
                 "INSERT INTO jobs (id, kind, status, progress_done, progress_total, created_at, \
-                 started_at, finished_at, error, figures, attempts, input, idempotency_key, \
-                 idempotency_fingerprint, idempotency_expires_at, name, labels, request_id, \
-                 notify, notify_state, notify_due_at) \
+                 started_at, finished_at, error, figures, attempts, input_document, input_type, \
+                 idempotency_key, idempotency_fingerprint, idempotency_expires_at, name, labels, \
+                 request_id, notify, notify_state, notify_due_at) \
                  VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
-                 $16, $17, $18, $19, $20, $21) \
+                 $16, $17, $18, $19, $20, $21, $22) \
                  ON CONFLICT (idempotency_key) DO NOTHING",
             )
             .bind(record.id)
@@ -320,7 +337,8 @@ impl JobStore for PgStore {
             .bind(&record.error)
             .bind(&record.figures)
             .bind(i32::try_from(record.attempts).unwrap_or(i32::MAX))
-            .bind(input)
+            .bind(input.bytes)
+            .bind(input.media_type)
             .bind(key)
             .bind(fingerprint)
             .bind(expires_at)
@@ -470,14 +488,15 @@ impl JobStore for PgStore {
         .boxed()
     }
 
-    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>> {
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Document>> {
         async move {
-            sqlx::query_scalar("SELECT input FROM jobs WHERE id = $1")
+            let row = sqlx::query(&format!("SELECT {INPUT_COLUMNS} FROM jobs WHERE id = $1"))
                 .bind(id)
                 .fetch_optional(&self.pool)
                 .await
                 .map_err(db)?
-                .ok_or(StoreError::NotFound(id))
+                .ok_or(StoreError::NotFound(id))?;
+            input_from_row(&row)
         }
         .boxed()
     }
@@ -485,7 +504,7 @@ impl JobStore for PgStore {
     fn put_result(
         &self,
         id: Uuid,
-        result: Vec<u8>,
+        result: Document,
         figures: Vec<Figure>,
     ) -> BoxFuture<'_, StoreResult<()>> {
         async move {
@@ -496,15 +515,24 @@ impl JobStore for PgStore {
         .boxed()
     }
 
-    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>> {
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Document>>> {
         async move {
-            let text: Option<Option<String>> =
-                sqlx::query_scalar("SELECT result FROM jobs WHERE id = $1")
+            let row =
+                sqlx::query("SELECT result, result_document, result_type FROM jobs WHERE id = $1")
                     .bind(id)
                     .fetch_optional(&self.pool)
                     .await
                     .map_err(db)?;
-            Ok(text.flatten().map(String::into_bytes))
+            let Some(row) = row else {
+                return Ok(None);
+            };
+            let bytes: Option<Vec<u8>> = row.try_get("result_document").map_err(db)?;
+            let media_type: Option<String> = row.try_get("result_type").map_err(db)?;
+            if let (Some(bytes), Some(media_type)) = (bytes, media_type) {
+                return Ok(Some(Document::new(media_type, bytes)));
+            }
+            let text: Option<String> = row.try_get("result").map_err(db)?;
+            Ok(text.map(|text| Document::json(text.into_bytes())))
         }
         .boxed()
     }

@@ -23,7 +23,7 @@ use futures::future::BoxFuture;
 use tracing::Instrument;
 
 use super::progress::SharedProgress;
-use super::queue_core::{QueueCore, job_span, note_request, serialise_result};
+use super::queue_core::{QueueCore, job_span, note_request};
 use super::service::{replay, settle};
 use super::store::{JobStore, StoreError};
 use super::{
@@ -380,9 +380,10 @@ impl JobQueue {
     }
 
     async fn store_output(&self, id: Uuid, output: JobOutput) -> Result<Vec<String>, StoreError> {
-        let bytes = serialise_result(output.result).await?;
         let names = output.figures.iter().map(|f| f.name.clone()).collect();
-        self.store().put_result(id, bytes, output.figures).await?;
+        self.store()
+            .put_result(id, output.result, output.figures)
+            .await?;
         Ok(names)
     }
 

@@ -14,7 +14,7 @@ use uuid::Uuid;
 
 use super::progress::SharedProgress;
 use super::timings::JobTimings;
-use super::{JobKind, JobRecord, JobStore, QueueError, StoreError};
+use super::{JobKind, JobRecord, JobStore, QueueError};
 
 /// The store, the kinds and the workers of a queue.
 pub(crate) struct QueueCore {
@@ -150,18 +150,6 @@ impl QueueCore {
             let _ = handle.await;
         }
     }
-}
-
-/// A job's result document as stored: its JSON bytes, serialised on a blocking thread.
-///
-/// # Errors
-/// [`StoreError::Io`] when the blocking task fails, [`StoreError::Corrupt`] when the value
-/// does not serialise.
-pub(crate) async fn serialise_result(result: serde_json::Value) -> Result<Vec<u8>, StoreError> {
-    tokio::task::spawn_blocking(move || serde_json::to_vec(&result))
-        .await
-        .map_err(|e| StoreError::Io(e.to_string()))?
-        .map_err(|e| StoreError::Corrupt(e.to_string()))
 }
 
 /// The span of a job's work on a worker: its log lines name the job and, once

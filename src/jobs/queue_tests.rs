@@ -11,8 +11,8 @@ use uuid::Uuid;
 
 use super::JobQueue;
 use crate::jobs::{
-    Figure, FileStore, Insertion, JobFailure, JobFilter, JobKind, JobOutput, JobPage, JobProgress,
-    JobRecord, JobStatus, JobStore, StoreResult, Submission,
+    Document, Figure, FileStore, Insertion, JobFailure, JobFilter, JobKind, JobOutput, JobPage,
+    JobProgress, JobRecord, JobStatus, JobStore, StoreResult, Submission,
 };
 
 /// How long a held-back store call waits: far longer than the cancel takes to arrive.
@@ -27,11 +27,7 @@ struct SlowStore {
 }
 
 impl JobStore for SlowStore {
-    fn insert(
-        &self,
-        record: JobRecord,
-        input: serde_json::Value,
-    ) -> BoxFuture<'_, StoreResult<Insertion>> {
+    fn insert(&self, record: JobRecord, input: Document) -> BoxFuture<'_, StoreResult<Insertion>> {
         self.inner.insert(record, input)
     }
     fn by_idempotency_key(&self, key: String) -> BoxFuture<'_, StoreResult<Option<JobRecord>>> {
@@ -72,18 +68,18 @@ impl JobStore for SlowStore {
     fn counts(&self) -> BoxFuture<'_, StoreResult<Vec<(JobStatus, usize)>>> {
         self.inner.counts()
     }
-    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>> {
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Document>> {
         self.inner.input(id)
     }
     fn put_result(
         &self,
         id: Uuid,
-        result: Vec<u8>,
+        result: Document,
         figures: Vec<Figure>,
     ) -> BoxFuture<'_, StoreResult<()>> {
         self.inner.put_result(id, result, figures)
     }
-    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>> {
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Document>>> {
         self.inner.result(id)
     }
     fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>> {
@@ -119,11 +115,7 @@ impl JobKind for UntilCancelled {
     fn name(&self) -> &'static str {
         "until-cancelled"
     }
-    fn run(
-        &self,
-        _input: &serde_json::Value,
-        progress: &dyn JobProgress,
-    ) -> Result<JobOutput, JobFailure> {
+    fn run(&self, _input: &Document, progress: &dyn JobProgress) -> Result<JobOutput, JobFailure> {
         while !progress.is_cancelled() {
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -148,7 +140,10 @@ async fn cancel_while_taken(
         .await
         .unwrap();
     let job = queue
-        .submit(Submission::new("until-cancelled", serde_json::json!({})))
+        .submit(Submission::new(
+            "until-cancelled",
+            Document::json(b"{}".to_vec()),
+        ))
         .await
         .unwrap();
     tokio::time::sleep(HOLD / 4).await;

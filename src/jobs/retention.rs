@@ -96,7 +96,7 @@ mod tests {
         let mut unfinished = JobRecord::new("triangulation");
         for record in [&old, &recent, &unfinished] {
             store
-                .insert(record.clone(), serde_json::json!({}))
+                .insert(record.clone(), crate::jobs::Document::json(b"{}".to_vec()))
                 .await
                 .unwrap();
         }

@@ -9,7 +9,7 @@ use tokio::sync::watch;
 use uuid::Uuid;
 
 use super::{
-    IdempotencyKey, Insertion, JobRecord, JobStore, JobTimings, Notification, QueueError,
+    Document, IdempotencyKey, Insertion, JobRecord, JobStore, JobTimings, Notification, QueueError,
     StoreError,
 };
 
@@ -19,7 +19,7 @@ pub struct Submission {
     /// The job kind's name.
     pub kind: String,
     /// The (already validated) input document.
-    pub input: serde_json::Value,
+    pub input: Document,
     /// With a key, submitting the same again within its lifetime gives the first job.
     pub idempotency: Option<IdempotencyKey>,
     /// The submitter's name and labels of the job.
@@ -33,7 +33,7 @@ pub struct Submission {
 
 impl Submission {
     /// A submission without an idempotency key.
-    pub fn new(kind: &str, input: serde_json::Value) -> Self {
+    pub fn new(kind: &str, input: Document) -> Self {
         Self {
             kind: kind.to_owned(),
             input,

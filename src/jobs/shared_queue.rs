@@ -23,11 +23,11 @@ use uuid::Uuid;
 
 use super::pg_claims::{self, Claim, Ending, Lease, ShardDone};
 use super::progress::SharedProgress;
-use super::queue_core::{QueueCore, job_span, note_request, serialise_result};
+use super::queue_core::{QueueCore, job_span, note_request};
 use super::service::{replay, settle};
 use super::{
-    JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStore, PgStore, Progress, QueueError,
-    StoreError, Submission,
+    Document, JobFailure, JobKind, JobOutput, JobRecord, JobService, JobStore, PgStore, Progress,
+    QueueError, StoreError, Submission,
 };
 
 /// How often an idle worker looks for work, and an events stream re-reads its job.
@@ -354,7 +354,7 @@ impl SharedQueue {
     async fn run_whole(
         &self,
         record: JobRecord,
-        input: serde_json::Value,
+        input: Document,
         token: Uuid,
     ) -> Result<(), StoreError> {
         let id = record.id;
@@ -369,7 +369,7 @@ impl SharedQueue {
                     .await;
                 match outcome {
                     None => return Ok(()),
-                    Some(outcome) => ending(outcome, done).await?,
+                    Some(outcome) => ending(outcome, done),
                 }
             }
         };
@@ -379,7 +379,7 @@ impl SharedQueue {
     async fn run_shard(
         &self,
         record: JobRecord,
-        input: serde_json::Value,
+        input: Document,
         index: i32,
         key: serde_json::Value,
         token: Uuid,
@@ -435,7 +435,7 @@ impl SharedQueue {
     async fn assemble(
         &self,
         record: JobRecord,
-        input: serde_json::Value,
+        input: Document,
         token: Uuid,
     ) -> Result<(), StoreError> {
         let id = record.id;
@@ -457,7 +457,7 @@ impl SharedQueue {
         let Some(outcome) = outcome else {
             return Ok(());
         };
-        let ending = ending(outcome, Progress { done: total, total }).await?;
+        let ending = ending(outcome, Progress { done: total, total });
         self.finish(id, token, ending).await
     }
 
@@ -504,20 +504,17 @@ impl SharedQueue {
     }
 }
 
-/// The ending of a run: the result serialised off the runtime.
-async fn ending(
-    outcome: Result<JobOutput, JobFailure>,
-    progress: Progress,
-) -> Result<Ending, StoreError> {
-    Ok(match outcome {
+/// The ending of a run.
+fn ending(outcome: Result<JobOutput, JobFailure>, progress: Progress) -> Ending {
+    match outcome {
         Ok(output) => Ending::Succeeded {
-            result: serialise_result(output.result).await?,
+            result: output.result,
             figures: output.figures,
             progress,
         },
         Err(JobFailure::Cancelled) => Ending::Cancelled { progress },
         Err(JobFailure::Failed(reason)) => Ending::Failed(reason),
-    })
+    }
 }
 
 impl JobService for SharedQueue {

@@ -10,7 +10,7 @@ use futures::future::BoxFuture;
 use time::OffsetDateTime;
 use uuid::Uuid;
 
-use super::{Figure, Insertion, JobRecord, JobStatus, Notification};
+use super::{Document, Figure, Insertion, JobRecord, JobStatus, Notification};
 
 /// A store operation failed (I/O, no space left, corrupt data, lost connection).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,11 +89,7 @@ pub struct JobPage {
 pub trait JobStore: Send + Sync + std::fmt::Debug + 'static {
     /// Stores a new job and its input document. A job with an idempotency key is stored
     /// only when no other job holds that key live (one whose key expired gives it up).
-    fn insert(
-        &self,
-        record: JobRecord,
-        input: serde_json::Value,
-    ) -> BoxFuture<'_, StoreResult<Insertion>>;
+    fn insert(&self, record: JobRecord, input: Document) -> BoxFuture<'_, StoreResult<Insertion>>;
     /// The job holding the live idempotency key `key`, if any.
     fn by_idempotency_key(&self, key: String) -> BoxFuture<'_, StoreResult<Option<JobRecord>>>;
     /// Replaces the job's record (status, progress, stage, timestamps, error, figures), all
@@ -107,16 +103,18 @@ pub trait JobStore: Send + Sync + std::fmt::Debug + 'static {
     fn unfinished(&self) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>>;
     /// Number of jobs in each status.
     fn counts(&self) -> BoxFuture<'_, StoreResult<Vec<(JobStatus, usize)>>>;
-    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<serde_json::Value>>;
-    /// Stores the result document (serialised JSON) and the figures of a job.
+    /// The input document, as inserted (an input stored as JSONB reads back as its compact
+    /// JSON).
+    fn input(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Document>>;
+    /// Stores the result document and the figures of a job.
     fn put_result(
         &self,
         id: Uuid,
-        result: Vec<u8>,
+        result: Document,
         figures: Vec<Figure>,
     ) -> BoxFuture<'_, StoreResult<()>>;
     /// The stored result document, as written.
-    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Vec<u8>>>>;
+    fn result(&self, id: Uuid) -> BoxFuture<'_, StoreResult<Option<Document>>>;
     fn figure(&self, id: Uuid, name: String) -> BoxFuture<'_, StoreResult<Option<String>>>;
     /// Removes a job and everything stored with it; false when there was no such job.
     fn delete(&self, id: Uuid) -> BoxFuture<'_, StoreResult<bool>>;

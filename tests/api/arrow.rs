@@ -25,11 +25,11 @@ crate::on_each_store!(
     a_job_keeps_its_fields_and_gives_its_result_in_arrow,
 );
 
-const ARROW: &str = "application/vnd.apache.arrow.stream";
+pub(crate) const ARROW: &str = "application/vnd.apache.arrow.stream";
 
 /// A request of `n` points seen by 2 views, or by 2 or 3 views in turn (`mixed`), pixels
 /// off by a little, the last point behind the cameras.
-fn request(n: usize, mixed: bool) -> Value {
+pub(crate) fn request(n: usize, mixed: bool) -> Value {
     let points: Vec<Value> = (0..n)
         .map(|i| {
             let mut p = point(i);
@@ -57,7 +57,7 @@ fn request(n: usize, mixed: bool) -> Value {
 
 /// The Arrow body of a JSON request: its observations as rows, the rest (and the ids) as
 /// the metadata's JSON.
-fn arrow_body(request: &Value) -> Vec<u8> {
+pub(crate) fn arrow_body(request: &Value) -> Vec<u8> {
     let mut table = ObservationTable::default();
     let mut meta = request.clone();
     let mut ids = Vec::new();
@@ -75,7 +75,7 @@ fn arrow_body(request: &Value) -> Vec<u8> {
     write_observations(&table).unwrap()
 }
 
-async fn post(
+pub(crate) async fn post(
     app: &TestApp,
     path: &str,
     content_type: &str,
@@ -92,7 +92,7 @@ async fn post(
         .unwrap()
 }
 
-async fn get(app: &TestApp, path: &str, accept: &str) -> reqwest::Response {
+pub(crate) async fn get(app: &TestApp, path: &str, accept: &str) -> reqwest::Response {
     app.client
         .get(format!("{}{path}", app.address))
         .header("accept", accept)

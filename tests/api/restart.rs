@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use serde_json::Value;
-use trilab::jobs::{JobRecord, JobStatus};
+use trilab::jobs::{Document, JobRecord, JobStatus};
 
 use crate::common::app::{Backing, Store, TestApp};
 use crate::common::bodies::two_view_request;
@@ -77,7 +77,10 @@ async fn a_job_left_running_by_a_killed_process_runs_again(store: Store) {
     record.status = JobStatus::Running;
     record.attempts = 1;
     let body = two_view_request(10);
-    store.insert(record.clone(), body.clone()).await.unwrap();
+    store
+        .insert(record.clone(), Document::from_json(&body))
+        .await
+        .unwrap();
     drop(store);
 
     let app = TestApp::spawn_in(backing, |_| {}).await;

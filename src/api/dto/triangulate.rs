@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 use super::camera::CameraDto;
 use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
 use super::point::PointDto;
-use crate::api::extract::JsonBody;
+use crate::api::extract::{BLOCKING_PARSE_BYTES, JsonBody};
 use crate::api::split_json::parse_split;
 use crate::triangulation::{Certificate, Optimality, PointResult, Status};
 
@@ -65,6 +65,23 @@ impl JsonBody for TriangulateRequest {
         parse_split(bytes, "points", |request: &mut Self, points| {
             request.points = points;
         })
+    }
+}
+
+impl TriangulateRequest {
+    /// The request of valid JSON (a job's stored input), its points parsed in parallel when
+    /// it is large, as a large body is.
+    ///
+    /// # Errors
+    /// JSON that is not a request.
+    pub fn from_json(bytes: &[u8]) -> serde_json::Result<Self> {
+        match (bytes.len() > BLOCKING_PARSE_BYTES)
+            .then(|| Self::parse_large(bytes))
+            .flatten()
+        {
+            Some(request) => Ok(request),
+            None => serde_json::from_slice(bytes),
+        }
     }
 }
 

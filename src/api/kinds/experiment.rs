@@ -11,7 +11,9 @@ use crate::datasets::{DatasetError, DatasetSource};
 use crate::experiments::{
     self, ExperimentError, ExperimentResult, ExperimentSpec, Progress, ShardKey, ShardOutput,
 };
-use crate::jobs::{Figure, JobFailure, JobKind, JobOutput, JobProgress, ShardPlan, ShardedKind};
+use crate::jobs::{
+    Document, Figure, JobFailure, JobKind, JobOutput, JobProgress, ShardPlan, ShardedKind,
+};
 
 /// The `experiment` job kind.
 #[derive(Debug, Clone)]
@@ -65,11 +67,7 @@ impl JobKind for ExperimentJob {
         Self::NAME
     }
 
-    fn run(
-        &self,
-        input: &serde_json::Value,
-        progress: &dyn JobProgress,
-    ) -> Result<JobOutput, JobFailure> {
+    fn run(&self, input: &Document, progress: &dyn JobProgress) -> Result<JobOutput, JobFailure> {
         let (spec, datasets) = self.parse(input)?;
         output(experiments::run_with(&spec, &datasets, &Adapter::new(progress)).map_err(failure)?)
     }
@@ -82,11 +80,9 @@ impl JobKind for ExperimentJob {
 impl ExperimentJob {
     /// The stored spec and the datasets to run it on; fails when the uploaded dataset it
     /// names was deleted since the job was submitted.
-    fn parse(
-        &self,
-        input: &serde_json::Value,
-    ) -> Result<(ExperimentSpec, StoredDatasets), JobFailure> {
-        let spec: ExperimentSpec = serde_json::from_value(input.clone())
+    fn parse(&self, input: &Document) -> Result<(ExperimentSpec, StoredDatasets), JobFailure> {
+        let spec: ExperimentSpec = input
+            .parse_json()
             .map_err(|e| JobFailure::Failed(format!("stored spec does not parse: {e}")))?;
         let datasets = self.datasets.source();
         if let ExperimentSpec::RealReconstruction(real) = &spec {
@@ -121,13 +117,15 @@ fn output(result: ExperimentResult) -> Result<JobOutput, JobFailure> {
             svg: f.svg,
         })
         .collect();
-    let result = serde_json::to_value(&result).map_err(|e| JobFailure::Failed(e.to_string()))?;
+    let result = serde_json::to_value(&result)
+        .map(|value| Document::from_json(&value))
+        .map_err(|e| JobFailure::Failed(e.to_string()))?;
     Ok(JobOutput { result, figures })
 }
 
 /// Shard keys, shard outputs and assembly of [`crate::experiments::shards`] as JSON.
 impl ShardedKind for ExperimentJob {
-    fn plan(&self, input: &serde_json::Value) -> Result<ShardPlan, JobFailure> {
+    fn plan(&self, input: &Document) -> Result<ShardPlan, JobFailure> {
         let (spec, datasets) = self.parse(input)?;
         let keys = experiments::shards_with(&spec, &datasets).map_err(failure)?;
         let keys = keys
@@ -142,7 +140,7 @@ impl ShardedKind for ExperimentJob {
 
     fn run_shard(
         &self,
-        input: &serde_json::Value,
+        input: &Document,
         key: &serde_json::Value,
         progress: &dyn JobProgress,
     ) -> Result<String, JobFailure> {
@@ -154,11 +152,7 @@ impl ShardedKind for ExperimentJob {
         serde_json::to_string(&output).map_err(|e| JobFailure::Failed(e.to_string()))
     }
 
-    fn assemble(
-        &self,
-        input: &serde_json::Value,
-        outputs: Vec<String>,
-    ) -> Result<JobOutput, JobFailure> {
+    fn assemble(&self, input: &Document, outputs: Vec<String>) -> Result<JobOutput, JobFailure> {
         let (spec, datasets) = self.parse(input)?;
         let outputs = outputs
             .iter()

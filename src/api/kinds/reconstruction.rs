@@ -9,7 +9,7 @@ use crate::api::dto::reconstruction::ReconstructionRequest;
 use crate::api::dto::reconstruction_result::ReconstructionResultDto;
 use crate::api::error::ApiError;
 use crate::experiments::figures::reconstruction_figures;
-use crate::jobs::{Figure, JobFailure, JobKind, JobOutput, JobProgress};
+use crate::jobs::{Document, Figure, JobFailure, JobKind, JobOutput, JobProgress};
 use crate::sfm::{SfmError, Step, reconstruct_observed};
 
 /// The `reconstruction` job kind.
@@ -37,12 +37,9 @@ impl JobKind for ReconstructionJob {
     /// cancellation stops it at the next step. Stages: `estimating pairs`, `averaging the
     /// viewing graph`, then per method `triangulating`, `evaluating` (with ground-truth
     /// points) and `adjusting` (with `options.bundle_adjustment`).
-    fn run(
-        &self,
-        input: &serde_json::Value,
-        progress: &dyn JobProgress,
-    ) -> Result<JobOutput, JobFailure> {
-        let request: ReconstructionRequest = serde_json::from_value(input.clone())
+    fn run(&self, input: &Document, progress: &dyn JobProgress) -> Result<JobOutput, JobFailure> {
+        let request: ReconstructionRequest = input
+            .parse_json()
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
         let (input, options) = request
             .to_input(&self.limits)
@@ -98,6 +95,7 @@ impl JobKind for ReconstructionJob {
             })
             .collect();
         let result = serde_json::to_value(ReconstructionResultDto::new(reconstruction, &request))
+            .map(|value| Document::from_json(&value))
             .map_err(|e| JobFailure::Failed(e.to_string()))?;
         Ok(JobOutput { result, figures })
     }
@@ -188,10 +186,15 @@ mod tests {
         }
     }
 
+    /// `request` as a stored input.
+    fn input(request: &Value) -> Document {
+        Document::from_json(request)
+    }
+
     #[test]
     fn progress_counts_pairs_graph_triangulations_and_evaluations() {
         let recorder = Recorder::default();
-        let output = job().run(&request(), &recorder).unwrap();
+        let output = job().run(&input(&request()), &recorder).unwrap();
         // 3 pairs, the viewing graph, 2 methods triangulated and evaluated.
         assert_eq!(*recorder.totals.lock().unwrap(), [8]);
         assert_eq!(*recorder.done.lock().unwrap(), 8);
@@ -204,7 +207,7 @@ mod tests {
         let mut request = request();
         request["options"] = json!({"bundle_adjustment": {}});
         let recorder = Recorder::default();
-        let output = job().run(&request, &recorder).unwrap();
+        let output = job().run(&input(&request), &recorder).unwrap();
         // 3 pairs, the viewing graph, 2 methods triangulated, evaluated and adjusted.
         assert_eq!(*recorder.totals.lock().unwrap(), [10]);
         assert_eq!(*recorder.done.lock().unwrap(), 10);
@@ -223,7 +226,8 @@ mod tests {
                 "triangulating",
             ]
         );
-        for method in output.result["results"].as_array().unwrap() {
+        let result: Value = output.result.parse_json().unwrap();
+        for method in result["results"].as_array().unwrap() {
             let report = &method["adjustment"]["bundle_adjustment"];
             assert!(
                 report["final_cost"].as_f64().unwrap() <= report["initial_cost"].as_f64().unwrap()
@@ -236,7 +240,7 @@ mod tests {
         let mut request = request();
         request.as_object_mut().unwrap().remove("ground_truth");
         let recorder = Recorder::default();
-        let output = job().run(&request, &recorder).unwrap();
+        let output = job().run(&input(&request), &recorder).unwrap();
         // 3 pairs, the viewing graph, 2 methods triangulated.
         assert_eq!(*recorder.totals.lock().unwrap(), [6]);
         assert_eq!(*recorder.done.lock().unwrap(), 6);
@@ -250,7 +254,7 @@ mod tests {
                 cancel_after: Some(after),
                 ..Recorder::default()
             };
-            let outcome = job().run(&request(), &recorder);
+            let outcome = job().run(&input(&request()), &recorder);
             assert!(matches!(outcome, Err(JobFailure::Cancelled)), "{after}");
             assert_eq!(*recorder.done.lock().unwrap(), after);
         }

@@ -1,11 +1,14 @@
 //! Batch triangulation as a job: [`crate::api::usecase::triangulate`] run in chunks with
-//! progress and cancellation, for requests too large to wait for.
+//! progress and cancellation, for requests too large to wait for. The input is the request
+//! as JSON or as an Arrow IPC stream, and the result has the input's media type
+//! ([`crate::api::usecase::triangulation_documents`]).
 
 use crate::api::config::Limits;
 use crate::api::dto::triangulate::{MethodResultDto, TriangulateRequest, TriangulateResponse};
 use crate::api::error::ApiError;
 use crate::api::usecase::triangulate::prepare;
-use crate::jobs::{JobFailure, JobKind, JobOutput, JobProgress};
+use crate::api::usecase::triangulation_documents::{read_request, result_document};
+use crate::jobs::{Document, JobFailure, JobKind, JobOutput, JobProgress};
 
 /// Points triangulated between two progress reports and cancellation checks.
 pub const CHUNK: usize = 1024;
@@ -30,13 +33,9 @@ impl JobKind for TriangulationJob {
         Self::NAME
     }
 
-    fn run(
-        &self,
-        input: &serde_json::Value,
-        progress: &dyn JobProgress,
-    ) -> Result<JobOutput, JobFailure> {
+    fn run(&self, input: &Document, progress: &dyn JobProgress) -> Result<JobOutput, JobFailure> {
         let failed = |e: ApiError| JobFailure::Failed(e.to_string());
-        let request: TriangulateRequest = serde_json::from_value(input.clone())
+        let request = read_request(input, &self.limits)
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
         let prepared = prepare(&request, &self.limits).map_err(failed)?;
         let count = request.points.len();
@@ -56,8 +55,11 @@ impl JobKind for TriangulationJob {
             }
             results.push(MethodResultDto::new(method, points));
         }
-        let result = serde_json::to_value(TriangulateResponse { results })
-            .map_err(|e| JobFailure::Failed(e.to_string()))?;
+        drop(prepared);
+        let response = TriangulateResponse { results };
+        let result = result_document(&request, &response, &input.media_type).map_err(failed)?;
+        // Freeing a large request and response takes a while: not on the job's path.
+        rayon::spawn(move || drop((request, response)));
         Ok(JobOutput {
             result,
             figures: Vec::new(),

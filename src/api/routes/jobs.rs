@@ -20,7 +20,7 @@ use crate::api::dto::job::{
 };
 use crate::api::dto::job_meta::JobMeta;
 use crate::api::dto::job_result::JobResultDto;
-use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
+use crate::api::dto::triangulate_json_sorted::to_sorted_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::extract::{ApiJsonResponse, ApiQuery, JobId, download, json_bytes};
 use crate::api::kinds::KIND_NAMES;
@@ -29,9 +29,13 @@ use crate::api::problems;
 use crate::api::routes::downloads::{arrow_example, csv_example, ply_example, zip_example};
 use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
-use crate::api::usecase::export::export;
+use crate::api::usecase::export::{Export, export};
 use crate::api::usecase::queue_errors::{queue_error, store_error};
 use crate::api::usecase::report::job_page;
+use crate::api::usecase::submit::CheckedInput;
+use crate::api::usecase::triangulation_documents::{
+    json_input_has_fields, read_request, read_response, request_value,
+};
 use crate::experiments::figures::figure_png;
 use crate::io::report_page::REPORT_CSP;
 use crate::jobs::{JobFilter, JobRecord, JobStatus};
@@ -77,6 +81,23 @@ pub async fn submit_checked<T: serde::Serialize>(
     let record = state
         .submitter()
         .submit_checked(kind, headers, meta, check)
+        .await?;
+    accepted(state, &record).await
+}
+
+/// [`submit_checked`] of a `check` that gives the input as the job stores it (JSON or a
+/// document of another media type).
+pub async fn submit_input(
+    state: &AppState,
+    kind: &'static str,
+    headers: SubmissionHeaders,
+    meta: JobMeta,
+    check: impl FnOnce() -> Result<CheckedInput, ApiError> + Send + 'static,
+) -> Result<Response, ApiError> {
+    meta.check(&state.webhook_allow)?;
+    let record = state
+        .submitter()
+        .submit_input(kind, headers, meta, check)
         .await?;
     accepted(state, &record).await
 }
@@ -205,28 +226,50 @@ pub async fn get_result(
         )));
     }
     let store = state.jobs.store();
-    let bytes = store
+    let result = store
         .result(id)
         .await
         .map_err(store_error)?
         .ok_or_else(|| internal("reading a result", format!("job {id} has no result file")))?;
     if !triangulation {
-        return Ok(json_bytes(StatusCode::OK, bytes));
+        return Ok(json_bytes(StatusCode::OK, result.bytes));
     }
     let input = store.input(id).await.map_err(store_error)?;
-    let stored_fields = input.pointer("/options/fields").is_some();
-    if format == Format::Json && !stored_fields && query.fields.is_none() {
-        return Ok(json_bytes(StatusCode::OK, bytes));
-    }
     let limits = state.limits;
     tokio::task::spawn_blocking(move || {
-        let mut request: TriangulateRequest =
-            serde_json::from_value(input).map_err(|e| internal("reading a job's input", e))?;
-        request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
-        let response: TriangulateResponse =
-            serde_json::from_slice(&bytes).map_err(|e| internal("reading a job's result", e))?;
-        let method = query.method.as_deref();
+        let stored = if result.is_json() {
+            Format::Json
+        } else {
+            Format::Arrow
+        };
+        // The stored document as it is: a JSON result holds every field, an Arrow result
+        // those of the input.
+        let as_stored = format == stored
+            && query.fields.is_none()
+            && (format == Format::Json || query.method.is_none());
         let stem = format!("triangulation-{id}");
+        if as_stored && stored == Format::Arrow {
+            return Ok(download(Export {
+                bytes: result.bytes,
+                content_type: format.content_type(),
+                filename: format!("{stem}.{}", format.extension()),
+            }));
+        }
+        if as_stored
+            && !json_input_has_fields(&input).map_err(|e| internal("reading a job's input", e))?
+        {
+            return Ok(json_bytes(StatusCode::OK, result.bytes));
+        }
+        let mut request =
+            read_request(&input, &limits).map_err(|e| internal("reading a job's input", e))?;
+        request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
+        let response = read_response(&result).map_err(|e| internal("reading a job's result", e))?;
+        if format == Format::Json && request.options.fields.is_none() {
+            // What a JSON job of the same request stores and serves.
+            let bytes = to_sorted_json(&response).map_err(|e| internal("serialising", e))?;
+            return Ok(json_bytes(StatusCode::OK, bytes));
+        }
+        let method = query.method.as_deref();
         let export = export(&request, &response, format, method, &limits, &stem)?;
         if format == Format::Json {
             return Ok(json_bytes(StatusCode::OK, export.bytes));
@@ -331,8 +374,11 @@ pub async fn get_report(
             figures.push((name.clone(), svg));
         }
     }
+    let limits = state.limits;
     let html = tokio::task::spawn_blocking(move || {
-        job_page(&job, &input, result.as_deref(), figures).map(|page| page.render())
+        let input =
+            request_value(&input, &limits).map_err(|e| internal("reading a job's input", e))?;
+        job_page(&job, &input, result.as_ref(), figures).map(|page| page.render())
     })
     .await
     .map_err(|e| internal("drawing a report page", e))??;

@@ -2,17 +2,19 @@
 //! the same kind from it with overrides.
 
 use axum::extract::State;
-use axum::response::Response;
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
 use super::experiments::{ExperimentRequest, check_experiment};
-use super::jobs::{record, submit_checked};
+use super::jobs::{record, submit_checked, submit_input};
 use super::reconstructions::check_reconstruction;
 use super::triangulate::check_triangulation;
+use crate::api::accept::negotiate;
 use crate::api::dto::job_meta::JobMeta;
 use crate::api::error::{ApiError, internal};
-use crate::api::extract::{ApiJsonResponse, JobId, OptionalJson, parse};
+use crate::api::extract::{JobId, OptionalJson, json_bytes, parse};
 use crate::api::kinds::experiment::ExperimentJob;
 use crate::api::kinds::reconstruction::ReconstructionJob;
 use crate::api::kinds::triangulation::TriangulationJob;
@@ -21,22 +23,46 @@ use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::merge_patch::merge_patch;
 use crate::api::usecase::queue_errors::store_error;
+use crate::api::usecase::triangulation_documents::{
+    input_of, read_request, request_json, request_value,
+};
+use crate::io::arrow::ARROW_STREAM;
+use crate::jobs::JSON;
 
 /// The job's input as stored: the checked submission body (an experiment's resolved spec,
-/// whether it was submitted by preset or by spec), in any status.
+/// whether it was submitted by preset or by spec), in any status. A triangulation submitted
+/// as an Arrow IPC stream keeps its input as one: it is sent as the JSON request it is
+/// equivalent to, or as the stored stream when `Accept` prefers
+/// `application/vnd.apache.arrow.stream`.
 #[utoipa::path(get, path = "/v1/jobs/{id}/input", tag = "jobs",
     params(("id" = uuid::Uuid, Path, description = "job id")),
     responses((status = 200, description = "the stored input document (its schema is the \
-               submission body's of the job's kind, an experiment's an `ExperimentSpec`)",
-               body = serde_json::Value,
-               example = json!({"cameras": [], "points": [], "methods": ["midpoint"]})),
+               submission body's of the job's kind, an experiment's an `ExperimentSpec`), or \
+               the Arrow IPC stream of a triangulation submitted as one",
+               content((serde_json::Value = "application/json",
+                        example = json!({"cameras": [], "points": [], "methods": ["midpoint"]})),
+                       (String = "application/vnd.apache.arrow.stream",
+                        example = crate::api::routes::downloads::arrow_request_example))),
         problems::JobNotFound, problems::StoreUnavailable, problems::Internal))]
 pub async fn get_input(
     State(state): State<AppState>,
     JobId(id): JobId,
-) -> Result<ApiJsonResponse<Value>, ApiError> {
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
     let input = state.jobs.store().input(id).await.map_err(store_error)?;
-    Ok(ApiJsonResponse(input))
+    if input.is_json() {
+        return Ok(json_bytes(StatusCode::OK, input.bytes));
+    }
+    if negotiate(&headers, &[JSON, ARROW_STREAM]).is_ok_and(|media| media == ARROW_STREAM) {
+        let media_type = input.media_type;
+        return Ok(([(header::CONTENT_TYPE, media_type)], input.bytes).into_response());
+    }
+    let limits = state.limits;
+    let json = tokio::task::spawn_blocking(move || request_json(&input, &limits))
+        .await
+        .map_err(|e| internal("reading a job's input", e))?
+        .map_err(|e| internal("reading a job's input", e))?;
+    Ok(json_bytes(StatusCode::OK, json))
 }
 
 /// A new job of the same kind from the job's stored input, with the body's overrides
@@ -70,19 +96,36 @@ pub async fn rerun_job(
     OptionalJson(patch): OptionalJson,
 ) -> Result<Response, ApiError> {
     let job = record(&state, id).await?;
-    let mut input = state.jobs.store().input(id).await.map_err(store_error)?;
+    let stored = state.jobs.store().input(id).await.map_err(store_error)?;
+    let limits = state.limits;
+    let meta = JobMeta::of_record(&job);
+    if job.kind == TriangulationJob::NAME {
+        // An Arrow input stays one, patched through the JSON request it is equivalent to.
+        let arrow = !stored.is_json();
+        return submit_input(&state, TriangulationJob::NAME, headers, meta, move || {
+            let request = match &patch {
+                None if arrow => read_request(&stored, &limits)
+                    .map_err(|e| internal("reading a job's input", e))?,
+                _ => {
+                    let mut input = request_value(&stored, &limits)
+                        .map_err(|e| internal("reading a job's input", e))?;
+                    if let Some(patch) = &patch {
+                        merge_patch(&mut input, patch);
+                    }
+                    reparse(&input)?
+                }
+            };
+            input_of(check_triangulation(limits, request)?, arrow)
+        })
+        .await;
+    }
+    let mut input: Value = stored
+        .parse_json()
+        .map_err(|e| internal("reading a job's input", e))?;
     if let Some(patch) = &patch {
         merge_patch(&mut input, patch);
     }
-    let limits = state.limits;
-    let meta = JobMeta::of_record(&job);
     match job.kind.as_str() {
-        TriangulationJob::NAME => {
-            submit_checked(&state, TriangulationJob::NAME, headers, meta, move || {
-                check_triangulation(limits, reparse(&input)?)
-            })
-            .await
-        }
         ReconstructionJob::NAME => {
             submit_checked(&state, ReconstructionJob::NAME, headers, meta, move || {
                 check_reconstruction(limits, reparse(&input)?)

@@ -22,11 +22,12 @@ use crate::api::problems;
 use crate::api::routes::downloads::{
     arrow_example, arrow_request_example, csv_example, ply_example, zip_example,
 };
-use crate::api::routes::jobs::submit_checked;
+use crate::api::routes::jobs::submit_input;
 use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::export::export;
 use crate::api::usecase::triangulate::triangulate as run;
+use crate::api::usecase::triangulation_documents::input_of;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Triangulates every point with every requested method and reports per-view diagnostics.
@@ -63,7 +64,7 @@ pub async fn triangulate(
     State(state): State<AppState>,
     ApiQuery(query): ApiQuery<ExportQuery>,
     headers: HeaderMap,
-    TriangulateBody(mut request): TriangulateBody,
+    TriangulateBody(mut request, _): TriangulateBody,
 ) -> Result<Response, ApiError> {
     let format = query.negotiate(&headers, &[Format::Json, Format::Arrow])?;
     request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
@@ -116,7 +117,9 @@ pub async fn triangulate(
 
 /// Submits the same body as `POST /v1/triangulate` (JSON or Arrow) as a job, for batches
 /// too large to wait for: `202 Accepted` and `Location: /v1/jobs/{id}`; the result is the
-/// same document. The job's input is the request as JSON, `fields` in its options.
+/// same document. The job's input is the checked request in the body's media type (an
+/// Arrow body's as an Arrow stream, `GET /v1/jobs/{id}/input` gives it as JSON too),
+/// `fields` in its options; its result is stored in the same media type.
 #[utoipa::path(post, path = "/v1/triangulations", tag = "triangulation",
     request_body(content(
         (TriangulateRequest = "application/json"),
@@ -136,13 +139,13 @@ pub async fn submit_triangulation(
     State(state): State<AppState>,
     headers: SubmissionHeaders,
     ApiQuery(query): ApiQuery<FieldsQuery>,
-    TriangulateBody(mut request): TriangulateBody,
+    TriangulateBody(mut request, arrow): TriangulateBody,
 ) -> Result<axum::response::Response, ApiError> {
     request.options.fields = resolve(request.options.fields, query.fields.as_deref())?;
     let limits = state.limits;
     let meta = request.take_meta();
-    submit_checked(&state, TriangulationJob::NAME, headers, meta, move || {
-        check_triangulation(limits, request)
+    submit_input(&state, TriangulationJob::NAME, headers, meta, move || {
+        input_of(check_triangulation(limits, request)?, arrow)
     })
     .await
 }

@@ -10,3 +10,4 @@ pub mod queue_errors;
 pub mod report;
 pub mod submit;
 pub mod triangulate;
+pub mod triangulation_documents;

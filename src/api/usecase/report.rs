@@ -7,19 +7,20 @@ use time::format_description::well_known::Rfc3339;
 use crate::api::dto::reconstruction_result::ReconstructionResultDto;
 use crate::api::dto::triangulate::{SummaryDto, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
+use crate::api::usecase::triangulation_documents::read_response;
 use crate::experiments::{ExperimentResult, Figure};
 use crate::io::report_page::{ReportPage, Table, experiment_page, number};
-use crate::jobs::{JobRecord, JobStatus};
+use crate::jobs::{Document, JobRecord, JobStatus};
 
 /// Arrays of the input longer than this are shown by their first elements and a count.
 const SHOWN_ELEMENTS: usize = 5;
 
-/// The page of `record`, from its stored `input`, `result` (when it succeeded) and
-/// `figures` (name, SVG).
+/// The page of `record`, from its stored `input` (as JSON), `result` (when it succeeded)
+/// and `figures` (name, SVG).
 pub fn job_page(
     record: &JobRecord,
     input: &Value,
-    result: Option<&[u8]>,
+    result: Option<&Document>,
     figures: Vec<(String, String)>,
 ) -> Result<ReportPage, ApiError> {
     let id = record.id;
@@ -34,13 +35,15 @@ pub fn job_page(
             .collect()
     };
     let mut page = match (record.kind.as_str(), result) {
-        ("experiment", Some(bytes)) => {
-            let result: ExperimentResult = serde_json::from_slice(bytes)
+        ("experiment", Some(document)) => {
+            let result: ExperimentResult = document
+                .parse_json()
                 .map_err(|e| internal("reading an experiment result", e))?;
             experiment_page(&result)
         }
-        ("reconstruction", Some(bytes)) => {
-            let result: ReconstructionResultDto = serde_json::from_slice(bytes)
+        ("reconstruction", Some(document)) => {
+            let result: ReconstructionResultDto = document
+                .parse_json()
                 .map_err(|e| internal("reading a reconstruction result", e))?;
             ReportPage {
                 figures: stored(),
@@ -48,8 +51,8 @@ pub fn job_page(
                 ..ReportPage::default()
             }
         }
-        ("triangulation", Some(bytes)) => {
-            let result: TriangulateResponse = serde_json::from_slice(bytes)
+        ("triangulation", Some(document)) => {
+            let result: TriangulateResponse = read_response(document)
                 .map_err(|e| internal("reading a triangulation result", e))?;
             let summaries = result.results.iter().map(|m| (m.method.0.id(), &m.summary));
             ReportPage {

@@ -3,8 +3,10 @@
 //! a new one.
 //!
 //! Two submissions are the same when their kinds and checked inputs are: the fingerprint
-//! kept with the key is the SHA-256 of the kind and the input as canonical JSON (object
-//! keys sorted, no whitespace), so the order of a body's fields does not matter.
+//! kept with the key is the SHA-256 of the kind and a JSON input as canonical JSON (object
+//! keys sorted, no whitespace), so the order of a body's fields does not matter; an input
+//! of another media type (an Arrow stream) is fingerprinted by that media type and its
+//! stored bytes ([`document_fingerprint`]).
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -19,10 +21,19 @@ use crate::api::idempotency_key::IDEMPOTENCY_KEY;
 use crate::api::retry_hints::retry_when_full;
 use crate::api::submission_headers::SubmissionHeaders;
 use crate::api::usecase::queue_errors::queue_error;
-use crate::jobs::{IdempotencyKey, JobRecord, JobService, QueueError, Submission};
+use crate::jobs::{Document, IdempotencyKey, JobRecord, JobService, QueueError, Submission};
 
 /// `Retry-After` of a submission whose key's job is being stored, seconds.
 pub const KEY_IN_FLIGHT_RETRY_S: u64 = 1;
+
+/// A checked input, as the job stores it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CheckedInput {
+    /// A JSON document: refused when a string holds U+0000, fingerprinted as canonical JSON.
+    Json(Value),
+    /// A document of another media type, stored and fingerprinted as it is.
+    Document(Document),
+}
 
 /// Where submissions go and how long their keys last.
 #[derive(Debug, Clone)]
@@ -35,7 +46,7 @@ pub struct Submitter {
 
 impl Submitter {
     /// Runs `check` on the blocking pool (checking and serialising a large request takes a
-    /// while) and submits what it returns as the input of a `kind` job.
+    /// while) and submits what it returns as the JSON input of a `kind` job.
     pub async fn submit_checked<T: serde::Serialize>(
         &self,
         kind: &'static str,
@@ -43,46 +54,67 @@ impl Submitter {
         meta: JobMeta,
         check: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
     ) -> Result<JobRecord, ApiError> {
-        let input = tokio::task::spawn_blocking(move || {
+        self.submit_input(kind, headers, meta, move || {
             let input = check()?;
-            serde_json::to_value(&input).map_err(|e| internal("storing a job's input", e))
+            serde_json::to_value(&input)
+                .map(CheckedInput::Json)
+                .map_err(|e| internal("storing a job's input", e))
         })
         .await
-        .map_err(|e| internal("checking a job's input", e))??;
-        self.submit(kind, headers, meta, input).await
     }
 
-    /// Stores and queues a `kind` job with the checked `input` and the job fields `meta`;
+    /// Stores and queues a `kind` job with the input `check` gives (run on the blocking
+    /// pool, with the input's serialisation and fingerprint) and the job fields `meta`;
     /// with an idempotency key, the job of the earlier submission of the same kind, input
     /// and job fields under that key when there is one.
     ///
-    /// A string of the input holding U+0000 is a 422: PostgreSQL's JSONB cannot store it,
-    /// and both stores refuse it so that a job is accepted by one exactly when it is by the
-    /// other.
-    pub async fn submit(
+    /// A string of a JSON input holding U+0000 is a 422: PostgreSQL's JSONB cannot store
+    /// it, and both stores refuse it so that a job is accepted by one exactly when it is by
+    /// the other.
+    pub async fn submit_input(
         &self,
         kind: &'static str,
         headers: SubmissionHeaders,
         meta: JobMeta,
-        input: Value,
+        check: impl FnOnce() -> Result<CheckedInput, ApiError> + Send + 'static,
     ) -> Result<JobRecord, ApiError> {
-        if let Some(pointer) = nul_character(&input, String::new()) {
-            return Err(ApiError::invalid(
-                InvalidKind::Schema,
-                pointer,
-                "holds the character U+0000, which a stored job cannot",
-            ));
-        }
         let job = (!meta.is_empty())
             .then(|| serde_json::to_value(&meta))
             .transpose()
             .map_err(|e| internal("storing a job's fields", e))?;
+        let keyed = headers.key.is_some();
+        let (input, fingerprint) = tokio::task::spawn_blocking(move || {
+            let (input, fingerprint) = match check()? {
+                CheckedInput::Json(value) => {
+                    if let Some(pointer) = nul_character(&value, String::new()) {
+                        return Err(ApiError::invalid(
+                            InvalidKind::Schema,
+                            pointer,
+                            "holds the character U+0000, which a stored job cannot",
+                        ));
+                    }
+                    let fingerprint = keyed.then(|| fingerprint(kind, &value, job.as_ref()));
+                    (Document::from_json(&value), fingerprint)
+                }
+                CheckedInput::Document(document) => {
+                    let fingerprint =
+                        keyed.then(|| document_fingerprint(kind, &document, job.as_ref()));
+                    (document, fingerprint)
+                }
+            };
+            Ok((input, fingerprint))
+        })
+        .await
+        .map_err(|e| internal("checking a job's input", e))??;
         let mut submission = Submission::new(kind, input);
-        submission.idempotency = headers.key.map(|key| IdempotencyKey {
-            key,
-            fingerprint: fingerprint(kind, &submission.input, job.as_ref()),
-            expires_at: OffsetDateTime::now_utc() + self.retention,
-        });
+        submission.idempotency = match (headers.key, fingerprint) {
+            (Some(key), Some(fingerprint)) => Some(IdempotencyKey {
+                key,
+                fingerprint,
+                expires_at: OffsetDateTime::now_utc() + self.retention,
+            }),
+            _ => None,
+        };
         submission.notify = meta.notification();
         submission.name = meta.name;
         submission.labels = meta.labels;
@@ -120,6 +152,26 @@ pub fn fingerprint(kind: &str, input: &Value, job: Option<&Value>) -> String {
     hasher.update(kind.as_bytes());
     hasher.update(b"\n");
     write_canonical(input, &mut hasher);
+    if let Some(job) = job {
+        hasher.update(b"\n");
+        write_canonical(job, &mut hasher);
+    }
+    format!("{:x}", hasher.finalize())
+}
+
+/// The fingerprint of a submission whose input is a document of another media type than
+/// JSON: SHA-256 (lowercase hex) of `kind`, a newline, the media type, a newline, the
+/// document's length in bytes (decimal), a newline and its bytes, and with job fields a
+/// newline and those as canonical JSON. A job's JSON input is an object, its canonical JSON
+/// starting with `{` where a media type starts with a letter: no JSON submission has the
+/// fingerprint of a document's.
+pub fn document_fingerprint(kind: &str, input: &Document, job: Option<&Value>) -> String {
+    let mut hasher = Sha256::new();
+    hasher.update(kind.as_bytes());
+    hasher.update(b"\n");
+    hasher.update(input.media_type.as_bytes());
+    hasher.update(format!("\n{}\n", input.bytes.len()).as_bytes());
+    hasher.update(&input.bytes);
     if let Some(job) = job {
         hasher.update(b"\n");
         write_canonical(job, &mut hasher);
@@ -214,6 +266,39 @@ mod tests {
         assert_ne!(
             fingerprint("k", &json!({"a": "b,c"}), None),
             fingerprint("k", &json!({"a": "b", "c": null}), None)
+        );
+    }
+
+    #[test]
+    fn a_document_is_fingerprinted_by_its_media_type_and_bytes() {
+        let arrow =
+            |bytes: &[u8]| Document::new("application/vnd.apache.arrow.stream", bytes.to_vec());
+        let a = document_fingerprint("triangulation", &arrow(b"\xff\xff"), None);
+        assert_eq!(
+            a,
+            document_fingerprint("triangulation", &arrow(b"\xff\xff"), None)
+        );
+        assert_eq!(a.len(), 64);
+        assert_ne!(
+            a,
+            document_fingerprint("triangulation", &arrow(b"\xff\xfe"), None)
+        );
+        assert_ne!(
+            a,
+            document_fingerprint("reconstruction", &arrow(b"\xff\xff"), None)
+        );
+        let job = json!({"name": "n"});
+        assert_ne!(
+            a,
+            document_fingerprint("triangulation", &arrow(b"\xff\xff"), Some(&job))
+        );
+        let other = Document::new("application/x-other", b"\xff\xff".to_vec());
+        assert_ne!(a, document_fingerprint("triangulation", &other, None));
+        // The same bytes as a JSON input's canonical text are another submission.
+        let json = Document::json(br#"{"a":1}"#.to_vec());
+        assert_ne!(
+            document_fingerprint("k", &json, None),
+            fingerprint("k", &json!({"a": 1}), None)
         );
     }
 
