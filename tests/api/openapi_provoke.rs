@@ -478,6 +478,15 @@ impl Servers {
                     .await
             }
             "/v1/datasets/{id}" => main.get_dataset("fountain-p11").await,
+            "/v1/jobs/{id}/input" if media == crate::arrow::ARROW => {
+                // The stored stream of a job submitted as one (queued: stored at once).
+                let body = crate::arrow::arrow_body(&crate::arrow::request(3, false));
+                let submitted =
+                    crate::arrow::post(&self.idle, "/v1/triangulations", media, "*/*", body).await;
+                let job: Value = submitted.json().await.unwrap();
+                let target = path.replace("{id}", job["id"].as_str().unwrap());
+                crate::arrow::get(&self.idle, &target, media).await
+            }
             _ if path.contains("{id}") => {
                 let job = if path.ends_with("/result") {
                     &self.triangulation
