@@ -234,27 +234,27 @@ pub async fn get_result(
     if !triangulation {
         return Ok(json_bytes(StatusCode::OK, result.bytes));
     }
+    let stored = if result.is_json() {
+        Format::Json
+    } else {
+        Format::Arrow
+    };
+    // The stored document as it is: an Arrow result holds the input's fields, a JSON result
+    // every field (served as it is when the input chose none).
+    let as_stored = format == stored
+        && query.fields.is_none()
+        && (format == Format::Json || query.method.is_none());
+    let stem = format!("triangulation-{id}");
+    if as_stored && stored == Format::Arrow {
+        return Ok(download(Export {
+            bytes: result.bytes,
+            content_type: format.content_type(),
+            filename: format!("{stem}.{}", format.extension()),
+        }));
+    }
     let input = store.input(id).await.map_err(store_error)?;
     let limits = state.limits;
     tokio::task::spawn_blocking(move || {
-        let stored = if result.is_json() {
-            Format::Json
-        } else {
-            Format::Arrow
-        };
-        // The stored document as it is: a JSON result holds every field, an Arrow result
-        // those of the input.
-        let as_stored = format == stored
-            && query.fields.is_none()
-            && (format == Format::Json || query.method.is_none());
-        let stem = format!("triangulation-{id}");
-        if as_stored && stored == Format::Arrow {
-            return Ok(download(Export {
-                bytes: result.bytes,
-                content_type: format.content_type(),
-                filename: format!("{stem}.{}", format.extension()),
-            }));
-        }
         if as_stored
             && !json_input_has_fields(&input).map_err(|e| internal("reading a job's input", e))?
         {
