@@ -18,10 +18,10 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use trilab::api::Limits;
 use trilab::api::dto::arrow_request::request_from_arrow;
-use trilab::api::dto::arrow_response::response_to_arrow;
+use trilab::api::dto::arrow_response::write_arrow;
 use trilab::api::dto::fields::{FieldName, Fields};
 use trilab::api::dto::triangulate::TriangulateRequest;
-use trilab::api::dto::triangulate_json::to_json;
+use trilab::api::dto::triangulate_json::write_json;
 use trilab::api::extract::{JsonBody, parse};
 use trilab::api::usecase::triangulate::triangulate;
 
@@ -34,7 +34,9 @@ fn bench(c: &mut Criterion) {
     let arrow = arrow_body(&json);
     let limits = Limits::default();
     let request = TriangulateRequest::parse_large(&json).expect("the splitter takes the body");
-    let response = triangulate(&request, &limits, None).expect("a response");
+    let columns = triangulate(&request, &limits, None).expect("a response");
+    let views = columns.views();
+    let response = columns.methods(&views);
     let position_status = Fields::of([FieldName::Position, FieldName::Status]);
 
     let mut group = c.benchmark_group("api_stages_100k");
@@ -53,13 +55,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| triangulate(black_box(&request), &limits, None).expect("triangulated"));
     });
     group.bench_function("serialise_json_full", |b| {
-        b.iter(|| to_json(black_box(&response), Fields::ALL).expect("serialised"));
+        b.iter(|| write_json(black_box(&response), Fields::ALL).expect("serialised"));
     });
     group.bench_function("serialise_json_position_status", |b| {
-        b.iter(|| to_json(black_box(&response), position_status).expect("serialised"));
+        b.iter(|| write_json(black_box(&response), position_status).expect("serialised"));
     });
     group.bench_function("serialise_arrow", |b| {
-        b.iter(|| response_to_arrow(black_box(&response), Fields::ALL).expect("serialised"));
+        b.iter(|| write_arrow(black_box(&response), Fields::ALL).expect("serialised"));
     });
     group.finish();
 }

@@ -11,6 +11,7 @@ mod angular_l2;
 mod angular_linf;
 mod batch;
 mod centres;
+mod columns;
 mod covariance;
 mod diagnostics;
 mod dispatch;
@@ -50,6 +51,7 @@ pub use batch::{
     BatchUncertainty, Observation, PARALLEL_THRESHOLD, Track, triangulate_positions,
     triangulate_tracks, triangulate_tracks_with_uncertainty, try_triangulate_tracks,
 };
+pub use columns::PointColumns;
 pub use covariance::{point_covariance, propagated_covariance};
 pub use diagnostics::{
     PointResult, Status, ViewDiagnostics, diagnose, parallax_deg, triangulate_point,

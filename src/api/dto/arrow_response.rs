@@ -13,9 +13,8 @@ use serde::Serialize;
 
 use super::fields::{FieldName, Fields};
 use super::method::{MethodId, StatusDto};
-use super::triangulate::{
-    CertificateDto, MethodResultDto, PointResultDto, SummaryDto, TriangulateResponse,
-};
+use super::point_results::{MethodPoints, PointResults};
+use super::triangulate::{CertificateDto, SummaryDto, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
 use crate::io::arrow::{
     MethodBatch, OptimalityRow, PointRow, RESULTS_KEY, ResultColumns, write_results,
@@ -36,54 +35,63 @@ pub fn response_to_arrow(
     response: &TriangulateResponse,
     fields: Fields,
 ) -> Result<Vec<u8>, ApiError> {
-    let points = || response.results.iter().flat_map(|r| &r.points);
+    write_arrow(&response.methods(), fields)
+}
+
+/// The stream of `methods`, with the columns of `fields`.
+///
+/// # Errors
+/// 500: arrow's own errors (none for points the use case built).
+pub fn write_arrow(methods: &[MethodPoints], fields: Fields) -> Result<Vec<u8>, ApiError> {
+    let any = |f: &dyn Fn(&dyn PointResults, usize) -> bool| {
+        methods
+            .iter()
+            .any(|m| (0..m.points.len()).any(|i| f(m.points, i)))
+    };
     let has = |f| fields.contains(f);
     let columns = ResultColumns {
         reprojection_errors_px: has(FieldName::ReprojectionErrorsPx),
         angular_errors_deg: has(FieldName::AngularErrorsDeg),
         depths: has(FieldName::Depths),
         parallax_deg: has(FieldName::ParallaxDeg),
-        covariance: has(FieldName::Covariance) && points().any(|p| p.covariance.is_some()),
-        optimality: has(FieldName::Optimality) && points().any(|p| p.optimality.is_some()),
+        covariance: has(FieldName::Covariance) && any(&|p, i| p.covariance(i).is_some()),
+        optimality: has(FieldName::Optimality) && any(&|p, i| p.optimality(i).is_some()),
     };
-    let entries: Vec<MethodEntry> = response
-        .results
+    let entries: Vec<MethodEntry> = methods
         .iter()
-        .map(|r| MethodEntry {
-            method: r.method,
-            summary: &r.summary,
+        .map(|m| MethodEntry {
+            method: m.method,
+            summary: m.summary,
         })
         .collect();
     let json = serde_json::to_string(&entries).map_err(|e| internal("serialising", e))?;
     let metadata = HashMap::from([(RESULTS_KEY.to_owned(), json)]);
-    let batches: Vec<MethodBatch> = response.results.iter().map(batch).collect();
+    let batches: Vec<MethodBatch> = methods.iter().map(batch).collect();
     let statuses = StatusDto::ALL.map(StatusDto::name);
     write_results(&batches, &statuses, columns, metadata)
         .map_err(|e| internal("writing an arrow stream", e))
 }
 
-fn batch(result: &MethodResultDto) -> MethodBatch<'_> {
+fn batch<'a>(result: &MethodPoints<'a>) -> MethodBatch<'a> {
+    let points = result.points;
     MethodBatch {
         method: result.method.0.id(),
-        rows: result.points.iter().enumerate().map(row).collect(),
+        rows: (0..points.len()).map(|i| row(points, i)).collect(),
     }
 }
 
-fn row((i, point): (usize, &PointResultDto)) -> PointRow<'_> {
+fn row(points: &dyn PointResults, i: usize) -> PointRow<'_> {
     PointRow {
         point: u32::try_from(i).unwrap_or(u32::MAX),
-        id: point.id.as_deref(),
-        position: point.position,
-        status: StatusDto::ALL
-            .iter()
-            .position(|s| *s == point.status)
-            .map_or(0, |k| k as i8),
-        reprojection_errors_px: &point.reprojection_errors_px,
-        angular_errors_deg: &point.angular_errors_deg,
-        depths: &point.depths,
-        parallax_deg: point.parallax_deg,
-        covariance: point.covariance.flatten(),
-        optimality: point.optimality.map(|o| OptimalityRow {
+        id: points.id(i),
+        position: points.position(i),
+        status: points.status(i) as i8,
+        reprojection_errors_px: points.reprojection_errors_px(i),
+        angular_errors_deg: points.angular_errors_deg(i),
+        depths: points.depths(i),
+        parallax_deg: points.parallax_deg(i),
+        covariance: points.covariance(i).flatten(),
+        optimality: points.optimality(i).map(|o| OptimalityRow {
             certificate: certificate(o.certificate),
             cost: o.cost,
             gap: o.gap,

@@ -7,9 +7,10 @@ use utoipa::ToSchema;
 use super::camera::CameraDto;
 use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
 use super::point::PointDto;
+use super::point_results::PointResults;
 use crate::api::extract::JsonBody;
 use crate::api::split_json::parse_split;
-use crate::triangulation::{Certificate, Optimality, PointResult, Status};
+use crate::triangulation::{Certificate, Optimality, PointResult};
 
 /// Cameras, points observed in them, and the methods to triangulate with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -215,31 +216,29 @@ impl PointResultDto {
 
 impl SummaryDto {
     /// Status counts and reprojection statistics of `points`.
-    pub fn of(points: &[PointResultDto]) -> Self {
-        let count = |status: Status| {
-            points
-                .iter()
-                .filter(|p| p.status == StatusDto::from(status))
-                .count()
-        };
-        let errors = points
-            .iter()
-            .filter(|p| p.position.is_some())
-            .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
+    pub fn of(points: &dyn PointResults) -> Self {
+        let mut counts = [0usize; StatusDto::ALL.len()];
         let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
-        for e in errors {
-            sum += e;
-            n += 1;
-            max = Some(max.map_or(e, |m| m.max(e)));
+        for i in 0..points.len() {
+            counts[points.status(i) as usize] += 1;
+            if points.position(i).is_none() {
+                continue;
+            }
+            for e in points.reprojection_errors_px(i).iter().flatten().copied() {
+                sum += e;
+                n += 1;
+                max = Some(max.map_or(e, |m| m.max(e)));
+            }
         }
+        let count = |status: StatusDto| counts[status as usize];
         Self {
             points: points.len(),
-            ok: count(Status::Ok),
-            behind_camera: count(Status::BehindCamera),
-            low_parallax: count(Status::LowParallax),
-            degenerate: count(Status::Degenerate),
-            not_converged: count(Status::NotConverged),
-            undistortion_failed: count(Status::UndistortionFailed),
+            ok: count(StatusDto::Ok),
+            behind_camera: count(StatusDto::BehindCamera),
+            low_parallax: count(StatusDto::LowParallax),
+            degenerate: count(StatusDto::Degenerate),
+            not_converged: count(StatusDto::NotConverged),
+            undistortion_failed: count(StatusDto::UndistortionFailed),
             mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
             max_reprojection_error_px: max,
         }

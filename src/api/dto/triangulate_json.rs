@@ -1,14 +1,18 @@
-//! The body of a `POST /v1/triangulate` response, written with the points of each method
-//! serialised in parallel (rayon) for large requests: the same bytes as
-//! `serde_json::to_vec` of the [`TriangulateResponse`] (a test pins that), in a fraction of
-//! the wall time on a multi-core machine. With [`Fields`] other than every field, each
-//! point holds its `id` (when it has one) and those fields only.
+//! The body of a triangulation result, written with the points of each method serialised
+//! in parallel (rayon) for large requests: the same bytes as `serde_json::to_vec` of the
+//! [`TriangulateResponse`] (a test pins that), in a fraction of the wall time on a
+//! multi-core machine. It reads the points through [`PointResults`], so a fresh
+//! triangulation's columns are written without a DTO per point. With [`Fields`] other than
+//! every field, each point holds its `id` (when it has one) and those fields only.
 
 use rayon::prelude::*;
-use serde::ser::{Serialize, SerializeMap, Serializer};
+use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
 
 use super::fields::{FieldName, Fields};
-use super::triangulate::{MethodResultDto, PointResultDto, TriangulateResponse};
+use super::method::StatusDto;
+use super::point_results::{MethodPoints, PointResults};
+use super::triangulate::{OptimalityDto, TriangulateResponse};
 use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Points serialised by one rayon task.
@@ -26,9 +30,18 @@ pub fn to_json(response: &TriangulateResponse, fields: Fields) -> serde_json::Re
     if points < PARALLEL_THRESHOLD && fields.is_all() {
         return serde_json::to_vec(response);
     }
-    let mut out = Vec::with_capacity(points * BYTES_PER_POINT);
+    write_json(&response.methods(), fields)
+}
+
+/// The JSON document `{"results": [...]}` of `methods`, its points holding `fields`.
+///
+/// # Errors
+/// Those of `serde_json` (none for these types: every map key is a string).
+pub fn write_json(methods: &[MethodPoints], fields: Fields) -> serde_json::Result<Vec<u8>> {
+    let points: usize = methods.iter().map(|m| m.points.len()).sum();
+    let mut out = Vec::with_capacity(points * BYTES_PER_POINT + 64);
     out.extend_from_slice(br#"{"results":["#);
-    for (k, result) in response.results.iter().enumerate() {
+    for (k, result) in methods.iter().enumerate() {
         if k > 0 {
             out.push(b',');
         }
@@ -38,26 +51,24 @@ pub fn to_json(response: &TriangulateResponse, fields: Fields) -> serde_json::Re
     Ok(out)
 }
 
-/// One [`MethodResultDto`], field by field in declaration order (as serde derives it).
+/// One method's result, field by field in declaration order (as serde derives it).
 fn method_result(
     out: &mut Vec<u8>,
-    result: &MethodResultDto,
+    result: &MethodPoints,
     fields: Fields,
 ) -> serde_json::Result<()> {
     out.extend_from_slice(br#"{"method":"#);
     serde_json::to_writer(&mut *out, &result.method)?;
     out.extend_from_slice(br#","points":["#);
-    let write = |chunk: &[PointResultDto]| points(chunk, fields);
-    let chunks = if result.points.len() < PARALLEL_THRESHOLD {
-        result
-            .points
-            .chunks(CHUNK)
-            .map(write)
-            .collect::<serde_json::Result<Vec<_>>>()?
+    let count = result.points.len();
+    let write = |first: usize| points(result.points, first..count.min(first + CHUNK), fields);
+    let starts = (0..count).step_by(CHUNK);
+    let chunks = if count < PARALLEL_THRESHOLD {
+        starts.map(write).collect::<serde_json::Result<Vec<_>>>()?
     } else {
-        result
-            .points
-            .par_chunks(CHUNK)
+        starts
+            .collect::<Vec<_>>()
+            .into_par_iter()
             .map(write)
             .collect::<serde_json::Result<Vec<_>>>()?
     };
@@ -68,20 +79,25 @@ fn method_result(
         out.extend_from_slice(chunk);
     }
     out.extend_from_slice(br#"],"summary":"#);
-    serde_json::to_writer(&mut *out, &result.summary)?;
+    serde_json::to_writer(&mut *out, result.summary)?;
     out.push(b'}');
     Ok(())
 }
 
-/// Comma-separated points, without the brackets.
-fn points(points: &[PointResultDto], fields: Fields) -> serde_json::Result<Vec<u8>> {
-    let mut out = Vec::with_capacity(points.len() * BYTES_PER_POINT);
-    for (i, point) in points.iter().enumerate() {
-        if i > 0 {
+/// The points of `range`, comma-separated, without the brackets.
+fn points(
+    points: &dyn PointResults,
+    range: std::ops::Range<usize>,
+    fields: Fields,
+) -> serde_json::Result<Vec<u8>> {
+    let mut out = Vec::with_capacity(range.len() * BYTES_PER_POINT);
+    for i in range.clone() {
+        if i > range.start {
             out.push(b',');
         }
+        let point = PointView::of(points, i);
         if fields.is_all() {
-            serde_json::to_writer(&mut out, point)?;
+            serde_json::to_writer(&mut out, &point)?;
         } else {
             serde_json::to_writer(&mut out, &Projected { point, fields })?;
         }
@@ -89,16 +105,49 @@ fn points(points: &[PointResultDto], fields: Fields) -> serde_json::Result<Vec<u
     Ok(out)
 }
 
+/// A point as [`super::triangulate::PointResultDto`] serialises: the same fields in the
+/// same order, borrowed.
+#[derive(Serialize)]
+struct PointView<'a> {
+    id: Option<&'a str>,
+    position: Option<[f64; 3]>,
+    status: StatusDto,
+    reprojection_errors_px: &'a [Option<f64>],
+    angular_errors_deg: &'a [f64],
+    depths: &'a [f64],
+    parallax_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    covariance: Option<Option<[[f64; 3]; 3]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    optimality: Option<OptimalityDto>,
+}
+
+impl<'a> PointView<'a> {
+    fn of(points: &'a dyn PointResults, i: usize) -> Self {
+        Self {
+            id: points.id(i),
+            position: points.position(i),
+            status: points.status(i),
+            reprojection_errors_px: points.reprojection_errors_px(i),
+            angular_errors_deg: points.angular_errors_deg(i),
+            depths: points.depths(i),
+            parallax_deg: points.parallax_deg(i),
+            covariance: points.covariance(i),
+            optimality: points.optimality(i),
+        }
+    }
+}
+
 /// A point with its `id` (when it has one) and the fields of `fields` (`covariance` and
 /// `optimality` where the point has them), in declaration order.
 struct Projected<'a> {
-    point: &'a PointResultDto,
+    point: PointView<'a>,
     fields: Fields,
 }
 
 impl Serialize for Projected<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let (p, has) = (self.point, |f| self.fields.contains(f));
+        let (p, has) = (&self.point, |f| self.fields.contains(f));
         let mut map = serializer.serialize_map(None)?;
         if let Some(id) = &p.id {
             map.serialize_entry("id", id)?;
@@ -139,7 +188,7 @@ impl Serialize for Projected<'_> {
 mod tests {
     use super::*;
     use crate::api::dto::method::{MethodId, StatusDto};
-    use crate::api::dto::triangulate::SummaryDto;
+    use crate::api::dto::triangulate::{MethodResultDto, PointResultDto, SummaryDto};
     use crate::triangulation::Method;
 
     fn point(i: usize) -> PointResultDto {

@@ -8,12 +8,14 @@ use axum::http::{HeaderMap, StatusCode};
 use axum::response::Response;
 
 use crate::api::config::Limits;
+use crate::api::dto::arrow_response::write_arrow;
 use crate::api::dto::export::ExportQuery;
 use crate::api::dto::export::Format;
 use crate::api::dto::fields::{FieldsQuery, resolve};
 use crate::api::dto::job_meta::{CarriesJobMeta, JobMeta};
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
-use crate::api::dto::triangulate_json::to_json;
+use crate::api::dto::triangulate_columns::TriangulatedColumns;
+use crate::api::dto::triangulate_json::write_json;
 use crate::api::error::{ApiError, InvalidKind, internal};
 use crate::api::extract::{ApiQuery, download, json_bytes};
 use crate::api::extract_arrow::TriangulateBody;
@@ -25,7 +27,7 @@ use crate::api::routes::downloads::{
 use crate::api::routes::jobs::submit_checked;
 use crate::api::state::AppState;
 use crate::api::submission_headers::SubmissionHeaders;
-use crate::api::usecase::export::export;
+use crate::api::usecase::export::{Export, export};
 use crate::api::usecase::triangulate::triangulate as run;
 use crate::triangulation::PARALLEL_THRESHOLD;
 
@@ -74,28 +76,39 @@ pub async fn triangulate(
     let deadline = (Instant::now() + budget, budget);
     let metrics = Arc::clone(&state.metrics);
     let respond =
-        move |request: &TriangulateRequest| -> Result<(TriangulateResponse, Response), ApiError> {
-            let response = run(request, &limits, Some(deadline)).inspect_err(|error| {
+        move |request: &TriangulateRequest| -> Result<(TriangulatedColumns, Response), ApiError> {
+            let columns = run(request, &limits, Some(deadline)).inspect_err(|error| {
                 if matches!(error, ApiError::TimeBudgetExceeded { .. }) {
                     metrics.count_time_budget_exceeded();
                 }
             })?;
-            let reply = if format == Format::Json {
-                let fields = request.options.fields.unwrap_or_default();
-                let bytes = to_json(&response, fields).map_err(|e| internal("serialising", e))?;
-                json_bytes(StatusCode::OK, bytes)
-            } else {
-                let method = query.method.as_deref();
-                download(export(
+            let fields = request.options.fields.unwrap_or_default();
+            let method = query.method.as_deref();
+            let views = columns.views();
+            let methods = columns.methods(&views);
+            let reply = match format {
+                Format::Json => {
+                    let bytes =
+                        write_json(&methods, fields).map_err(|e| internal("serialising", e))?;
+                    json_bytes(StatusCode::OK, bytes)
+                }
+                Format::Arrow if method.is_none() => download(Export {
+                    bytes: write_arrow(&methods, fields)?,
+                    content_type: format.content_type(),
+                    filename: format!("triangulation.{}", format.extension()),
+                }),
+                _ => download(export(
                     request,
-                    &response,
+                    &columns.to_response(),
                     format,
                     method,
                     &limits,
                     "triangulation",
-                )?)
+                )?),
             };
-            Ok((response, reply))
+            drop(methods);
+            drop(views);
+            Ok((columns, reply))
         };
     let work = request.points.len() * request.methods.len().max(1);
     if work < PARALLEL_THRESHOLD {

@@ -1,5 +1,6 @@
 //! Triangulating a [`TriangulateRequest`]: checked into library types, every point
-//! triangulated with every method, answered with a [`TriangulateResponse`].
+//! triangulated with every method, answered with [`TriangulatedColumns`] (the points of
+//! each method column by column) or, chunk by chunk, with the response's point DTOs.
 //!
 //! `POST /v1/triangulate` runs it at once and the `triangulation` job kind in chunks with
 //! progress; both come here, so they check the same things and give the same document. It
@@ -15,15 +16,14 @@ use crate::api::config::Limits;
 use crate::api::dto::camera::convert_cameras;
 use crate::api::dto::method::MethodId;
 use crate::api::dto::point::{PointDto, check_view_counts, convert_points};
-use crate::api::dto::triangulate::{
-    MethodResultDto, PointResultDto, TriangulateRequest, TriangulateResponse,
-};
+use crate::api::dto::triangulate::{PointResultDto, TriangulateRequest};
+use crate::api::dto::triangulate_columns::{MethodColumns, TriangulatedColumns};
 use crate::api::dto::uncertainty::Uncertainties;
 use crate::api::error::{ApiError, InvalidKind};
 use crate::geometry::{Camera, LensCamera};
 use crate::triangulation::{
-    Method, PARALLEL_THRESHOLD, PointResult, Track, TriangulationError, TriangulationOptions,
-    triangulate_tracks_through_lenses, triangulate_tracks_with_uncertainty,
+    Method, PARALLEL_THRESHOLD, PointColumns, PointResult, Track, TriangulationError,
+    TriangulationOptions, triangulate_tracks_through_lenses, triangulate_tracks_with_uncertainty,
 };
 
 /// A request converted and checked, ready to triangulate.
@@ -83,14 +83,15 @@ pub fn triangulate(
     request: &TriangulateRequest,
     limits: &Limits,
     deadline: Option<(Instant, Duration)>,
-) -> Result<TriangulateResponse, ApiError> {
+) -> Result<TriangulatedColumns, ApiError> {
     let prepared = prepare(request, limits)?;
     let total = request.points.len();
+    let ids = prepared.ids();
     let results = request
         .methods
         .iter()
         .map(|&method| {
-            let mut points = Vec::new();
+            let mut points = PointColumns::default();
             for start in (0..total).step_by(DEADLINE_CHUNK_POINTS) {
                 if let Some((at, budget)) = deadline
                     && Instant::now() > at
@@ -101,18 +102,27 @@ pub fn triangulate(
                     });
                 }
                 let end = (start + DEADLINE_CHUNK_POINTS).min(total);
-                let chunk = prepared.points(method, start..end)?;
+                let chunk = prepared.columns(method, start..end)?;
                 // The first chunk is kept as it is: no copy when it is the whole request.
                 if points.is_empty() {
                     points = chunk;
                 } else {
-                    points.extend(chunk);
+                    points.append(&chunk);
                 }
             }
-            Ok(MethodResultDto::new(method, points))
+            Ok(MethodColumns::new(
+                method,
+                points,
+                &ids,
+                prepared.options.covariance,
+            ))
         })
         .collect::<Result<_, ApiError>>()?;
-    Ok(TriangulateResponse { results })
+    Ok(TriangulatedColumns {
+        ids,
+        covariance: prepared.options.covariance,
+        results,
+    })
 }
 
 /// Seconds a client whose request ran out of time is told to wait: the budget is usually
@@ -131,6 +141,15 @@ fn check_uncertainties(
 }
 
 impl Prepared<'_> {
+    /// The request's point ids, one per point, or none when no point has one.
+    pub fn ids(&self) -> Vec<Option<String>> {
+        let points = &self.request.points;
+        if points.iter().all(|p| p.id.is_none()) {
+            return Vec::new();
+        }
+        points.iter().map(|p| p.id.clone()).collect()
+    }
+
     /// The results of the request's points in `range` with `method`, in point order.
     ///
     /// # Errors
@@ -140,9 +159,30 @@ impl Prepared<'_> {
         method: MethodId,
         range: Range<usize>,
     ) -> Result<Vec<PointResultDto>, ApiError> {
+        let results = self.results(method, range.clone())?;
+        let points = &self.request.points[range];
+        let dto = |(result, point): (PointResult, &PointDto)| self.point_dto(point, result);
+        Ok(if results.len() < PARALLEL_THRESHOLD {
+            results.into_iter().zip(points).map(dto).collect()
+        } else {
+            results.into_par_iter().zip(points).map(dto).collect()
+        })
+    }
+
+    /// The results of the points in `range` with `method`, column by column.
+    ///
+    /// # Errors
+    /// As [`Self::points`].
+    pub fn columns(&self, method: MethodId, range: Range<usize>) -> Result<PointColumns, ApiError> {
+        let results = self.results(method, range)?;
+        Ok(results.into_iter().collect())
+    }
+
+    /// The library's results of the points in `range`, or the error of the first that fails.
+    fn results(&self, method: MethodId, range: Range<usize>) -> Result<Vec<PointResult>, ApiError> {
         let first = range.start;
         let uncertainty = self.uncertainties.batch(first, range.len());
-        let tracks = &self.tracks[range.clone()];
+        let tracks = &self.tracks[range];
         let results = if self.distorted {
             triangulate_tracks_through_lenses(
                 &self.lenses,
@@ -160,18 +200,11 @@ impl Prepared<'_> {
                 &self.options,
             )
         };
-        let results: Vec<PointResult> = results
+        results
             .into_iter()
             .enumerate()
             .map(|(k, result)| result.map_err(|e| point_error(first + k, e)))
-            .collect::<Result<_, _>>()?;
-        let points = &self.request.points[range];
-        let dto = |(result, point): (PointResult, &PointDto)| self.point_dto(point, result);
-        Ok(if results.len() < PARALLEL_THRESHOLD {
-            results.into_iter().zip(points).map(dto).collect()
-        } else {
-            results.into_par_iter().zip(points).map(dto).collect()
-        })
+            .collect()
     }
 
     /// The DTO of a point's result, with `covariance` present (null where it does not exist)
@@ -195,3 +228,7 @@ fn point_error(i: usize, error: TriangulationError) -> ApiError {
     };
     ApiError::invalid(InvalidKind::Observation, pointer, error)
 }
+
+#[cfg(test)]
+#[path = "triangulate_tests.rs"]
+mod tests;
