@@ -50,23 +50,30 @@ impl ObservationTable {
     /// A point whose rows are not contiguous, naming the row where it appears again.
     pub fn groups(&self) -> Result<Vec<(u32, Range<usize>)>, ArrowReadError> {
         let mut groups: Vec<(u32, Range<usize>)> = Vec::new();
-        let mut seen = HashSet::new();
+        // Points met so far, kept only once a point comes after a larger one: while the
+        // points increase, a new one cannot have been met.
+        let mut seen: Option<HashSet<u32>> = None;
         for (row, &point) in self.point.iter().enumerate() {
-            match groups.last_mut() {
-                Some((last, rows)) if *last == point => rows.end = row + 1,
-                _ => {
-                    if !seen.insert(point) {
-                        return Err(ArrowReadError::Value {
-                            column: "point",
-                            row,
-                            reason: format!(
-                                "point {point} appears again after other points: group the rows by point"
-                            ),
-                        });
-                    }
-                    groups.push((point, row..row + 1));
+            let last = groups.last().map(|(last, _)| *last);
+            if last == Some(point) {
+                if let Some((_, rows)) = groups.last_mut() {
+                    rows.end = row + 1;
+                }
+                continue;
+            }
+            if last.is_some_and(|last| point < last) || seen.is_some() {
+                let seen = seen.get_or_insert_with(|| groups.iter().map(|(p, _)| *p).collect());
+                if !seen.insert(point) {
+                    return Err(ArrowReadError::Value {
+                        column: "point",
+                        row,
+                        reason: format!(
+                            "point {point} appears again after other points: group the rows by point"
+                        ),
+                    });
                 }
             }
+            groups.push((point, row..row + 1));
         }
         Ok(groups)
     }
@@ -261,6 +268,35 @@ mod tests {
             table.groups().unwrap_err().to_string(),
             "column 'point', row 6: point 0 appears again after other points: group the rows by point"
         );
+    }
+
+    #[test]
+    fn groups_find_the_first_repeat_in_any_order_of_points() {
+        // Every sequence of 7 rows over points 0..4: the first row whose point started an
+        // earlier run (a naive search) is the error's row.
+        for code in 0..4u32.pow(7) {
+            let point: Vec<u32> = (0..7).map(|k| code / 4u32.pow(k) % 4).collect();
+            let first_repeat = (1..point.len()).find(|&row| {
+                point[row] != point[row - 1] && point[..row - 1].contains(&point[row])
+            });
+            let table = ObservationTable {
+                camera: vec![0; 7],
+                u: vec![0.0; 7],
+                v: vec![0.0; 7],
+                point: point.clone(),
+                ..ObservationTable::default()
+            };
+            match (table.groups(), first_repeat) {
+                (Ok(groups), None) => {
+                    let rows: usize = groups.iter().map(|(_, rows)| rows.len()).sum();
+                    assert_eq!(rows, 7, "{point:?}");
+                }
+                (Err(ArrowReadError::Value { row, .. }), Some(expected)) => {
+                    assert_eq!(row, expected, "{point:?}");
+                }
+                (got, expected) => panic!("{point:?}: {got:?}, expected {expected:?}"),
+            }
+        }
     }
 
     #[test]

@@ -91,7 +91,8 @@ pub fn write_results(
         batches.iter().map(|b| b.method),
     ));
     let statuses: ArrayRef = Arc::new(StringArray::from_iter_values(statuses.iter().copied()));
-    let mut writer = StreamWriter::try_new(Vec::new(), &schema).map_err(|e| e.to_string())?;
+    let mut writer = StreamWriter::try_new(Vec::with_capacity(capacity(batches, columns)), &schema)
+        .map_err(|e| e.to_string())?;
     for (k, batch) in batches.iter().enumerate() {
         let key = i32::try_from(k).map_err(|e| e.to_string())?;
         let arrays = batch_columns(batch, key, &methods, &statuses, ids, columns)?;
@@ -99,6 +100,24 @@ pub fn write_results(
         writer.write(&batch).map_err(|e| e.to_string())?;
     }
     writer.into_inner().map_err(|e| e.to_string())
+}
+
+/// A little more than the stream's size, so that its buffer is not copied as it grows.
+fn capacity(batches: &[MethodBatch], columns: ResultColumns) -> usize {
+    let lists = [
+        columns.reprojection_errors_px,
+        columns.angular_errors_deg,
+        columns.depths,
+    ];
+    let lists = lists.iter().filter(|on| **on).count();
+    let per_row = 4 + 1 + 4 + 3 * 9 + 9 + lists * 6 + 80 * usize::from(columns.covariance);
+    let items: usize = batches
+        .iter()
+        .flat_map(|b| &b.rows)
+        .map(|r| r.depths.len())
+        .sum();
+    let rows: usize = batches.iter().map(|b| b.rows.len()).sum();
+    rows * per_row + items * lists * 9 + 4096 * (batches.len() + 1)
 }
 
 fn dictionary(key: DataType) -> DataType {
