@@ -11,6 +11,9 @@ use crate::triangulation::PointColumns;
 /// The points of one method, point `i` for `i < len()`.
 pub trait PointResults: Sync {
     fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
     fn id(&self, i: usize) -> Option<&str>;
     fn position(&self, i: usize) -> Option<[f64; 3]>;
     fn status(&self, i: usize) -> StatusDto;
