@@ -170,3 +170,34 @@ impl MethodPoints<'_> {
         }
     }
 }
+
+impl SummaryDto {
+    /// Status counts and reprojection statistics of `points`.
+    pub fn of(points: &dyn PointResults) -> Self {
+        let mut counts = [0usize; StatusDto::ALL.len()];
+        let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
+        for i in 0..points.len() {
+            counts[points.status(i) as usize] += 1;
+            if points.position(i).is_none() {
+                continue;
+            }
+            for e in points.reprojection_errors_px(i).iter().flatten().copied() {
+                sum += e;
+                n += 1;
+                max = Some(max.map_or(e, |m| m.max(e)));
+            }
+        }
+        let count = |status: StatusDto| counts[status as usize];
+        Self {
+            points: points.len(),
+            ok: count(StatusDto::Ok),
+            behind_camera: count(StatusDto::BehindCamera),
+            low_parallax: count(StatusDto::LowParallax),
+            degenerate: count(StatusDto::Degenerate),
+            not_converged: count(StatusDto::NotConverged),
+            undistortion_failed: count(StatusDto::UndistortionFailed),
+            mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
+            max_reprojection_error_px: max,
+        }
+    }
+}
