@@ -9,7 +9,7 @@ use super::method::{MethodId, OptionsDto, StatusDto, default_methods};
 use super::point::PointDto;
 use crate::api::extract::{BLOCKING_PARSE_BYTES, JsonBody};
 use crate::api::split_json::parse_split;
-use crate::triangulation::{Certificate, Optimality, PointResult, Status};
+use crate::triangulation::{Certificate, Optimality, PointResult};
 
 /// Cameras, points observed in them, and the methods to triangulate with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -226,39 +226,6 @@ impl PointResultDto {
                 .covariance
                 .map(|c| Some(std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)])))),
             optimality: result.optimality.map(OptimalityDto::from),
-        }
-    }
-}
-
-impl SummaryDto {
-    /// Status counts and reprojection statistics of `points`.
-    pub fn of(points: &[PointResultDto]) -> Self {
-        let count = |status: Status| {
-            points
-                .iter()
-                .filter(|p| p.status == StatusDto::from(status))
-                .count()
-        };
-        let errors = points
-            .iter()
-            .filter(|p| p.position.is_some())
-            .flat_map(|p| p.reprojection_errors_px.iter().flatten().copied());
-        let (mut sum, mut n, mut max) = (0.0, 0usize, None::<f64>);
-        for e in errors {
-            sum += e;
-            n += 1;
-            max = Some(max.map_or(e, |m| m.max(e)));
-        }
-        Self {
-            points: points.len(),
-            ok: count(Status::Ok),
-            behind_camera: count(Status::BehindCamera),
-            low_parallax: count(Status::LowParallax),
-            degenerate: count(Status::Degenerate),
-            not_converged: count(Status::NotConverged),
-            undistortion_failed: count(Status::UndistortionFailed),
-            mean_reprojection_error_px: (n > 0).then(|| sum / n as f64),
-            max_reprojection_error_px: max,
         }
     }
 }
