@@ -1,11 +1,13 @@
-//! A [`TriangulateResponse`] as the JSON document a triangulation job stores: the bytes
-//! `serde_json::to_vec` writes for the response made a `serde_json::Value` (every object's
-//! keys sorted, every point field there), a test pins that, with the points of each method
-//! serialised in parallel (rayon) for large responses.
+//! A triangulation result as the JSON document a triangulation job stores: the bytes
+//! `serde_json::to_vec` writes for the [`TriangulateResponse`] made a `serde_json::Value`
+//! (every object's keys sorted, every point field there), a test pins that, with the
+//! points of each method serialised in parallel (rayon) for large results. The points are
+//! read through [`PointResults`], a DTO at a time.
 
 use rayon::prelude::*;
 
-use super::triangulate::{MethodResultDto, PointResultDto, TriangulateResponse};
+use super::point_results::{MethodPoints, PointResults};
+use super::triangulate::{PointResultDto, TriangulateResponse};
 use crate::triangulation::PARALLEL_THRESHOLD;
 
 /// Points serialised by one rayon task.
@@ -23,9 +25,18 @@ pub fn to_sorted_json(response: &TriangulateResponse) -> serde_json::Result<Vec<
     if points < PARALLEL_THRESHOLD {
         return serde_json::to_vec(&serde_json::to_value(response)?);
     }
-    let mut out = Vec::with_capacity(points * BYTES_PER_POINT);
+    write_sorted_json(&response.methods())
+}
+
+/// The JSON document `{"results": [...]}` of `methods` with sorted keys.
+///
+/// # Errors
+/// As [`to_sorted_json`].
+pub fn write_sorted_json(methods: &[MethodPoints]) -> serde_json::Result<Vec<u8>> {
+    let points: usize = methods.iter().map(|m| m.points.len()).sum();
+    let mut out = Vec::with_capacity(points * BYTES_PER_POINT + 64);
     out.extend_from_slice(br#"{"results":["#);
-    for (k, result) in response.results.iter().enumerate() {
+    for (k, result) in methods.iter().enumerate() {
         if k > 0 {
             out.push(b',');
         }
@@ -35,15 +46,18 @@ pub fn to_sorted_json(response: &TriangulateResponse) -> serde_json::Result<Vec<
     Ok(out)
 }
 
-/// One [`MethodResultDto`]: its keys `method`, `points`, `summary` are in sorted order.
-fn method_result(out: &mut Vec<u8>, result: &MethodResultDto) -> serde_json::Result<()> {
+/// One method's result: its keys `method`, `points`, `summary` are in sorted order.
+fn method_result(out: &mut Vec<u8>, result: &MethodPoints) -> serde_json::Result<()> {
     out.extend_from_slice(br#"{"method":"#);
     serde_json::to_writer(&mut *out, &serde_json::to_value(result.method)?)?;
     out.extend_from_slice(br#","points":["#);
-    let chunks = result
-        .points
-        .par_chunks(CHUNK)
-        .map(points)
+    let count = result.points.len();
+    let write = |first: usize| points(result.points, first..count.min(first + CHUNK));
+    let chunks = (0..count)
+        .step_by(CHUNK)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(write)
         .collect::<serde_json::Result<Vec<_>>>()?;
     for (c, chunk) in chunks.iter().enumerate() {
         if c > 0 {
@@ -52,19 +66,20 @@ fn method_result(out: &mut Vec<u8>, result: &MethodResultDto) -> serde_json::Res
         out.extend_from_slice(chunk);
     }
     out.extend_from_slice(br#"],"summary":"#);
-    serde_json::to_writer(&mut *out, &serde_json::to_value(&result.summary)?)?;
+    serde_json::to_writer(&mut *out, &serde_json::to_value(result.summary)?)?;
     out.push(b'}');
     Ok(())
 }
 
-/// Comma-separated points, without the brackets, each through a `Value`.
-fn points(points: &[PointResultDto]) -> serde_json::Result<Vec<u8>> {
-    let mut out = Vec::with_capacity(points.len() * BYTES_PER_POINT);
-    for (i, point) in points.iter().enumerate() {
-        if i > 0 {
+/// The points of `range`, comma-separated, without the brackets, each through a `Value`.
+fn points(points: &dyn PointResults, range: std::ops::Range<usize>) -> serde_json::Result<Vec<u8>> {
+    let mut out = Vec::with_capacity(range.len() * BYTES_PER_POINT);
+    for i in range.clone() {
+        if i > range.start {
             out.push(b',');
         }
-        serde_json::to_writer(&mut out, &serde_json::to_value(point)?)?;
+        let point = serde_json::to_value(PointResultDto::of(points, i))?;
+        serde_json::to_writer(&mut out, &point)?;
     }
     Ok(out)
 }
@@ -73,7 +88,7 @@ fn points(points: &[PointResultDto]) -> serde_json::Result<Vec<u8>> {
 mod tests {
     use super::*;
     use crate::api::dto::method::{MethodId, StatusDto};
-    use crate::api::dto::triangulate::{CertificateDto, OptimalityDto};
+    use crate::api::dto::triangulate::{CertificateDto, MethodResultDto, OptimalityDto};
     use crate::triangulation::Method;
 
     fn point(i: usize) -> PointResultDto {

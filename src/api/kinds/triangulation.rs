@@ -4,11 +4,13 @@
 //! ([`crate::api::usecase::triangulation_documents`]).
 
 use crate::api::config::Limits;
-use crate::api::dto::triangulate::{MethodResultDto, TriangulateRequest, TriangulateResponse};
+use crate::api::dto::triangulate::TriangulateRequest;
+use crate::api::dto::triangulate_columns::{MethodColumns, TriangulatedColumns};
 use crate::api::error::ApiError;
 use crate::api::usecase::triangulate::prepare;
 use crate::api::usecase::triangulation_documents::{read_request, result_document};
 use crate::jobs::{Document, JobFailure, JobKind, JobOutput, JobProgress};
+use crate::triangulation::PointColumns;
 
 /// Points triangulated between two progress reports and cancellation checks.
 pub const CHUNK: usize = 1024;
@@ -38,28 +40,43 @@ impl JobKind for TriangulationJob {
         let request = read_request(input, &self.limits)
             .map_err(|e| JobFailure::Failed(format!("stored input does not parse: {e}")))?;
         let prepared = prepare(&request, &self.limits).map_err(failed)?;
+        let covariance = request
+            .options
+            .to_options("/options")
+            .map_err(failed)?
+            .covariance;
         let count = request.points.len();
         progress.set_total((count * request.methods.len()) as u64);
         progress.set_stage("triangulating");
+        let ids = prepared.ids();
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {
-            let mut points = Vec::with_capacity(count);
+            let mut points = PointColumns::default();
             for first in (0..count).step_by(CHUNK) {
                 if progress.is_cancelled() {
                     return Err(JobFailure::Cancelled);
                 }
                 let chunk = first..count.min(first + CHUNK);
                 let done = chunk.len() as u64;
-                points.extend(prepared.points(method, chunk).map_err(failed)?);
+                points.append(&prepared.columns(method, chunk).map_err(failed)?);
                 progress.advance(done);
             }
-            results.push(MethodResultDto::new(method, points));
+            results.push(MethodColumns::new(method, points, &ids, covariance));
         }
         drop(prepared);
-        let response = TriangulateResponse { results };
-        let result = result_document(&request, &response, &input.media_type).map_err(failed)?;
-        // Freeing a large request and response takes a while: not on the job's path.
-        rayon::spawn(move || drop((request, response)));
+        let columns = TriangulatedColumns {
+            ids,
+            covariance,
+            results,
+        };
+        let views = columns.views();
+        let methods = columns.methods(&views);
+        let fields = request.options.fields;
+        let result = result_document(&methods, fields, &input.media_type).map_err(failed)?;
+        drop(methods);
+        drop(views);
+        // Freeing a large request and result takes a while: not on the job's path.
+        rayon::spawn(move || drop((request, columns)));
         Ok(JobOutput {
             result,
             figures: Vec::new(),

@@ -10,11 +10,13 @@ use serde_json::Value;
 
 use crate::api::config::Limits;
 use crate::api::dto::arrow_request::request_from_arrow;
-use crate::api::dto::arrow_response::response_to_arrow;
+use crate::api::dto::arrow_response::write_arrow;
+use crate::api::dto::fields::Fields;
+use crate::api::dto::point_results::MethodPoints;
 use crate::api::dto::request_to_arrow::request_to_arrow;
 use crate::api::dto::response_from_arrow::response_from_arrow;
 use crate::api::dto::triangulate::{TriangulateRequest, TriangulateResponse};
-use crate::api::dto::triangulate_json_sorted::to_sorted_json;
+use crate::api::dto::triangulate_json_sorted::write_sorted_json;
 use crate::api::error::{ApiError, internal};
 use crate::api::usecase::submit::CheckedInput;
 use crate::io::arrow::ARROW_STREAM;
@@ -80,23 +82,21 @@ pub fn json_input_has_fields(input: &Document) -> Result<bool, String> {
         .map(|input| input.options.is_some_and(|o| o.get("fields").is_some()))
 }
 
-/// The result document of `request`'s `response`, of the input's `media_type`.
+/// The result document of `methods`, of the input's `media_type` and with its `fields`:
+/// an Arrow stream with those fields, or the JSON document with every field.
 ///
 /// # Errors
-/// 500: the response does not serialise (it always does).
+/// 500: the result does not serialise (it always does).
 pub fn result_document(
-    request: &TriangulateRequest,
-    response: &TriangulateResponse,
+    methods: &[MethodPoints],
+    fields: Option<Fields>,
     media_type: &str,
 ) -> Result<Document, ApiError> {
     if media_type == ARROW_STREAM {
-        let fields = request.options.fields.unwrap_or_default();
-        return Ok(Document::new(
-            ARROW_STREAM,
-            response_to_arrow(response, fields)?,
-        ));
+        let bytes = write_arrow(methods, fields.unwrap_or_default())?;
+        return Ok(Document::new(ARROW_STREAM, bytes));
     }
-    to_sorted_json(response)
+    write_sorted_json(methods)
         .map(Document::json)
         .map_err(|e| internal("serialising a result", e))
 }
