@@ -18,6 +18,7 @@ crate::on_each_store!(
     an_arrow_job_with_fields_gives_the_json_jobs_result_and_downloads,
     an_arrow_job_reruns_as_an_arrow_job,
     an_arrow_submission_is_fingerprinted_by_its_stream,
+    a_large_result_is_the_json_of_its_value_from_either_job,
 );
 
 /// The id of a submission's `202 Accepted` job.
@@ -258,4 +259,23 @@ async fn an_arrow_submission_is_fingerprinted_by_its_stream(store: Store) {
     // The same request as JSON is another submission: its input is stored as JSON.
     let json = serde_json::to_vec(&body).unwrap();
     problem(keyed("application/json", json).await.unwrap(), 422).await;
+}
+
+async fn a_large_result_is_the_json_of_its_value_from_either_job(store: Store) {
+    let app = TestApp::spawn(store).await;
+    let mut body = request(700, true);
+    body["methods"] = json!(["midpoint", "dlt"]);
+    let sync: Value = app.post_triangulate(&body).await.json().await.unwrap();
+    // A JSON job's result is the document as a `Value` writes it: keys sorted.
+    let expected = serde_json::to_vec(&sync).unwrap();
+    let json_job = succeeded(&app, app.post_triangulations(&body).await).await;
+    let arrow_job = succeeded(
+        &app,
+        post(&app, "/v1/triangulations", ARROW, "*/*", arrow_body(&body)).await,
+    )
+    .await;
+    for id in [json_job, arrow_job] {
+        let result = bytes(app.get_job_result(&id).await, "application/json").await;
+        assert!(result == expected, "job {id}: not the bytes of the value");
+    }
 }
