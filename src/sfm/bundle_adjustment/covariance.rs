@@ -92,9 +92,9 @@ pub fn point_covariances(
     for (p, v_inverse) in reduced.inverses.iter().enumerate() {
         // T_p = W_p V_p^-1, n x 3, non-zero in the rows of the cameras that see p.
         let mut rows: Vec<(usize, [f64; 3])> = Vec::new();
-        for &a in solver.track(p) {
+        for (position, a) in solver.track(p) {
             let (offset, count) = solver.layout(observations[a].camera);
-            let t = model.w[a] * v_inverse;
+            let t = model.w[position] * v_inverse;
             for r in 0..count {
                 rows.push((offset + r, [t[(r, 0)], t[(r, 1)], t[(r, 2)]]));
             }

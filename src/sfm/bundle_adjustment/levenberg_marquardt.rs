@@ -1,7 +1,10 @@
 //! Levenberg-Marquardt on the reprojection errors of every camera and point, with the
 //! points eliminated by the Schur complement.
 
+use std::ops::Range;
+
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::parametrization::{CameraJacobian, CameraParameters, Parametrization, has_single_focal};
@@ -60,7 +63,8 @@ pub(super) struct Linearization {
     /// Per point, `V_p` and its gradient.
     v: Vec<Matrix3<f64>>,
     point_gradient: Vec<Vector3<f64>>,
-    /// Per observation, `W_o = w J_c^T J_p` (first `count` rows of its camera).
+    /// Per observation in track order (`PointTracks::order`), `W_o = w J_c^T J_p` (first
+    /// `count` rows of its camera).
     pub(super) w: Vec<PointBlock>,
     /// `sum w s`, the squared norm of the weighted residual vector.
     weighted_squared: f64,
@@ -76,6 +80,41 @@ pub(super) struct Reduced {
     pub(super) inverses: Vec<Matrix3<f64>>,
     camera_damping: DVector<f64>,
     point_damping: Vec<Vector3<f64>>,
+}
+
+/// The part of the reduced camera system that a range of points contributes.
+struct Eliminated {
+    /// `sum_p W_p (V_p + D_p)^-1 W_p^T`.
+    s: DMatrix<f64>,
+    /// `sum_p W_p (V_p + D_p)^-1 g_p`.
+    rhs: DVector<f64>,
+    inverses: Vec<Matrix3<f64>>,
+    point_damping: Vec<Vector3<f64>>,
+}
+
+/// Points per task of the linearisation and the elimination, and observations per task of
+/// the cost. The tasks' partial sums are added in task order, so a result does not depend
+/// on the number of threads; a problem of one chunk runs on the calling thread.
+const POINT_CHUNK: usize = 512;
+const OBSERVATION_CHUNK: usize = 2048;
+
+/// `f` of each consecutive range of `chunk` items of `0..len`, in order; on rayon's pool
+/// when there are several.
+fn in_chunks<T: Send>(len: usize, chunk: usize, f: impl Fn(Range<usize>) -> T + Sync) -> Vec<T> {
+    let ranges: Vec<Range<usize>> = (0..len)
+        .step_by(chunk)
+        .map(|start| start..(start + chunk).min(len))
+        .collect();
+    if ranges.len() <= 1 {
+        ranges.into_iter().map(f).collect()
+    } else {
+        ranges.into_par_iter().map(f).collect()
+    }
+}
+
+/// The lower of a failing observation and the lowest one found so far.
+fn lowest(found: Option<usize>, observation: usize) -> Option<usize> {
+    Some(found.map_or(observation, |f| f.min(observation)))
 }
 
 /// A damped Gauss-Newton step.
@@ -167,9 +206,11 @@ impl<'a> Solver<'a> {
         self.parametrization.camera_parameters
     }
 
-    /// Observation indices of point `p`.
-    pub(super) fn track(&self, p: usize) -> &[usize] {
-        &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]]
+    /// Point `p`'s observations: their positions in track order (the index of their
+    /// [`Linearization::w`]) and their indices in the problem.
+    pub(super) fn track(&self, p: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (self.tracks.start[p]..self.tracks.start[p + 1])
+            .map(|position| (position, self.tracks.order[position]))
     }
 
     /// Where camera `camera`'s free parameters sit in the camera block: offset and count.
@@ -265,21 +306,28 @@ impl<'a> Solver<'a> {
 
     /// The cost, `None` when an observation does not project.
     fn cost(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> Option<f64> {
-        let mut cost = 0.0;
-        for o in &self.problem.observations {
-            let residual = projection::residual(
-                self.problem.cameras[o.camera].model(),
-                &cameras[o.camera],
-                &points[o.point],
-                &o.pixel,
-            )?;
-            cost += loss::evaluate(
-                self.options.loss,
-                self.options.loss_scale_px,
-                residual.norm_squared(),
-            )
-            .0;
-        }
+        let observations = &self.problem.observations;
+        let partial = |range: Range<usize>| -> Option<f64> {
+            let mut cost = 0.0;
+            for o in &observations[range] {
+                let residual = projection::residual(
+                    self.problem.cameras[o.camera].model(),
+                    &cameras[o.camera],
+                    &points[o.point],
+                    &o.pixel,
+                )?;
+                cost += loss::evaluate(
+                    self.options.loss,
+                    self.options.loss_scale_px,
+                    residual.norm_squared(),
+                )
+                .0;
+            }
+            Some(cost)
+        };
+        let cost = in_chunks(observations.len(), OBSERVATION_CHUNK, partial)
+            .into_iter()
+            .sum::<Option<f64>>()?;
         cost.is_finite().then_some(cost)
     }
 
@@ -289,54 +337,109 @@ impl<'a> Solver<'a> {
         points: &[Vector3<f64>],
     ) -> Result<(f64, Linearization), BundleAdjustmentError> {
         let n = self.parametrization.camera_parameters;
+        let partials = in_chunks(points.len(), POINT_CHUNK, |range| {
+            self.linearize_points(cameras, points, range)
+        });
         let mut model = Linearization {
             u: DMatrix::zeros(n, n),
             camera_gradient: DVector::zeros(n),
-            v: vec![Matrix3::zeros(); points.len()],
-            point_gradient: vec![Vector3::zeros(); points.len()],
-            w: vec![PointBlock::zeros(); self.problem.observations.len()],
+            v: Vec::with_capacity(points.len()),
+            point_gradient: Vec::with_capacity(points.len()),
+            w: Vec::with_capacity(self.tracks.order.len()),
             weighted_squared: 0.0,
         };
         let mut cost = 0.0;
-        for (index, o) in self.problem.observations.iter().enumerate() {
-            let camera = &cameras[o.camera];
-            let (residual, full, jp) = projection::linearize(
-                self.problem.cameras[o.camera].model(),
-                camera,
-                &points[o.point],
-                &o.pixel,
-            )
-            .ok_or(BundleAdjustmentError::InitialProjection { observation: index })?;
-            let s = residual.norm_squared();
-            let (value, weight) = loss::evaluate(self.options.loss, self.options.loss_scale_px, s);
-            cost += value;
-            model.weighted_squared += weight * s;
-            model.v[o.point] += jp.transpose() * jp * weight;
-            model.point_gradient[o.point] += jp.transpose() * residual * weight;
-            let layout = self.parametrization.layouts[o.camera];
-            if layout.count == 0 {
-                continue;
+        let mut failed = None;
+        for partial in partials {
+            match partial {
+                Ok((part_cost, part)) => {
+                    cost += part_cost;
+                    model.weighted_squared += part.weighted_squared;
+                    model.u += &part.u;
+                    model.camera_gradient += &part.camera_gradient;
+                    model.v.extend(part.v);
+                    model.point_gradient.extend(part.point_gradient);
+                    model.w.extend(part.w);
+                }
+                // The lowest failing observation, whatever the chunking.
+                Err(observation) => failed = lowest(failed, observation),
             }
-            let jc: CameraJacobian = self.parametrization.reduce(o.camera, camera, &full);
-            model.w[index] = jc.transpose() * jp * weight;
-            let (offset, k) = (layout.offset, layout.count);
-            for r in 0..k {
-                let column_r = jc.column(r);
-                model.camera_gradient[offset + r] += column_r.dot(&residual) * weight;
-                for c in 0..k {
-                    model.u[(offset + r, offset + c)] += column_r.dot(&jc.column(c)) * weight;
+        }
+        match failed {
+            Some(observation) => Err(BundleAdjustmentError::InitialProjection { observation }),
+            None => Ok((cost, model)),
+        }
+    }
+
+    /// The terms of the points in `range` (their `V_p`, gradients and `W_o`) and their
+    /// contributions to the camera blocks; `Err` the lowest observation that does not
+    /// project.
+    fn linearize_points(
+        &self,
+        cameras: &[CameraParameters],
+        points: &[Vector3<f64>],
+        range: Range<usize>,
+    ) -> Result<(f64, Linearization), usize> {
+        let n = self.parametrization.camera_parameters;
+        let observations = &self.problem.observations;
+        let positions = self.tracks.start[range.start]..self.tracks.start[range.end];
+        let mut part = Linearization {
+            u: DMatrix::zeros(n, n),
+            camera_gradient: DVector::zeros(n),
+            v: vec![Matrix3::zeros(); range.len()],
+            point_gradient: vec![Vector3::zeros(); range.len()],
+            w: vec![PointBlock::zeros(); positions.len()],
+            weighted_squared: 0.0,
+        };
+        let mut cost = 0.0;
+        let mut failed: Option<usize> = None;
+        for (local, p) in range.clone().enumerate() {
+            for position in self.tracks.start[p]..self.tracks.start[p + 1] {
+                let index = self.tracks.order[position];
+                let o = &observations[index];
+                let camera = &cameras[o.camera];
+                let Some((residual, full, jp)) = projection::linearize(
+                    self.problem.cameras[o.camera].model(),
+                    camera,
+                    &points[p],
+                    &o.pixel,
+                ) else {
+                    failed = lowest(failed, index);
+                    continue;
+                };
+                let s = residual.norm_squared();
+                let (value, weight) =
+                    loss::evaluate(self.options.loss, self.options.loss_scale_px, s);
+                cost += value;
+                part.weighted_squared += weight * s;
+                part.v[local] += jp.transpose() * jp * weight;
+                part.point_gradient[local] += jp.transpose() * residual * weight;
+                let layout = self.parametrization.layouts[o.camera];
+                if layout.count == 0 {
+                    continue;
+                }
+                let jc: CameraJacobian = self.parametrization.reduce(o.camera, camera, &full);
+                part.w[position - positions.start] = jc.transpose() * jp * weight;
+                let (offset, k) = (layout.offset, layout.count);
+                for r in 0..k {
+                    let column_r = jc.column(r);
+                    part.camera_gradient[offset + r] += column_r.dot(&residual) * weight;
+                    for c in 0..k {
+                        part.u[(offset + r, offset + c)] += column_r.dot(&jc.column(c)) * weight;
+                    }
                 }
             }
         }
-        Ok((cost, model))
+        match failed {
+            Some(observation) => Err(observation),
+            None => Ok((cost, part)),
+        }
     }
 
     /// The damped reduced camera system of `model` at damping `lambda` (the Schur
     /// complement of the point blocks), `None` when a point block is not positive definite.
     pub(super) fn reduce(&self, model: &Linearization, lambda: f64) -> Option<Reduced> {
         let n = self.parametrization.camera_parameters;
-        let layouts = &self.parametrization.layouts;
-        let observations = &self.problem.observations;
         let mut s = model.u.clone();
         let mut camera_damping = DVector::zeros(n);
         for i in 0..n {
@@ -346,58 +449,87 @@ impl<'a> Solver<'a> {
         let mut rhs = -&model.camera_gradient;
         let mut inverses = Vec::with_capacity(model.v.len());
         let mut point_damping = Vec::with_capacity(model.v.len());
-        let mut scaled: Vec<PointBlock> = Vec::new();
-        {
-            let s_data = s.as_mut_slice();
-            for (p, v) in model.v.iter().enumerate() {
-                let damping =
-                    Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
-                let inverse = (v + Matrix3::from_diagonal(&damping)).cholesky()?.inverse();
-                inverses.push(inverse);
-                point_damping.push(damping);
-                let track = &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]];
-                scaled.clear();
-                for &a in track {
-                    scaled.push(model.w[a] * inverse);
-                }
-                for (ia, &a) in track.iter().enumerate() {
-                    let la = layouts[observations[a].camera];
-                    if la.count == 0 {
-                        continue;
-                    }
-                    let ta = &scaled[ia];
-                    let gp = &model.point_gradient[p];
-                    for r in 0..la.count {
-                        rhs[la.offset + r] +=
-                            ta[(r, 0)] * gp.x + ta[(r, 1)] * gp.y + ta[(r, 2)] * gp.z;
-                    }
-                    for &b in &track[ia..] {
-                        let lb = layouts[observations[b].camera];
-                        if lb.count == 0 {
-                            continue;
-                        }
-                        let wb = &model.w[b];
-                        let mirror = a != b;
-                        for r in 0..la.count {
-                            let (t0, t1, t2) = (ta[(r, 0)], ta[(r, 1)], ta[(r, 2)]);
-                            for c in 0..lb.count {
-                                let value = t0 * wb[(c, 0)] + t1 * wb[(c, 1)] + t2 * wb[(c, 2)];
-                                let (row, column) = (la.offset + r, lb.offset + c);
-                                s_data[column * n + row] -= value;
-                                if mirror {
-                                    s_data[row * n + column] -= value;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
+        for part in in_chunks(model.v.len(), POINT_CHUNK, |range| {
+            self.eliminate_points(model, lambda, range)
+        }) {
+            let part = part?;
+            s -= &part.s;
+            rhs += &part.rhs;
+            inverses.extend(part.inverses);
+            point_damping.extend(part.point_damping);
         }
         Some(Reduced {
             s,
             rhs,
             inverses,
             camera_damping,
+            point_damping,
+        })
+    }
+
+    /// The points of `range` eliminated: `sum_p W_p (V_p + D_p)^-1 W_p^T` in `s`, the
+    /// matching `sum_p W_p (V_p + D_p)^-1 g_p` in `rhs`, and each point's inverse and
+    /// damping.
+    fn eliminate_points(
+        &self,
+        model: &Linearization,
+        lambda: f64,
+        range: Range<usize>,
+    ) -> Option<Eliminated> {
+        let n = self.parametrization.camera_parameters;
+        let layouts = &self.parametrization.layouts;
+        let observations = &self.problem.observations;
+        let mut s = DMatrix::zeros(n, n);
+        let mut rhs = DVector::zeros(n);
+        let mut inverses = Vec::with_capacity(range.len());
+        let mut point_damping = Vec::with_capacity(range.len());
+        let mut scaled: Vec<PointBlock> = Vec::new();
+        let s_data = s.as_mut_slice();
+        for p in range {
+            let v = &model.v[p];
+            let damping =
+                Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
+            let inverse = (v + Matrix3::from_diagonal(&damping)).cholesky()?.inverse();
+            inverses.push(inverse);
+            point_damping.push(damping);
+            let positions = self.tracks.start[p]..self.tracks.start[p + 1];
+            scaled.clear();
+            scaled.extend(model.w[positions.clone()].iter().map(|w| w * inverse));
+            let gp = &model.point_gradient[p];
+            for (ia, a) in positions.clone().enumerate() {
+                let la = layouts[observations[self.tracks.order[a]].camera];
+                if la.count == 0 {
+                    continue;
+                }
+                let ta = &scaled[ia];
+                for r in 0..la.count {
+                    rhs[la.offset + r] += ta[(r, 0)] * gp.x + ta[(r, 1)] * gp.y + ta[(r, 2)] * gp.z;
+                }
+                for b in a..positions.end {
+                    let lb = layouts[observations[self.tracks.order[b]].camera];
+                    if lb.count == 0 {
+                        continue;
+                    }
+                    let wb = &model.w[b];
+                    let mirror = a != b;
+                    for r in 0..la.count {
+                        let (t0, t1, t2) = (ta[(r, 0)], ta[(r, 1)], ta[(r, 2)]);
+                        for c in 0..lb.count {
+                            let value = t0 * wb[(c, 0)] + t1 * wb[(c, 1)] + t2 * wb[(c, 2)];
+                            let (row, column) = (la.offset + r, lb.offset + c);
+                            s_data[column * n + row] += value;
+                            if mirror {
+                                s_data[row * n + column] += value;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Some(Eliminated {
+            s,
+            rhs,
+            inverses,
             point_damping,
         })
     }
@@ -421,9 +553,9 @@ impl<'a> Solver<'a> {
         let mut points = Vec::with_capacity(model.v.len());
         for (p, inverse) in inverses.iter().enumerate() {
             let mut right = -model.point_gradient[p];
-            for &a in &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]] {
-                let layout = layouts[observations[a].camera];
-                let w = &model.w[a];
+            for position in self.tracks.start[p]..self.tracks.start[p + 1] {
+                let layout = layouts[observations[self.tracks.order[position]].camera];
+                let w = &model.w[position];
                 for r in 0..layout.count {
                     let h = cameras[layout.offset + r];
                     right.x -= w[(r, 0)] * h;
