@@ -108,7 +108,7 @@ fn in_chunks<T: Send>(len: usize, chunk: usize, f: impl Fn(Range<usize>) -> T + 
     if ranges.len() <= 1 {
         ranges.into_iter().map(f).collect()
     } else {
-        ranges.into_par_iter().map(f).collect()
+        ranges.into_par_iter().map(&f).collect()
     }
 }
 
