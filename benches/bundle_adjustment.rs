@@ -1,4 +1,5 @@
-//! Speed of `sfm::bundle_adjustment::adjust` to convergence (default options, one thread):
+//! Speed of `sfm::bundle_adjustment::adjust` to convergence (default options, on rayon's
+//! pool; `RAYON_NUM_THREADS=1` for one thread):
 //! 3 cameras x 20 points, every point in every view; and a Fountain-P11-sized problem, 11
 //! cameras x 5000 points, each point seen by 2 to 5 neighbouring cameras (3.5 on average;
 //! Fountain-P11's tracks average 3.3). Pinhole cameras on an arc, 0.5 px noise, the start

@@ -151,13 +151,36 @@ impl Parametrization {
         (u, Matrix3x2::from_columns(&[b1, b2]))
     }
 
+    /// `B` of camera 1's sphere at camera 1's current parameters `camera1`, for
+    /// [`Self::reduce_on`].
+    pub(crate) fn sphere_basis(&self, camera1: &CameraParameters) -> Matrix3x2<f64> {
+        self.sphere(&camera1.center_in_world).1
+    }
+
     /// The Jacobian with respect to camera `index`'s free parameters (its first
     /// `layout.count` columns) from the one with respect to its full local tangent.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn reduce(
         &self,
         index: usize,
         camera: &CameraParameters,
+        full: &CameraJacobian,
+    ) -> CameraJacobian {
+        let basis = if self.layouts[index].center == CenterFreedom::Sphere {
+            self.sphere_basis(camera)
+        } else {
+            Matrix3x2::zeros()
+        };
+        self.reduce_on(index, &basis, full)
+    }
+
+    /// [`Self::reduce`] with camera 1's sphere basis `sphere` computed once
+    /// ([`Self::sphere_basis`]; unused by the other cameras).
+    #[inline]
+    pub(crate) fn reduce_on(
+        &self,
+        index: usize,
+        sphere: &Matrix3x2<f64>,
         full: &CameraJacobian,
     ) -> CameraJacobian {
         let layout = &self.layouts[index];
@@ -172,8 +195,7 @@ impl Parametrization {
         match layout.center {
             CenterFreedom::Fixed => {}
             CenterFreedom::Sphere => {
-                let (_, basis) = self.sphere(&camera.center_in_world);
-                let by_delta = full.fixed_view::<2, 3>(0, 3) * basis;
+                let by_delta = full.fixed_view::<2, 3>(0, 3) * sphere;
                 reduced
                     .fixed_view_mut::<2, 2>(0, column)
                     .copy_from(&by_delta);

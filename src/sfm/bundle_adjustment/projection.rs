@@ -106,12 +106,16 @@ pub(crate) fn linearize(
     camera_jacobian[(1, 7)] = d.y;
     camera_jacobian[(0, 8)] = 1.0;
     camera_jacobian[(1, 9)] = 1.0;
-    let finite = residual
-        .iter()
-        .chain(camera_jacobian.iter())
-        .chain(point.iter())
-        .all(|v| v.is_finite());
+    let finite = all_finite(residual.as_slice())
+        & all_finite(camera_jacobian.as_slice())
+        & all_finite(point.as_slice());
     finite.then_some((residual, camera_jacobian, point))
+}
+
+/// Whether every value is finite, without a branch per value.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |all, v| all & v.is_finite())
 }
 
 #[cfg(test)]
