@@ -8,10 +8,12 @@
 //! Vision Algorithms: Theory and Practice, 2000; Hartley & Zisserman, *Multiple View
 //! Geometry*, 2nd ed., appendix 6.
 
+mod chunks;
 mod covariance;
 mod error;
 mod levenberg_marquardt;
 mod loss;
+mod normal_equations;
 mod options;
 mod parametrization;
 mod problem;
