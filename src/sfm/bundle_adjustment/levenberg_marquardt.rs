@@ -1,11 +1,16 @@
-//! Levenberg-Marquardt on the reprojection errors of every camera and point, with the
-//! points eliminated by the Schur complement.
+//! Levenberg-Marquardt on the reprojection errors of every camera and point: the
+//! iteration, its damping and its stopping tests; each step's normal equations, with the
+//! points eliminated by the Schur complement, are `normal_equations.rs`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
+use std::ops::Range;
+
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::parametrization::{CameraJacobian, CameraParameters, Parametrization, has_single_focal};
-use super::problem::{PointTracks, validate};
+use super::chunks::{OBSERVATION_CHUNK, in_chunks};
+use super::normal_equations::{Linearization, NormalEquations, Reduced, Step};
+use super::parametrization::{CameraParameters, Parametrization, has_single_focal};
+use super::problem::validate;
 use super::projection;
 use super::{BundleAdjustmentError, BundleAdjustmentOptions, BundleAdjustmentProblem, loss};
 use crate::geometry::{CameraModel, Intrinsics, LensCamera, Pose, rotation};
@@ -43,55 +48,13 @@ pub struct Adjustment {
     pub points_behind_camera: Vec<usize>,
 }
 
-/// Diagonal of `J^T J` clamped into this range before it scales the damping (as Ceres).
-const MIN_DIAGONAL: f64 = 1e-6;
-const MAX_DIAGONAL: f64 = 1e32;
 /// The damping never falls below this, so the damped system stays positive definite.
 const MIN_DAMPING: f64 = 1e-15;
-
-pub(super) type PointBlock = SMatrix<f64, 10, 3>;
-
-/// The Gauss-Newton model at the current estimate: `H = J^T W J` in blocks and
-/// `g = J^T W e`, `W` the loss weights `rho'(s)`.
-pub(super) struct Linearization {
-    /// Camera-camera blocks of `H` (block diagonal), dense.
-    u: DMatrix<f64>,
-    camera_gradient: DVector<f64>,
-    /// Per point, `V_p` and its gradient.
-    v: Vec<Matrix3<f64>>,
-    point_gradient: Vec<Vector3<f64>>,
-    /// Per observation, `W_o = w J_c^T J_p` (first `count` rows of its camera).
-    pub(super) w: Vec<PointBlock>,
-    /// `sum w s`, the squared norm of the weighted residual vector.
-    weighted_squared: f64,
-}
-
-/// The reduced camera system `S h_c = rhs` of a damped model and what the back
-/// substitution of the points needs.
-pub(super) struct Reduced {
-    /// `U + D_c - sum_p W_p (V_p + D_p)^-1 W_p^T`.
-    pub(super) s: DMatrix<f64>,
-    rhs: DVector<f64>,
-    /// Per point, `(V_p + D_p)^-1`.
-    pub(super) inverses: Vec<Matrix3<f64>>,
-    camera_damping: DVector<f64>,
-    point_damping: Vec<Vector3<f64>>,
-}
-
-/// A damped Gauss-Newton step.
-struct Step {
-    cameras: DVector<f64>,
-    points: Vec<Vector3<f64>>,
-    /// The decrease of the model `F + 2 g^T h + h^T H h` of the cost.
-    predicted_decrease: f64,
-    squared_norm: f64,
-}
 
 pub(super) struct Solver<'a> {
     problem: &'a BundleAdjustmentProblem,
     options: &'a BundleAdjustmentOptions,
-    tracks: PointTracks,
-    parametrization: Parametrization,
+    equations: NormalEquations<'a>,
 }
 
 /// Adjusts every camera pose and point (and the intrinsics the options free) to minimise
@@ -155,8 +118,7 @@ impl<'a> Solver<'a> {
             Self {
                 problem,
                 options,
-                tracks,
-                parametrization,
+                equations: NormalEquations::new(problem, options, tracks, parametrization),
             },
             cameras,
         ))
@@ -164,17 +126,19 @@ impl<'a> Solver<'a> {
 
     /// The free camera parameters (the size of the reduced camera system).
     pub(super) fn camera_parameters(&self) -> usize {
-        self.parametrization.camera_parameters
+        self.equations.parametrization.camera_parameters
     }
 
-    /// Observation indices of point `p`.
-    pub(super) fn track(&self, p: usize) -> &[usize] {
-        &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]]
+    /// Point `p`'s observations: their positions in track order (the index of their
+    /// [`Linearization::w`]) and their indices in the problem.
+    pub(super) fn track(&self, p: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let tracks = &self.equations.tracks;
+        (tracks.start[p]..tracks.start[p + 1]).map(|position| (position, tracks.order[position]))
     }
 
     /// Where camera `camera`'s free parameters sit in the camera block: offset and count.
     pub(super) fn layout(&self, camera: usize) -> (usize, usize) {
-        let layout = self.parametrization.layouts[camera];
+        let layout = self.equations.parametrization.layouts[camera];
         (layout.offset, layout.count)
     }
 
@@ -184,7 +148,9 @@ impl<'a> Solver<'a> {
         points: &mut [Vector3<f64>],
     ) -> Result<BundleAdjustmentReport, BundleAdjustmentError> {
         let options = self.options;
-        let (mut cost, mut model) = self.linearize(cameras, points)?;
+        let equations = &self.equations;
+        let mut model = equations.linearization();
+        let mut cost = equations.linearize(cameras, points, &mut model)?;
         let initial_cost = cost;
         let report = |iterations, cost, termination| BundleAdjustmentReport {
             iterations,
@@ -198,29 +164,39 @@ impl<'a> Solver<'a> {
         if self.gradient_converged(&model) {
             return Ok(report(0, cost, Termination::ConvergedGradient));
         }
+        let mut reduced = equations.reduced();
+        let mut step = Step::zeros(self.camera_parameters(), points.len());
+        let mut candidate_cameras = cameras.to_vec();
+        let mut candidate_points = points.to_vec();
         let mut damping = options.initial_damping;
         let mut growth = 2.0;
         for iteration in 1..=options.max_iterations {
-            let Some(step) = self.solve(&model, damping) else {
+            if !equations.solve(&model, damping, &mut reduced, &mut step) {
                 damping *= growth;
                 growth *= 2.0;
                 if damping > options.max_damping {
                     return Ok(report(iteration, cost, Termination::NoProgress));
                 }
                 continue;
-            };
+            }
             let tolerance = options.step_tolerance;
             let small_step = step.squared_norm.sqrt()
                 <= tolerance * (self.squared_norm(cameras, points).sqrt() + tolerance);
-            let candidate = self.apply(cameras, points, &step);
-            let candidate_cost = candidate
-                .as_ref()
-                .and_then(|(c, p)| self.cost(c, p))
-                .unwrap_or(f64::INFINITY);
+            let candidate_cost = if self.apply(
+                cameras,
+                points,
+                &step,
+                &mut candidate_cameras,
+                &mut candidate_points,
+            ) {
+                self.cost(&candidate_cameras, &candidate_points)
+                    .unwrap_or(f64::INFINITY)
+            } else {
+                f64::INFINITY
+            };
             if candidate_cost < cost {
-                let (new_cameras, new_points) = candidate.expect("a finite cost has a candidate");
-                cameras.copy_from_slice(&new_cameras);
-                points.copy_from_slice(&new_points);
+                cameras.copy_from_slice(&candidate_cameras);
+                points.copy_from_slice(&candidate_points);
                 let decrease = cost - candidate_cost;
                 cost = candidate_cost;
                 let ratio = decrease / step.predicted_decrease;
@@ -235,7 +211,7 @@ impl<'a> Solver<'a> {
                 if small_step {
                     return Ok(report(iteration, cost, Termination::ConvergedStep));
                 }
-                model = self.linearize(cameras, points)?.1;
+                equations.linearize(cameras, points, &mut model)?;
                 if self.gradient_converged(&model) {
                     return Ok(report(iteration, cost, Termination::ConvergedGradient));
                 }
@@ -265,240 +241,90 @@ impl<'a> Solver<'a> {
 
     /// The cost, `None` when an observation does not project.
     fn cost(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> Option<f64> {
-        let mut cost = 0.0;
-        for o in &self.problem.observations {
-            let residual = projection::residual(
-                self.problem.cameras[o.camera].model(),
-                &cameras[o.camera],
-                &points[o.point],
-                &o.pixel,
-            )?;
-            cost += loss::evaluate(
-                self.options.loss,
-                self.options.loss_scale_px,
-                residual.norm_squared(),
-            )
-            .0;
-        }
+        let observations = &self.problem.observations;
+        let partial = |range: Range<usize>| -> Option<f64> {
+            let mut cost = 0.0;
+            for o in &observations[range] {
+                let residual = projection::residual(
+                    self.problem.cameras[o.camera].model(),
+                    &cameras[o.camera],
+                    &points[o.point],
+                    &o.pixel,
+                )?;
+                cost += loss::evaluate(
+                    self.options.loss,
+                    self.options.loss_scale_px,
+                    residual.norm_squared(),
+                )
+                .0;
+            }
+            Some(cost)
+        };
+        let cost = in_chunks(observations.len(), OBSERVATION_CHUNK, partial)
+            .into_iter()
+            .sum::<Option<f64>>()?;
         cost.is_finite().then_some(cost)
     }
 
+    /// The cost and the Gauss-Newton model at the given estimate.
     pub(super) fn linearize(
         &self,
         cameras: &[CameraParameters],
         points: &[Vector3<f64>],
     ) -> Result<(f64, Linearization), BundleAdjustmentError> {
-        let n = self.parametrization.camera_parameters;
-        let mut model = Linearization {
-            u: DMatrix::zeros(n, n),
-            camera_gradient: DVector::zeros(n),
-            v: vec![Matrix3::zeros(); points.len()],
-            point_gradient: vec![Vector3::zeros(); points.len()],
-            w: vec![PointBlock::zeros(); self.problem.observations.len()],
-            weighted_squared: 0.0,
-        };
-        let mut cost = 0.0;
-        for (index, o) in self.problem.observations.iter().enumerate() {
-            let camera = &cameras[o.camera];
-            let (residual, full, jp) = projection::linearize(
-                self.problem.cameras[o.camera].model(),
-                camera,
-                &points[o.point],
-                &o.pixel,
-            )
-            .ok_or(BundleAdjustmentError::InitialProjection { observation: index })?;
-            let s = residual.norm_squared();
-            let (value, weight) = loss::evaluate(self.options.loss, self.options.loss_scale_px, s);
-            cost += value;
-            model.weighted_squared += weight * s;
-            model.v[o.point] += jp.transpose() * jp * weight;
-            model.point_gradient[o.point] += jp.transpose() * residual * weight;
-            let layout = self.parametrization.layouts[o.camera];
-            if layout.count == 0 {
-                continue;
-            }
-            let jc: CameraJacobian = self.parametrization.reduce(o.camera, camera, &full);
-            model.w[index] = jc.transpose() * jp * weight;
-            let (offset, k) = (layout.offset, layout.count);
-            for r in 0..k {
-                let column_r = jc.column(r);
-                model.camera_gradient[offset + r] += column_r.dot(&residual) * weight;
-                for c in 0..k {
-                    model.u[(offset + r, offset + c)] += column_r.dot(&jc.column(c)) * weight;
-                }
-            }
-        }
+        let mut model = self.equations.linearization();
+        let cost = self.equations.linearize(cameras, points, &mut model)?;
         Ok((cost, model))
     }
 
     /// The damped reduced camera system of `model` at damping `lambda` (the Schur
     /// complement of the point blocks), `None` when a point block is not positive definite.
     pub(super) fn reduce(&self, model: &Linearization, lambda: f64) -> Option<Reduced> {
-        let n = self.parametrization.camera_parameters;
-        let layouts = &self.parametrization.layouts;
-        let observations = &self.problem.observations;
-        let mut s = model.u.clone();
-        let mut camera_damping = DVector::zeros(n);
-        for i in 0..n {
-            camera_damping[i] = lambda * model.u[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL);
-            s[(i, i)] += camera_damping[i];
-        }
-        let mut rhs = -&model.camera_gradient;
-        let mut inverses = Vec::with_capacity(model.v.len());
-        let mut point_damping = Vec::with_capacity(model.v.len());
-        let mut scaled: Vec<PointBlock> = Vec::new();
-        {
-            let s_data = s.as_mut_slice();
-            for (p, v) in model.v.iter().enumerate() {
-                let damping =
-                    Vector3::from_fn(|i, _| lambda * v[(i, i)].clamp(MIN_DIAGONAL, MAX_DIAGONAL));
-                let inverse = (v + Matrix3::from_diagonal(&damping)).cholesky()?.inverse();
-                inverses.push(inverse);
-                point_damping.push(damping);
-                let track = &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]];
-                scaled.clear();
-                for &a in track {
-                    scaled.push(model.w[a] * inverse);
-                }
-                for (ia, &a) in track.iter().enumerate() {
-                    let la = layouts[observations[a].camera];
-                    if la.count == 0 {
-                        continue;
-                    }
-                    let ta = &scaled[ia];
-                    let gp = &model.point_gradient[p];
-                    for r in 0..la.count {
-                        rhs[la.offset + r] +=
-                            ta[(r, 0)] * gp.x + ta[(r, 1)] * gp.y + ta[(r, 2)] * gp.z;
-                    }
-                    for &b in &track[ia..] {
-                        let lb = layouts[observations[b].camera];
-                        if lb.count == 0 {
-                            continue;
-                        }
-                        let wb = &model.w[b];
-                        let mirror = a != b;
-                        for r in 0..la.count {
-                            let (t0, t1, t2) = (ta[(r, 0)], ta[(r, 1)], ta[(r, 2)]);
-                            for c in 0..lb.count {
-                                let value = t0 * wb[(c, 0)] + t1 * wb[(c, 1)] + t2 * wb[(c, 2)];
-                                let (row, column) = (la.offset + r, lb.offset + c);
-                                s_data[column * n + row] -= value;
-                                if mirror {
-                                    s_data[row * n + column] -= value;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        Some(Reduced {
-            s,
-            rhs,
-            inverses,
-            camera_damping,
-            point_damping,
-        })
+        let mut reduced = self.equations.reduced();
+        self.equations
+            .reduce(model, lambda, &mut reduced)
+            .then_some(reduced)
     }
 
-    /// The damped step of `model` at damping `lambda`, `None` when a system is not
-    /// positive definite.
-    fn solve(&self, model: &Linearization, lambda: f64) -> Option<Step> {
-        let layouts = &self.parametrization.layouts;
-        let observations = &self.problem.observations;
-        let Reduced {
-            s,
-            rhs,
-            inverses,
-            camera_damping,
-            point_damping,
-        } = self.reduce(model, lambda)?;
-        let cameras = s.cholesky()?.solve(&rhs);
-        let mut predicted = -cameras.dot(&model.camera_gradient)
-            + cameras.component_mul(&camera_damping).dot(&cameras);
-        let mut squared_norm = cameras.norm_squared();
-        let mut points = Vec::with_capacity(model.v.len());
-        for (p, inverse) in inverses.iter().enumerate() {
-            let mut right = -model.point_gradient[p];
-            for &a in &self.tracks.order[self.tracks.start[p]..self.tracks.start[p + 1]] {
-                let layout = layouts[observations[a].camera];
-                let w = &model.w[a];
-                for r in 0..layout.count {
-                    let h = cameras[layout.offset + r];
-                    right.x -= w[(r, 0)] * h;
-                    right.y -= w[(r, 1)] * h;
-                    right.z -= w[(r, 2)] * h;
-                }
-            }
-            let step = inverse * right;
-            predicted += -step.dot(&model.point_gradient[p])
-                + step.component_mul(&point_damping[p]).dot(&step);
-            squared_norm += step.norm_squared();
-            points.push(step);
-        }
-        (predicted.is_finite() && squared_norm.is_finite()).then_some(Step {
-            cameras,
-            points,
-            predicted_decrease: predicted,
-            squared_norm,
-        })
-    }
-
-    /// The estimate moved by `step`, `None` when a focal length would not stay positive.
+    /// The estimate moved by `step` into `moved_cameras` and `moved_points`, `false` when a
+    /// focal length would not stay positive.
     fn apply(
         &self,
         cameras: &[CameraParameters],
         points: &[Vector3<f64>],
         step: &Step,
-    ) -> Option<(Vec<CameraParameters>, Vec<Vector3<f64>>)> {
-        let moved_cameras = cameras
-            .iter()
-            .enumerate()
-            .map(|(index, camera)| {
-                self.parametrization
-                    .retract(index, camera, step.cameras.as_slice())
-            })
-            .collect::<Option<Vec<_>>>()?;
-        let moved_points = points
-            .iter()
-            .zip(&step.points)
-            .map(|(p, h)| p + h)
-            .collect();
-        Some((moved_cameras, moved_points))
+        moved_cameras: &mut [CameraParameters],
+        moved_points: &mut [Vector3<f64>],
+    ) -> bool {
+        for (index, (camera, moved)) in cameras.iter().zip(moved_cameras.iter_mut()).enumerate() {
+            match self
+                .equations
+                .parametrization
+                .retract(index, camera, step.cameras.as_slice())
+            {
+                Some(retracted) => *moved = retracted,
+                None => return false,
+            }
+        }
+        for ((p, h), moved) in points.iter().zip(&step.points).zip(moved_points.iter_mut()) {
+            *moved = p + h;
+        }
+        true
     }
 
     fn squared_norm(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> f64 {
         let cameras: f64 = cameras
             .iter()
             .enumerate()
-            .map(|(index, camera)| self.parametrization.squared_norm(index, camera))
+            .map(|(index, camera)| self.equations.parametrization.squared_norm(index, camera))
             .sum();
         cameras + points.iter().map(|p| p.norm_squared()).sum::<f64>()
     }
 
-    /// The largest cosine between the weighted residual vector and a column of the
-    /// weighted Jacobian, `|g_i| / (sqrt(H_ii) sqrt(sum w s))`, against the tolerance.
+    /// MINPACK's `gtol` test: the largest cosine between the weighted residual vector and a
+    /// column of the weighted Jacobian against the tolerance.
     fn gradient_converged(&self, model: &Linearization) -> bool {
-        let residual_norm = model.weighted_squared.sqrt();
-        if !(residual_norm > 0.0) {
-            return true;
-        }
-        let cosine = |g: f64, h: f64| {
-            if h > 0.0 {
-                g.abs() / (h.sqrt() * residual_norm)
-            } else {
-                0.0
-            }
-        };
-        let cameras = (0..model.camera_gradient.len())
-            .map(|i| cosine(model.camera_gradient[i], model.u[(i, i)]));
-        let points = model
-            .v
-            .iter()
-            .zip(&model.point_gradient)
-            .flat_map(|(v, g)| (0..3).map(move |i| cosine(g[i], v[(i, i)])));
-        cameras.chain(points).fold(0.0, f64::max) <= self.options.gradient_tolerance
+        model.largest_gradient_cosine() <= self.options.gradient_tolerance
     }
 
     fn points_behind(&self, cameras: &[CameraParameters], points: &[Vector3<f64>]) -> Vec<usize> {
