@@ -36,6 +36,13 @@ stop_server() {
     fi
     SERVER_PID=""
     if [ -n "${DATA_DIR:-}" ]; then
+        # The server's errors reach the test's output (5xx details are only logged), and the
+        # whole log is kept under target/ci-logs.
+        if [ -f "$SERVER_LOG" ]; then
+            grep -E ' ERROR ' "$SERVER_LOG" | tail -n 50 >&2 || true
+            mkdir -p target/ci-logs
+            cp "$SERVER_LOG" "target/ci-logs/$(basename "$0" .sh)-$$-server.log"
+        fi
         rm -rf "$DATA_DIR"
         DATA_DIR=""
     fi

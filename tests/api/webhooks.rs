@@ -308,6 +308,13 @@ async fn a_url_the_server_does_not_allow_is_a_422(store: Store) {
     let mut empty_secret = with_notify("http://127.0.0.1:9/hook", Some(""));
     let refused = problem(app.post_triangulations(&empty_secret).await, 422).await;
     assert_eq!(refused["pointer"], "/notify/secret");
+    // PostgreSQL's JSONB cannot hold U+0000: both stores refuse it where it is.
+    for (field, pointer) in [("secret", "/notify/secret"), ("url", "/notify/url")] {
+        let mut nul = with_notify("http://127.0.0.1:9/hook", Some("ok"));
+        nul["notify"][field] = json!(format!("{}\u{0}", nul["notify"][field].as_str().unwrap()));
+        let refused = problem(app.post_triangulations(&nul).await, 422).await;
+        assert_eq!(refused["pointer"], pointer, "{refused}");
+    }
     empty_secret["notify"]["secret"] = json!("ok");
     assert_eq!(app.post_triangulations(&empty_secret).await.status(), 202);
     // An unknown field of notify is a 422 like any other.

@@ -68,9 +68,9 @@ impl Submitter {
     /// with an idempotency key, the job of the earlier submission of the same kind, input
     /// and job fields under that key when there is one.
     ///
-    /// A string of a JSON input holding U+0000 is a 422: PostgreSQL's JSONB cannot store
-    /// it, and both stores refuse it so that a job is accepted by one exactly when it is by
-    /// the other.
+    /// A string of a JSON input or of the job fields (name, labels, notification) holding
+    /// U+0000 is a 422: PostgreSQL's JSONB cannot store it, and both stores refuse it so
+    /// that a job is accepted by one exactly when it is by the other.
     pub async fn submit_input(
         &self,
         kind: &'static str,
@@ -82,16 +82,18 @@ impl Submitter {
             .then(|| serde_json::to_value(&meta))
             .transpose()
             .map_err(|e| internal("storing a job's fields", e))?;
+        if let Some(pointer) = job
+            .as_ref()
+            .and_then(|job| nul_character(job, String::new()))
+        {
+            return Err(holds_nul(pointer));
+        }
         let keyed = headers.key.is_some();
         let (input, fingerprint) = tokio::task::spawn_blocking(move || {
             let (input, fingerprint) = match check()? {
                 CheckedInput::Json(value) => {
                     if let Some(pointer) = nul_character(&value, String::new()) {
-                        return Err(ApiError::invalid(
-                            InvalidKind::Schema,
-                            pointer,
-                            "holds the character U+0000, which a stored job cannot",
-                        ));
+                        return Err(holds_nul(pointer));
                     }
                     let fingerprint = keyed.then(|| fingerprint(kind, &value, job.as_ref()));
                     (Document::from_json(&value), fingerprint)
@@ -211,6 +213,15 @@ fn write_canonical(value: &Value, hasher: &mut Sha256) {
 }
 
 /// The JSON pointer of the first string (value or key) holding U+0000.
+/// The 422 of a string holding U+0000 at `pointer`.
+fn holds_nul(pointer: String) -> ApiError {
+    ApiError::invalid(
+        InvalidKind::Schema,
+        pointer,
+        "holds the character U+0000, which a stored job cannot",
+    )
+}
+
 fn nul_character(value: &Value, at: String) -> Option<String> {
     let escape = |key: &str| key.replace('~', "~0").replace('/', "~1");
     match value {
