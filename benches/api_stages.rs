@@ -10,7 +10,8 @@
 //!   field or `position` and `status` only;
 //! - `serialise_arrow`: the response as an Arrow IPC stream.
 //!
-//! Run: `cargo bench --bench api_stages`.
+//! Run: `cargo bench --bench api_stages`. The allocator is the server's (mimalloc), so each
+//! stage allocates as it does in `trilab serve`.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -24,6 +25,9 @@ use trilab::api::dto::triangulate::TriangulateRequest;
 use trilab::api::dto::triangulate_json::write_json;
 use trilab::api::extract::{JsonBody, parse};
 use trilab::api::usecase::triangulate::triangulate;
+
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[path = "support/requests.rs"]
 mod requests;
