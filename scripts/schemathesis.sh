@@ -9,6 +9,9 @@
 # requests per operation and generation mode is printed (scripts/schemathesis_acceptance.py),
 # and the run fails when fewer than half of the schema-valid triangulation, reconstruction
 # and experiment submissions were accepted.
+# One schemathesis worker: CPython 3.11's ast.parse is not thread-safe (CPython issue
+# gh-106905: a SystemError "AST constructor recursion depth mismatch" when two threads
+# build strategies that Hypothesis describes by their lambdas' source at once).
 # Seeded (the same cases in the same order) and bounded: at most SCHEMATHESIS_MAX_EXAMPLES
 # cases per operation and round, until SCHEMATHESIS_MAX_TIME seconds are spent (default 150).
 #
@@ -46,7 +49,7 @@ hooks_dir=$PWD/scripts
     --max-examples "${SCHEMATHESIS_MAX_EXAMPLES:-40}" \
     --max-time "${SCHEMATHESIS_MAX_TIME:-150}" \
     --seed "${SCHEMATHESIS_SEED:-20261215}" \
-    --workers 2 \
+    --workers 1 \
     --request-timeout 30 \
     --suppress-health-check too_slow,filter_too_much) || status=$?
 python3 scripts/schemathesis_acceptance.py "$work/answers.json" || status=${status:-1}
