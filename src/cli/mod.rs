@@ -7,6 +7,7 @@ mod methods;
 mod openapi;
 mod output;
 mod presets;
+mod reconstruct;
 mod report;
 mod run;
 mod serve;
@@ -46,6 +47,9 @@ enum Command {
     Openapi(openapi::Args),
     /// Triangulate a request file in-process, as JSON, CSV, PLY or a COLMAP model.
     Triangulate(triangulate::Args),
+    /// Reconstruct a request file in-process (poses, points, bundle adjustment, evaluation),
+    /// as the reconstruction job does.
+    Reconstruct(reconstruct::Args),
 }
 
 pub fn run(cli: Cli) -> Result<(), CliError> {
@@ -60,5 +64,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Serve(args) => serve::run(args),
         Command::Openapi(args) => openapi::run(args),
         Command::Triangulate(args) => triangulate::run(args),
+        Command::Reconstruct(args) => reconstruct::run(args),
     }
 }

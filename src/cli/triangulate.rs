@@ -2,7 +2,7 @@
 //! triangulated in-process, with the server's default limits, written in any of the API's
 //! output formats.
 
-use std::io::{IsTerminal, Read};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -16,7 +16,7 @@ use trilab::api::kinds::triangulation::CHUNK;
 use trilab::api::usecase::export::export;
 use trilab::api::usecase::triangulate::prepare;
 
-use crate::cli::output::{CliError, write_stdout};
+use crate::cli::output::{CliError, parse_json, read_input, write_stdout};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -103,31 +103,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
 /// The request of the file `path` (`-`: standard input), JSON or an Arrow IPC stream (by
 /// its first bytes); errors name `name` and the position, and the field of a data error.
 fn read_request(path: &str, name: &str, limits: &Limits) -> Result<TriangulateRequest, CliError> {
-    let bytes = if path == "-" {
-        let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
-            .map_err(|e| format!("{name}: {e}"))?;
-        bytes
-    } else {
-        std::fs::read(path).map_err(|e| format!("{name}: {e}"))?
-    };
+    let bytes = read_input(path, name)?;
     if trilab::io::arrow::looks_like_stream(&bytes) {
         return request_from_arrow(&bytes, limits).map_err(|e| format!("{name}: {e}").into());
     }
-    let text = String::from_utf8(bytes).map_err(|e| format!("{name}: {e}"))?;
-    let mut deserializer = serde_json::Deserializer::from_str(&text);
-    let request = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
-        let pointer = trilab::api::extract::pointer(error.path());
-        let inner = error.into_inner();
-        if inner.classify() == serde_json::error::Category::Data && !pointer.is_empty() {
-            format!("{name}: {pointer}: {inner}")
-        } else {
-            format!("{name}: {inner}")
-        }
-    })?;
-    deserializer.end().map_err(|e| format!("{name}: {e}"))?;
-    Ok(request)
+    parse_json(bytes, name)
 }
 
 /// The use case run in chunks, with a progress bar on a terminal for large requests.

@@ -1,6 +1,6 @@
 //! `POST /v1/reconstructions` with `options.bundle_adjustment`: each method's points and
 //! the estimated cameras refined together, evaluated before and after, and every rejected
-//! adjustment option a 422 at its pointer.
+//! adjustment option a 422 at its pointer; `trilab reconstruct` gives the job's result.
 
 use serde_json::{Value, json};
 
@@ -230,4 +230,74 @@ async fn invalid_adjustment_options_are_422_with_the_field_pointer(store: Store)
     }
     let jobs: Value = app.get_jobs("").await.json().await.unwrap();
     assert_eq!(jobs["total"], 0, "no invalid request became a job");
+}
+
+fn trilab(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_trilab"))
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("trilab runs")
+}
+
+#[tokio::test]
+async fn the_cli_reconstructs_a_request_file_as_the_job_does() {
+    let app = TestApp::spawn(Store::File).await;
+    let scene = seeded_scene(2, 3, 30, 1.0);
+    let request = body(
+        &scene,
+        &["midpoint", "l2"],
+        json!({"estimation": "all_points", "bundle_adjustment": {}}),
+    );
+    let (job, expected) = run(&app, &request).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("request.json");
+    std::fs::write(&path, request.to_string()).unwrap();
+    let figures = dir.path().join("figures");
+    let output = trilab(&[
+        "reconstruct",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--figures-dir",
+        figures.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let got: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(got, expected);
+    let mut written: Vec<String> = std::fs::read_dir(&figures)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().into_string().unwrap())
+        .collect();
+    written.sort();
+    let mut served: Vec<String> = job["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|name| format!("{}.svg", name.as_str().unwrap()))
+        .collect();
+    served.sort();
+    assert!(!served.is_empty(), "{job}");
+    assert_eq!(written, served);
+    // A rejected request names the file and the field, as the 422 does.
+    let bad = with(
+        &request,
+        "/options/bundle_adjustment",
+        json!({"max_iterations": 0}),
+    );
+    std::fs::write(&path, bad.to_string()).unwrap();
+    let output = trilab(&["reconstruct", path.to_str().unwrap(), "--quiet"]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "{}: /options/bundle_adjustment/max_iterations: ",
+            path.display()
+        )),
+        "{stderr}"
+    );
 }
