@@ -60,6 +60,13 @@ GROUPS = {
         "included) at each point's `l2` optimum, and the whole of `l2`, on 1000 seeded points "
         "per iteration (1 px noise) with 3 and 10 views, one thread.",
     ),
+    "bundle_adjustment": (
+        "benches/bundle_adjustment.rs",
+        "One adjustment to convergence from a perturbed start, default options: 3 cameras x "
+        "20 points, every point in every view (one chunk, the calling thread); 11 cameras x "
+        "5000 points, each in 2 to 5 neighbouring views, 17377 observations (Fountain-P11's "
+        "size and track lengths, rayon's pool).",
+    ),
     "batch_million_two_view_midpoint": (
         "benches/triangulation.rs",
         "One million two-view tracks over a ring of 16 cameras, `midpoint`, on rayon's pool "
