@@ -8,13 +8,15 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use serde::Deserialize;
 use trilab::geometry::alignment::umeyama;
 use trilab::geometry::{Camera, CameraModel, LensCamera, Pose, rotation};
 use trilab::sfm::bundle_adjustment::{
     Adjustment, BundleAdjustmentError, BundleAdjustmentOptions, BundleAdjustmentProblem,
     IntrinsicsRefinement, Loss, Observation, RefinedIntrinsics, Termination, adjust,
 };
+
+#[path = "common/ba_fixture.rs"]
+mod ba_fixture;
 
 /// `cameras` cameras on a ring of radius 6 about the origin looking at it, `points` points
 /// in the cube `[-1.5, 1.5]^3`, every point seen by every camera; the cameras' lens models
@@ -502,111 +504,22 @@ fn bad_input_is_an_error_not_a_panic() {
     );
 }
 
-#[derive(Deserialize)]
-struct Fixture {
-    problems: Vec<FixtureProblem>,
-}
-
-#[derive(Deserialize)]
-struct FixtureCamera {
-    params: [f64; 4],
-    rotation: [[f64; 3]; 3],
-    translation: [f64; 3],
-}
-
-#[derive(Deserialize)]
-struct FixtureProblem {
-    name: String,
-    width: u64,
-    height: u64,
-    cameras: Vec<FixtureCamera>,
-    points: Vec<[f64; 3]>,
-    observations: Vec<(usize, usize, f64, f64)>,
-    loss: Loss,
-    loss_scale_px: f64,
-    refine_intrinsics: bool,
-    initial_cost: f64,
-    final_cost: f64,
-}
-
 /// scipy's `least_squares` (trust-region reflective, sparse Jacobian, tolerances 1e-15) on
 /// the same problems from the same start and on the same gauge: trilab's start costs agree
-/// to 1e-12 (the same model) and its final cost is never above scipy's by more than 1e-8
-/// relative.
+/// to 1e-12 (the same model) and its final cost is within 1e-8 relative of scipy's, either
+/// side.
 #[test]
 fn final_costs_match_scipy_least_squares() {
-    let text = std::fs::read_to_string("tests/fixtures/bundle-adjustment/problems.json").unwrap();
-    let fixture: Fixture = serde_json::from_str(&text).unwrap();
-    assert_eq!(fixture.problems.len(), 5);
-    for p in &fixture.problems {
-        let cameras = p
-            .cameras
-            .iter()
-            .map(|c| {
-                let model =
-                    CameraModel::from_colmap("PINHOLE", &c.params, p.width, p.height).unwrap();
-                let rotation = Matrix3::from_fn(|i, j| c.rotation[i][j]);
-                LensCamera::new(model, Pose::new(rotation, Vector3::from(c.translation))).unwrap()
-            })
-            .collect();
-        let problem = BundleAdjustmentProblem {
-            cameras,
-            points_in_world: p.points.iter().map(|x| Vector3::from(*x)).collect(),
-            observations: p
-                .observations
-                .iter()
-                .map(|&(camera, point, u, v)| Observation::new(camera, point, Vector2::new(u, v)))
-                .collect(),
-        };
-        let options = BundleAdjustmentOptions {
-            loss: p.loss,
-            loss_scale_px: p.loss_scale_px,
-            refine_intrinsics: if p.refine_intrinsics {
-                IntrinsicsRefinement::All(RefinedIntrinsics::ALL)
-            } else {
-                IntrinsicsRefinement::Fixed
-            },
-            // Huber's and Cauchy's reweighting converges linearly: room to reach the minimum.
-            max_iterations: 1000,
-            ..Default::default()
-        };
-        let adjusted = adjust(&problem, &options).unwrap();
-        let report = adjusted.report;
-        let relative = (report.final_cost - p.final_cost) / p.final_cost;
-        println!(
-            "{}: trilab {:.12e}, scipy {:.12e}, relative {relative:.2e}, {report:?}",
-            p.name, report.final_cost, p.final_cost
-        );
-        assert!(
-            (report.initial_cost - p.initial_cost).abs() <= 1e-12 * p.initial_cost,
-            "{}: start cost {} vs scipy's {}",
-            p.name,
-            report.initial_cost,
-            p.initial_cost
-        );
-        assert!(
-            matches!(
-                report.termination,
-                Termination::ConvergedCost
-                    | Termination::ConvergedStep
-                    | Termination::ConvergedGradient
-            ),
-            "{}: {report:?}",
-            p.name
-        );
-        assert!(
-            relative <= 1e-8,
-            "{}: trilab {} above scipy {}",
-            p.name,
-            report.final_cost,
-            p.final_cost
-        );
-        assert!(
-            relative.abs() <= 1e-8,
-            "{}: trilab {} vs scipy {}",
-            p.name,
-            report.final_cost,
-            p.final_cost
+    let problems = ba_fixture::problems();
+    assert_eq!(problems.len(), 5);
+    for p in &problems {
+        let report = adjust(&p.problem(None), &p.options()).unwrap().report;
+        ba_fixture::assert_matches(
+            "scipy",
+            &p.name,
+            &report,
+            (p.initial_cost, p.final_cost),
+            1e-8,
         );
     }
 }

@@ -4,40 +4,15 @@
 //! pycolmap's final cost of each problem in trilab's units (`sum rho(|e|^2)`, recomputed
 //! from pycolmap's refined reconstruction) and the rotations it started from.
 
-use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Deserialize;
-use trilab::geometry::{CameraModel, LensCamera, Pose};
-use trilab::sfm::bundle_adjustment::{
-    BundleAdjustmentOptions, BundleAdjustmentProblem, IntrinsicsRefinement, Loss, Observation,
-    RefinedIntrinsics, Termination, adjust,
-};
+use trilab::sfm::bundle_adjustment::{BundleAdjustmentOptions, adjust};
 
-const PROBLEMS: &str = "tests/fixtures/bundle-adjustment/problems.json";
+#[path = "common/ba_fixture.rs"]
+mod ba_fixture;
+use ba_fixture::{PROBLEMS, assert_matches, problems, read};
+
 const PYCOLMAP: &str = "tests/fixtures/bundle-adjustment/pycolmap.json";
-
-#[derive(Deserialize)]
-struct Problems {
-    problems: Vec<Problem>,
-}
-
-#[derive(Deserialize)]
-struct Camera {
-    params: [f64; 4],
-    translation: [f64; 3],
-}
-
-#[derive(Deserialize)]
-struct Problem {
-    name: String,
-    width: u64,
-    height: u64,
-    cameras: Vec<Camera>,
-    points: Vec<[f64; 3]>,
-    observations: Vec<(usize, usize, f64, f64)>,
-    loss: Loss,
-    loss_scale_px: f64,
-    refine_intrinsics: bool,
-}
+const SCRIPT: &str = "scripts/ba_pycolmap_fixtures.py";
 
 #[derive(Deserialize)]
 struct Reference {
@@ -62,38 +37,6 @@ struct Adjusted {
     final_cost: f64,
     ceres_iterations: usize,
     ceres_termination: String,
-}
-
-fn read<T: serde::de::DeserializeOwned>(path: &str) -> T {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
-        panic!("{path}: {e} (scripts/ba_pycolmap_fixtures.py writes it, see its docstring)")
-    });
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// The problem as pycolmap saw it: the file's intrinsics, translations, points and
-/// observations with pycolmap's start rotations.
-fn problem(p: &Problem, rotations: &[[[f64; 3]; 3]]) -> BundleAdjustmentProblem {
-    assert_eq!(rotations.len(), p.cameras.len(), "{}", p.name);
-    let cameras = p
-        .cameras
-        .iter()
-        .zip(rotations)
-        .map(|(c, r)| {
-            let model = CameraModel::from_colmap("PINHOLE", &c.params, p.width, p.height).unwrap();
-            let rotation = Matrix3::from_fn(|i, j| r[i][j]);
-            LensCamera::new(model, Pose::new(rotation, Vector3::from(c.translation))).unwrap()
-        })
-        .collect();
-    BundleAdjustmentProblem {
-        cameras,
-        points_in_world: p.points.iter().map(|x| Vector3::from(*x)).collect(),
-        observations: p
-            .observations
-            .iter()
-            .map(|&(camera, point, u, v)| Observation::new(camera, point, Vector2::new(u, v)))
-            .collect(),
-    }
 }
 
 /// pycolmap's function, gradient and parameter tolerances (scripts/ba_pycolmap_fixtures.py):
@@ -121,15 +64,15 @@ const TOLERANCE: f64 = 1e-12;
 
 #[test]
 fn final_costs_match_pycolmap_bundle_adjuster() {
-    let problems: Problems = read(PROBLEMS);
-    let reference: Reference = read(PYCOLMAP);
+    let problems = problems();
+    let reference: Reference = read(PYCOLMAP, SCRIPT);
     assert_eq!(
         reference.problems.len(),
-        problems.problems.len(),
+        problems.len(),
         "{PYCOLMAP}: one entry per problem of {PROBLEMS}"
     );
     let mut compared = 0;
-    for (p, solved) in problems.problems.iter().zip(&reference.problems) {
+    for (p, solved) in problems.iter().zip(&reference.problems) {
         let adjusted = match solved {
             Solved::Adjusted(adjusted) => adjusted,
             Solved::Skipped { name, skipped } => {
@@ -143,64 +86,24 @@ fn final_costs_match_pycolmap_bundle_adjuster() {
             "{PYCOLMAP}: problems in {PROBLEMS}'s order"
         );
         let options = BundleAdjustmentOptions {
-            loss: p.loss,
-            loss_scale_px: p.loss_scale_px,
-            refine_intrinsics: if p.refine_intrinsics {
-                IntrinsicsRefinement::All(RefinedIntrinsics::ALL)
-            } else {
-                IntrinsicsRefinement::Fixed
-            },
             function_tolerance: SOLVER_TOLERANCE,
             gradient_tolerance: SOLVER_TOLERANCE,
             step_tolerance: SOLVER_TOLERANCE,
-            // Huber's and Cauchy's reweighting converges linearly: room to reach the minimum.
-            max_iterations: 1000,
-            ..Default::default()
+            ..p.options()
         };
-        let report = adjust(&problem(p, &adjusted.rotations), &options)
+        let report = adjust(&p.problem(Some(&adjusted.rotations)), &options)
             .unwrap()
             .report;
-        let relative = (report.final_cost - adjusted.final_cost) / adjusted.final_cost;
         println!(
-            "{}: trilab {:.15e}, pycolmap {} {:.15e} ({} Ceres iterations, {}), relative \
-             {relative:.2e}, {report:?}",
-            p.name,
-            report.final_cost,
-            reference.pycolmap,
-            adjusted.final_cost,
-            adjusted.ceres_iterations,
-            adjusted.ceres_termination
+            "{}: pycolmap {}, {} Ceres iterations, {}",
+            p.name, reference.pycolmap, adjusted.ceres_iterations, adjusted.ceres_termination
         );
-        assert!(
-            (report.initial_cost - adjusted.initial_cost).abs() <= 1e-12 * adjusted.initial_cost,
-            "{}: start cost {} vs pycolmap's {}",
-            p.name,
-            report.initial_cost,
-            adjusted.initial_cost
-        );
-        assert!(
-            matches!(
-                report.termination,
-                Termination::ConvergedCost
-                    | Termination::ConvergedStep
-                    | Termination::ConvergedGradient
-            ),
-            "{}: {report:?}",
-            p.name
-        );
-        assert!(
-            relative <= TOLERANCE,
-            "{}: trilab {} above pycolmap {} (relative {relative:.2e})",
-            p.name,
-            report.final_cost,
-            adjusted.final_cost
-        );
-        assert!(
-            relative.abs() <= TOLERANCE,
-            "{}: trilab {} vs pycolmap {} (relative {relative:.2e})",
-            p.name,
-            report.final_cost,
-            adjusted.final_cost
+        assert_matches(
+            "pycolmap",
+            &p.name,
+            &report,
+            (adjusted.initial_cost, adjusted.final_cost),
+            TOLERANCE,
         );
         compared += 1;
     }
