@@ -7,6 +7,7 @@ mod methods;
 mod openapi;
 mod output;
 mod presets;
+mod progress;
 mod reconstruct;
 mod report;
 mod run;

@@ -24,6 +24,17 @@ pub fn write_stdout(bytes: &[u8]) -> Result<(), CliError> {
     }
 }
 
+/// Writes `bytes` to the file `out`, or to standard output without one.
+pub fn write_output(out: Option<&std::path::Path>, bytes: &[u8]) -> Result<(), CliError> {
+    match out {
+        Some(path) => {
+            std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok(())
+        }
+        None => write_stdout(bytes),
+    }
+}
+
 /// The bytes of the file `path`, or of standard input for `-`; errors name `name`.
 pub fn read_input(path: &str, name: &str) -> Result<Vec<u8>, CliError> {
     if path == "-" {

@@ -4,13 +4,13 @@
 
 use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use trilab::api::config::Limits;
 use trilab::api::dto::reconstruction::ReconstructionRequest;
 use trilab::api::kinds::reconstruction::ReconstructionJob;
-use trilab::jobs::{Document, JobFailure, JobKind, JobProgress};
+use trilab::jobs::{Document, JobFailure, JobKind};
 
-use crate::cli::output::{CliError, parse_json, read_input, write_stdout};
+use crate::cli::output::{CliError, parse_json, read_input, write_output};
+use crate::cli::progress::Bar;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -28,24 +28,6 @@ pub struct Args {
     quiet: bool,
 }
 
-/// An indicatif progress bar as the job's progress: the pipeline's steps and its stage.
-struct Bar(ProgressBar);
-
-impl JobProgress for Bar {
-    fn set_total(&self, total: u64) {
-        self.0.set_length(total);
-    }
-    fn advance(&self, units: u64) {
-        self.0.inc(units);
-    }
-    fn set_stage(&self, stage: &'static str) {
-        self.0.set_message(stage);
-    }
-    fn is_cancelled(&self) -> bool {
-        false
-    }
-}
-
 pub fn run(args: Args) -> Result<(), CliError> {
     let name = if args.request == "-" {
         "<stdin>"
@@ -59,20 +41,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     // The checks of a submission, with the same messages and pointers as its 422.
     job.validate(&request).map_err(|e| format!("{name}: {e}"))?;
     let input = Document::from_json(&serde_json::to_value(&request)?);
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0)
-    };
-    bar.set_style(ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
-    )?);
-    let progress = Bar(bar);
+    let progress = Bar::new(args.quiet);
     let output = job.run(&input, &progress).map_err(|e| match e {
         JobFailure::Failed(reason) => format!("{name}: {reason}"),
         JobFailure::Cancelled => format!("{name}: stopped"),
     })?;
-    progress.0.finish_and_clear();
+    progress.finish();
     if let Some(dir) = &args.figures_dir {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         for figure in &output.figures {
@@ -82,11 +56,5 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let mut bytes = output.result.bytes;
     bytes.push(b'\n');
-    match &args.out {
-        Some(path) => {
-            std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        None => write_stdout(&bytes)?,
-    }
-    Ok(())
+    write_output(args.out.as_deref(), &bytes)
 }

@@ -1,11 +1,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use trilab::experiments::figures::figure_png;
-use trilab::experiments::{self, ExperimentSpec, Progress, SpecOverrides, figures, preset};
+use trilab::experiments::{self, ExperimentSpec, SpecOverrides, figures, preset};
 
 use crate::cli::output::CliError;
+use crate::cli::progress::Bar;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -39,21 +39,6 @@ pub struct Args {
     quiet: bool,
 }
 
-/// An indicatif progress bar as a [`Progress`] sink.
-struct Bar(ProgressBar);
-
-impl Progress for Bar {
-    fn set_total(&self, total: u64) {
-        self.0.set_length(total);
-    }
-    fn advance(&self, done: u64) {
-        self.0.inc(done);
-    }
-    fn is_cancelled(&self) -> bool {
-        false
-    }
-}
-
 pub fn run(args: Args) -> Result<(), CliError> {
     let (spec, figure_name) = load(&args.experiment)?;
     let spec = spec.with_overrides(&SpecOverrides {
@@ -61,15 +46,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         seed: args.seed,
         ..SpecOverrides::default()
     })?;
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0)
-    };
-    bar.set_style(ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})",
-    )?);
-    let progress = Bar(bar);
+    let progress = Bar::new(args.quiet);
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = args.threads {
         pool = pool.num_threads(threads);
@@ -79,7 +56,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .build()?
         .install(|| experiments::run(&spec, &progress))?;
     let elapsed = started.elapsed();
-    progress.0.finish_and_clear();
+    progress.finish();
     let drawn = figures(&result);
     if let Some(path) = &args.out {
         std::fs::write(path, serde_json::to_string_pretty(&result)? + "\n")?;

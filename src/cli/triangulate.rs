@@ -16,7 +16,7 @@ use trilab::api::kinds::triangulation::CHUNK;
 use trilab::api::usecase::export::export;
 use trilab::api::usecase::triangulate::prepare;
 
-use crate::cli::output::{CliError, parse_json, read_input, write_stdout};
+use crate::cli::output::{CliError, parse_json, read_input, write_output};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -91,13 +91,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if format == Format::Json {
         bytes.push(b'\n');
     }
-    match &args.out {
-        Some(path) => {
-            std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        None => write_stdout(&bytes)?,
-    }
-    Ok(())
+    write_output(args.out.as_deref(), &bytes)
 }
 
 /// The request of the file `path` (`-`: standard input), JSON or an Arrow IPC stream (by
