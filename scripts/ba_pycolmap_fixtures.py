@@ -72,6 +72,9 @@ import pathlib
 import numpy as np
 import pycolmap
 
+# The robust loss of trilab's cost, as the scipy reference computes it.
+from ba_fixtures import loss
+
 PROBLEMS = pathlib.Path("tests/fixtures/bundle-adjustment/problems.json")
 OUT = pathlib.Path("tests/fixtures/bundle-adjustment/pycolmap.json")
 TOLERANCE = 1e-15
@@ -81,15 +84,6 @@ LOSSES = {
     "huber": pycolmap.LossFunctionType.HUBER,
     "cauchy": pycolmap.LossFunctionType.CAUCHY,
 }
-
-
-def loss(kind, scale, s):
-    c2 = scale * scale
-    if kind == "squared":
-        return s
-    if kind == "huber":
-        return np.where(s <= c2, s, 2 * scale * np.sqrt(s) - c2)
-    return c2 * np.log1p(s / c2)
 
 
 def nearest_rotation(m):
