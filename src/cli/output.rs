@@ -35,6 +35,11 @@ pub fn write_output(out: Option<&std::path::Path>, bytes: &[u8]) -> Result<(), C
     }
 }
 
+/// How errors name the input `path`: the path, or `<stdin>` for `-`.
+pub fn input_name(path: &str) -> &str {
+    if path == "-" { "<stdin>" } else { path }
+}
+
 /// The bytes of the file `path`, or of standard input for `-`; errors name `name`.
 pub fn read_input(path: &str, name: &str) -> Result<Vec<u8>, CliError> {
     if path == "-" {

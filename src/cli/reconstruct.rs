@@ -9,7 +9,7 @@ use trilab::api::dto::reconstruction::ReconstructionRequest;
 use trilab::api::kinds::reconstruction::ReconstructionJob;
 use trilab::jobs::{Document, JobFailure, JobKind};
 
-use crate::cli::output::{CliError, parse_json, read_input, write_output};
+use crate::cli::output::{CliError, input_name, parse_json, read_input, write_output};
 use crate::cli::progress::Bar;
 
 #[derive(Debug, clap::Args)]
@@ -29,11 +29,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
-    let name = if args.request == "-" {
-        "<stdin>"
-    } else {
-        &args.request
-    };
+    let name = input_name(&args.request);
     let request: ReconstructionRequest = parse_json(read_input(&args.request, name)?, name)?;
     let job = ReconstructionJob {
         limits: Limits::default(),

@@ -16,7 +16,7 @@ use trilab::api::kinds::triangulation::CHUNK;
 use trilab::api::usecase::export::export;
 use trilab::api::usecase::triangulate::prepare;
 
-use crate::cli::output::{CliError, parse_json, read_input, write_output};
+use crate::cli::output::{CliError, input_name, parse_json, read_input, write_output};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -51,11 +51,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )
         .into());
     }
-    let name = if args.request == "-" {
-        "<stdin>"
-    } else {
-        &args.request
-    };
+    let name = input_name(&args.request);
     let limits = Limits::default();
     let mut request = read_request(&args.request, name, &limits)?;
     if let Some(fields) = args.fields {

@@ -212,7 +212,6 @@ fn write_canonical(value: &Value, hasher: &mut Sha256) {
     }
 }
 
-/// The JSON pointer of the first string (value or key) holding U+0000.
 /// The 422 of a string holding U+0000 at `pointer`.
 fn holds_nul(pointer: String) -> ApiError {
     ApiError::invalid(
@@ -222,6 +221,7 @@ fn holds_nul(pointer: String) -> ApiError {
     )
 }
 
+/// The JSON pointer of the first string (value or key) holding U+0000.
 fn nul_character(value: &Value, at: String) -> Option<String> {
     let escape = |key: &str| key.replace('~', "~0").replace('/', "~1");
     match value {

@@ -175,13 +175,13 @@ impl Prepared<'_> {
 
     /// The results of the points in `range` with `method`, column by column.
     ///
-    /// # Errors
-    /// As [`Self::points`].
-    ///
     /// A large range runs on rayon's pool in runs below the library's
     /// [`PARALLEL_THRESHOLD`], each triangulated on its worker into columns of its own and
     /// then appended in order: the point results of a run never leave the worker's cache,
     /// and no vector of every point's result is built.
+    ///
+    /// # Errors
+    /// As [`Self::points`].
     pub fn columns(&self, method: MethodId, range: Range<usize>) -> Result<PointColumns, ApiError> {
         if range.len() < PARALLEL_THRESHOLD {
             return Ok(self.results(method, range)?.into_iter().collect());
