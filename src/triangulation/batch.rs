@@ -3,8 +3,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Estimate, Method, Midpoint, PointResult, TriangulationError, TriangulationOptions, View,
-    triangulate_point,
+    Estimate, Method, Midpoint, PointColumns, PointResult, TriangulationError,
+    TriangulationOptions, View, triangulate_point,
 };
 use crate::geometry::Camera;
 
@@ -78,6 +78,13 @@ pub struct BatchUncertainty<'a> {
     pub pixel_covariances: &'a [Vec<Option<Matrix2<f64>>>],
 }
 
+impl BatchUncertainty<'_> {
+    /// Every pose exact and every pixel at the default: attaching it changes no view.
+    pub fn is_empty(&self) -> bool {
+        self.pose_covariances.iter().all(Option::is_none) && self.pixel_covariances.is_empty()
+    }
+}
+
 /// [`triangulate_tracks`] with the cameras' pose covariances and the observations' pixel
 /// covariances attached to the views (used by the `uncertainty` method and by
 /// `options.covariance`).
@@ -91,6 +98,55 @@ pub fn triangulate_tracks_with_uncertainty(
     map_tracks(cameras, tracks, Some(uncertainty), |views| {
         triangulate_point(method, views, options)
     })
+}
+
+/// [`triangulate_tracks_with_uncertainty`] into columns, for callers that need every track
+/// to succeed: the points with their diagnostics, or the first track (in input order) with
+/// an input error and that error.
+///
+/// Above [`PARALLEL_THRESHOLD`] tracks, runs of half that many are triangulated on rayon's
+/// pool into columns of their own, then appended in order: a run's results stay in its
+/// worker's cache and no vector per point is built.
+pub fn try_triangulate_tracks_into_columns(
+    cameras: &[Camera],
+    tracks: &[Track],
+    uncertainty: &BatchUncertainty<'_>,
+    method: Method,
+    options: &TriangulationOptions,
+) -> Result<PointColumns, (usize, TriangulationError)> {
+    let attach = !uncertainty.is_empty();
+    let run = |first: usize, run: &[Track]| {
+        let views_per_point = run.first().map_or(0, |t| t.observations.len());
+        let mut columns = PointColumns::with_capacity(run.len(), views_per_point);
+        let mut views = Vec::new();
+        for (k, track) in run.iter().enumerate() {
+            let index = first + k;
+            collect_views(cameras, track, &mut views)
+                .and_then(|()| {
+                    if attach {
+                        attach_uncertainty(uncertainty, index, track, &mut views);
+                    }
+                    columns.push_triangulated(method, &views, options)
+                })
+                .map_err(|error| (index, error))?;
+        }
+        Ok(columns)
+    };
+    if tracks.len() < PARALLEL_THRESHOLD {
+        return run(0, tracks);
+    }
+    let size = PARALLEL_THRESHOLD / 2;
+    let parts: Vec<_> = tracks
+        .par_chunks(size)
+        .enumerate()
+        .map(|(i, chunk)| run(i * size, chunk))
+        .collect();
+    let views_per_point = tracks[0].observations.len();
+    let mut columns = PointColumns::with_capacity(tracks.len(), views_per_point);
+    for part in parts {
+        columns.append(&part?);
+    }
+    Ok(columns)
 }
 
 /// Like [`triangulate_tracks`] but without the per-point diagnostics: the method's
@@ -184,12 +240,20 @@ fn collect_views<'c>(
     track: &Track,
     views: &mut Vec<View<'c>>,
 ) -> Result<(), TriangulationError> {
-    views.clear();
+    // A view has room for its covariances (about 360 bytes): the views of the last track
+    // are rewritten in place (camera, pixel, no covariance) rather than copied in anew.
+    views.truncate(track.observations.len());
     for (view, observation) in track.observations.iter().enumerate() {
-        views.push(View::new(
-            camera(cameras, view, observation)?,
-            observation.pixel,
-        ));
+        let camera = camera(cameras, view, observation)?;
+        match views.get_mut(view) {
+            Some(slot) => {
+                slot.camera = camera;
+                slot.pixel = observation.pixel;
+                slot.pixel_covariance = None;
+                slot.pose_covariance = None;
+            }
+            None => views.push(View::new(camera, observation.pixel)),
+        }
     }
     Ok(())
 }
@@ -213,6 +277,7 @@ fn camera<'c>(
 mod tests {
     use super::*;
     use crate::geometry::{Intrinsics, Pose};
+    use crate::triangulation::Status;
     use crate::triangulation::triangulator::checked_estimate;
     use nalgebra::{Matrix3, Vector3};
 
@@ -287,6 +352,132 @@ mod tests {
             broken[count - 1] = Track::default();
             let error = try_triangulate_tracks(&cameras, &broken, Method::Midpoint, &options);
             assert_eq!(error, Err((3, unknown.clone())), "{count} tracks");
+        }
+    }
+
+    #[test]
+    fn columns_hold_what_the_per_point_results_hold_and_the_first_failing_track() {
+        let k = Intrinsics::new(100.0, 100.0, 50.0, 50.0);
+        let cameras: Vec<Camera> = [0.0, 1.0, 1.0, 2.5]
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let center = Vector3::new(x, 0.1 * i as f64, 0.0);
+                Camera::new(k, Pose::from_center(Matrix3::identity(), center)).unwrap()
+            })
+            .collect();
+        // Points with pixel noise in two to four views, some behind the cameras, and last
+        // one seen twice along the same ray.
+        let tracks: Vec<Track> = (0..3 * PARALLEL_THRESHOLD + 7)
+            .map(|i| {
+                let depth = if i % 97 == 5 {
+                    -4.0
+                } else {
+                    4.0 + (i % 11) as f64
+                };
+                let point = Vector3::new(0.01 * (i % 50) as f64, 0.3, depth);
+                let views = 2 + i % 3;
+                let observations = (0..views)
+                    .map(|c| {
+                        let in_cam = cameras[c].point_in_cam(&point);
+                        let mut pixel = cameras[c].intrinsics().project(&in_cam);
+                        pixel.x += 0.3 * ((i * 7 + c) % 5) as f64 - 0.6;
+                        Observation { camera: c, pixel }
+                    })
+                    .collect();
+                Track { observations }
+            })
+            .chain(std::iter::once(Track {
+                observations: vec![
+                    Observation {
+                        camera: 0,
+                        pixel: Vector2::new(50.0, 50.0),
+                    },
+                    Observation {
+                        camera: 0,
+                        pixel: Vector2::new(50.0, 50.0),
+                    },
+                ],
+            }))
+            .collect();
+        let poses: Vec<Option<Matrix6<f64>>> = (0..cameras.len())
+            .map(|c| (c % 2 == 1).then(|| Matrix6::identity() * 1e-6))
+            .collect();
+        let pixels: Vec<Vec<Option<Matrix2<f64>>>> = tracks
+            .iter()
+            .enumerate()
+            .map(|(i, track)| {
+                (0..track.observations.len())
+                    .map(|j| ((i + j) % 3 == 0).then(|| Matrix2::identity() * 0.25))
+                    .collect()
+            })
+            .collect();
+        let given = BatchUncertainty {
+            pose_covariances: &poses,
+            pixel_covariances: &pixels,
+        };
+        let none = BatchUncertainty::default();
+        for (method, covariance, uncertainty) in [
+            (Method::Midpoint, false, &none),
+            (Method::Midpoint, true, &none),
+            (Method::L2, false, &none),
+            (Method::Dlt, true, &none),
+            (Method::Uncertainty, true, &given),
+            (Method::Midpoint, true, &given),
+        ] {
+            let options = TriangulationOptions {
+                covariance,
+                ..TriangulationOptions::default()
+            };
+            for count in [40, tracks.len()] {
+                let batch = &tracks[..count];
+                let expected: PointColumns = triangulate_tracks_with_uncertainty(
+                    &cameras,
+                    batch,
+                    uncertainty,
+                    method,
+                    &options,
+                )
+                .into_iter()
+                .map(Result::unwrap)
+                .collect();
+                let columns = try_triangulate_tracks_into_columns(
+                    &cameras,
+                    batch,
+                    uncertainty,
+                    method,
+                    &options,
+                )
+                .unwrap();
+                assert_eq!(columns, expected, "{method:?}, {count} tracks");
+                assert!(columns.statuses.contains(&Status::Ok));
+                if count == tracks.len() {
+                    assert_eq!(columns.positions.last(), Some(&None), "coincident rays");
+                    assert!(columns.statuses.contains(&Status::BehindCamera));
+                }
+
+                let mut broken = batch.to_vec();
+                let bad = Track {
+                    observations: vec![
+                        Observation {
+                            camera: 9,
+                            pixel: Vector2::zeros(),
+                        };
+                        2
+                    ],
+                };
+                broken[count / 2 + 1] = bad.clone();
+                broken[count - 1] = bad;
+                let error = try_triangulate_tracks_into_columns(
+                    &cameras,
+                    &broken,
+                    uncertainty,
+                    method,
+                    &options,
+                )
+                .unwrap_err();
+                assert_eq!(error.0, count / 2 + 1, "{method:?}, {count} tracks");
+            }
         }
     }
 

@@ -3,7 +3,11 @@
 
 use nalgebra::Matrix3;
 
-use super::{Optimality, PointResult, Status, ViewDiagnostics};
+use super::diagnostics::{Outcome, diagnosed_status, solve, view_diagnostics};
+use super::{
+    Method, Optimality, PointResult, Status, TriangulationError, TriangulationOptions, View,
+    ViewDiagnostics, parallax_deg,
+};
 
 /// The results of a batch of points, column by column: what a `Vec<PointResult>` holds,
 /// without a vector per point. The views of point `i` are entries
@@ -72,6 +76,51 @@ impl PointColumns {
         self.parallax_deg.push(result.parallax_deg);
         sparse_push(&mut self.covariances, before, result.covariance);
         sparse_push(&mut self.optimality, before, result.optimality);
+    }
+
+    /// Triangulates one point with `method` and appends it with its diagnostics: what
+    /// pushing [`super::triangulate_point`]'s result appends, without a vector per point.
+    ///
+    /// # Errors
+    /// Those of [`super::triangulate_point`]; then nothing is appended.
+    pub fn push_triangulated(
+        &mut self,
+        method: Method,
+        views: &[View<'_>],
+        options: &TriangulationOptions,
+    ) -> Result<(), TriangulationError> {
+        let before = self.len();
+        let solved = match solve(method, views, options)? {
+            Outcome::Positioned(solved) => solved,
+            Outcome::Failed(status) => {
+                self.positions.push(None);
+                self.statuses.push(status);
+                self.view_offsets.push(self.depths.len());
+                self.parallax_deg.push(None);
+                sparse_push(&mut self.covariances, before, None);
+                sparse_push(&mut self.optimality, before, None);
+                return Ok(());
+            }
+        };
+        let point = &solved.point;
+        let first_view = self.depths.len();
+        for view in views {
+            let diagnostics = view_diagnostics(view, point);
+            self.reprojection_errors_px
+                .push(diagnostics.reprojection_error_px);
+            self.angular_errors_deg.push(diagnostics.angular_error_deg);
+            self.depths.push(diagnostics.depth);
+        }
+        let parallax = parallax_deg(views, point);
+        let depths = self.depths[first_view..].iter().copied();
+        let status = solved.status(diagnosed_status(depths, parallax, options));
+        self.positions.push(Some([point.x, point.y, point.z]));
+        self.statuses.push(status);
+        self.view_offsets.push(self.depths.len());
+        self.parallax_deg.push(Some(parallax));
+        sparse_push(&mut self.covariances, before, solved.covariance);
+        sparse_push(&mut self.optimality, before, solved.optimality);
+        Ok(())
     }
 
     /// Appends every point of `other`, in order.

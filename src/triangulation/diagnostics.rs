@@ -64,25 +64,72 @@ pub fn triangulate_point(
     views: &[View<'_>],
     options: &TriangulationOptions,
 ) -> Result<PointResult, TriangulationError> {
+    Ok(match solve(method, views, options)? {
+        Outcome::Positioned(solved) => {
+            let mut result = diagnose(views, &solved.point, options);
+            result.status = solved.status(result.status);
+            result.optimality = solved.optimality;
+            result.covariance = solved.covariance;
+            result
+        }
+        Outcome::Failed(status) => failed(status),
+    })
+}
+
+/// What a method gives for one point, before the per-view diagnostics.
+pub(crate) enum Outcome {
+    Positioned(Solved),
+    /// No finite point: parallel rays or degenerate geometry.
+    Failed(Status),
+}
+
+/// A point a method found, with what the diagnostics do not compute.
+pub(crate) struct Solved {
+    pub point: Vector3<f64>,
+    pub converged: bool,
+    pub optimality: Option<Optimality>,
+    pub covariance: Option<Matrix3<f64>>,
+}
+
+impl Solved {
+    /// The point's status given the one its diagnostics give: `not_converged` overrides.
+    pub fn status(&self, diagnosed: Status) -> Status {
+        if self.converged {
+            diagnosed
+        } else {
+            Status::NotConverged
+        }
+    }
+}
+
+/// Runs `method` on one point, with its covariance when `options.covariance` asks for it;
+/// the errors of [`triangulate_point`].
+pub(crate) fn solve(
+    method: Method,
+    views: &[View<'_>],
+    options: &TriangulationOptions,
+) -> Result<Outcome, TriangulationError> {
     match method.triangulate(views, options) {
         Ok(estimate) => {
-            let mut result = diagnose(views, &estimate.point, options);
-            if !estimate.converged {
-                result.status = Status::NotConverged;
-            }
-            result.optimality = estimate.optimality;
-            if options.covariance {
-                result.covariance = super::covariance::optional_point_covariance(
+            let covariance = if options.covariance {
+                super::covariance::optional_point_covariance(
                     method,
                     views,
                     options,
                     &estimate.point,
-                )?;
-            }
-            Ok(result)
+                )?
+            } else {
+                None
+            };
+            Ok(Outcome::Positioned(Solved {
+                point: estimate.point,
+                converged: estimate.converged,
+                optimality: estimate.optimality,
+                covariance,
+            }))
         }
-        Err(TriangulationError::ParallelRays) => Ok(failed(Status::LowParallax)),
-        Err(TriangulationError::Degenerate { .. }) => Ok(failed(Status::Degenerate)),
+        Err(TriangulationError::ParallelRays) => Ok(Outcome::Failed(Status::LowParallax)),
+        Err(TriangulationError::Degenerate { .. }) => Ok(Outcome::Failed(Status::Degenerate)),
         Err(error) => Err(error),
     }
 }
@@ -107,33 +154,46 @@ pub fn diagnose(
 ) -> PointResult {
     let diagnostics: Vec<ViewDiagnostics> = views
         .iter()
-        .map(|view| {
-            let point_in_cam = view.camera.point_in_cam(point);
-            let reprojection_error_px = (point_in_cam.z != 0.0)
-                .then(|| (view.camera.intrinsics().project(&point_in_cam) - view.pixel).norm());
-            let observed = view.camera.bearing_in_cam(&view.pixel);
-            ViewDiagnostics {
-                reprojection_error_px,
-                angular_error_deg: angle_between_vectors(&observed, &point_in_cam).to_degrees(),
-                depth: point_in_cam.z,
-            }
-        })
+        .map(|view| view_diagnostics(view, point))
         .collect();
     let parallax = parallax_deg(views, point);
-    let status = if diagnostics.iter().any(|d| !(d.depth > 0.0)) {
+    PointResult {
+        position: Some(*point),
+        status: diagnosed_status(diagnostics.iter().map(|d| d.depth), parallax, options),
+        views: diagnostics,
+        parallax_deg: Some(parallax),
+        covariance: None,
+        optimality: None,
+    }
+}
+
+/// The residuals and depth of `point` in one view.
+#[inline]
+pub(crate) fn view_diagnostics(view: &View<'_>, point: &Vector3<f64>) -> ViewDiagnostics {
+    let point_in_cam = view.camera.point_in_cam(point);
+    let reprojection_error_px = (point_in_cam.z != 0.0)
+        .then(|| (view.camera.intrinsics().project(&point_in_cam) - view.pixel).norm());
+    let observed = view.camera.bearing_in_cam(&view.pixel);
+    ViewDiagnostics {
+        reprojection_error_px,
+        angular_error_deg: angle_between_vectors(&observed, &point_in_cam).to_degrees(),
+        depth: point_in_cam.z,
+    }
+}
+
+/// The status of a point from its depths and parallax: `behind_camera` before
+/// `low_parallax` before `ok`.
+pub(crate) fn diagnosed_status(
+    mut depths: impl Iterator<Item = f64>,
+    parallax: f64,
+    options: &TriangulationOptions,
+) -> Status {
+    if depths.any(|depth| !(depth > 0.0)) {
         Status::BehindCamera
     } else if !(parallax >= options.min_parallax_deg) {
         Status::LowParallax
     } else {
         Status::Ok
-    };
-    PointResult {
-        position: Some(*point),
-        status,
-        views: diagnostics,
-        parallax_deg: Some(parallax),
-        covariance: None,
-        optimality: None,
     }
 }
 

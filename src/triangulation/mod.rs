@@ -50,6 +50,7 @@ pub use angular_linf::AngularLinf;
 pub use batch::{
     BatchUncertainty, Observation, PARALLEL_THRESHOLD, Track, triangulate_positions,
     triangulate_tracks, triangulate_tracks_with_uncertainty, try_triangulate_tracks,
+    try_triangulate_tracks_into_columns,
 };
 pub use columns::PointColumns;
 pub use covariance::{point_covariance, propagated_covariance};

@@ -24,6 +24,7 @@ use crate::geometry::{Camera, LensCamera};
 use crate::triangulation::{
     Method, PARALLEL_THRESHOLD, PointColumns, PointResult, Track, TriangulationError,
     TriangulationOptions, triangulate_tracks_through_lenses, triangulate_tracks_with_uncertainty,
+    try_triangulate_tracks_into_columns,
 };
 
 /// A request converted and checked, ready to triangulate.
@@ -125,10 +126,6 @@ pub fn triangulate(
     })
 }
 
-/// Points of one run of [`Prepared::columns`] on rayon's pool: below the library's
-/// [`PARALLEL_THRESHOLD`], so that the library triangulates a run on the calling worker.
-const COLUMN_RUN: usize = PARALLEL_THRESHOLD / 2;
-
 /// Seconds a client whose request ran out of time is told to wait: the budget is usually
 /// spent by concurrent requests, whose work ends within about that long.
 pub const TIME_BUDGET_RETRY_AFTER_S: u64 = 5;
@@ -173,35 +170,25 @@ impl Prepared<'_> {
         })
     }
 
-    /// The results of the points in `range` with `method`, column by column.
-    ///
-    /// A large range runs on rayon's pool in runs below the library's
-    /// [`PARALLEL_THRESHOLD`], each triangulated on its worker into columns of its own and
-    /// then appended in order: the point results of a run never leave the worker's cache,
-    /// and no vector of every point's result is built.
+    /// The results of the points in `range` with `method`, column by column (a large range
+    /// on rayon's pool, without a vector per point).
     ///
     /// # Errors
     /// As [`Self::points`].
     pub fn columns(&self, method: MethodId, range: Range<usize>) -> Result<PointColumns, ApiError> {
-        if range.len() < PARALLEL_THRESHOLD {
+        if self.distorted {
             return Ok(self.results(method, range)?.into_iter().collect());
         }
-        let runs: Vec<Range<usize>> = range
-            .clone()
-            .step_by(COLUMN_RUN)
-            .map(|start| start..(start + COLUMN_RUN).min(range.end))
-            .collect();
-        let parts: Vec<Result<PointColumns, ApiError>> = runs
-            .into_par_iter()
-            .map(|run| Ok(self.results(method, run)?.into_iter().collect()))
-            .collect();
-        let views = self.tracks[range.start].observations.len();
-        let mut columns = PointColumns::with_capacity(range.len(), views);
-        // The first error in point order, as a sequential run would give.
-        for part in parts {
-            columns.append(&part?);
-        }
-        Ok(columns)
+        let first = range.start;
+        let uncertainty = self.uncertainties.batch(first, range.len());
+        try_triangulate_tracks_into_columns(
+            &self.cameras,
+            &self.tracks[range],
+            &uncertainty,
+            method.0,
+            &self.options,
+        )
+        .map_err(|(k, error)| point_error(first + k, error))
     }
 
     /// The library's results of the points in `range`, or the error of the first that fails.
