@@ -16,9 +16,7 @@ use super::method::{MethodId, StatusDto};
 use super::point_results::{MethodPoints, PointResults};
 use super::triangulate::{CertificateDto, SummaryDto, TriangulateResponse};
 use crate::api::error::{ApiError, internal};
-use crate::io::arrow::{
-    MethodBatch, OptimalityRow, PointRow, RESULTS_KEY, ResultColumns, write_results,
-};
+use crate::io::arrow::{MethodBatch, OptimalityRow, RESULTS_KEY, ResultColumns, write_results};
 
 /// The per-method entry of the metadata.
 #[derive(Debug, Serialize)]
@@ -66,39 +64,65 @@ pub fn write_arrow(methods: &[MethodPoints], fields: Fields) -> Result<Vec<u8>, 
         .collect();
     let json = serde_json::to_string(&entries).map_err(|e| internal("serialising", e))?;
     let metadata = HashMap::from([(RESULTS_KEY.to_owned(), json)]);
-    let batches: Vec<MethodBatch> = methods.iter().map(batch).collect();
+    let batches = methods
+        .iter()
+        .map(|m| batch(m, columns))
+        .collect::<Result<Vec<_>, _>>()?;
     let statuses = StatusDto::ALL.map(StatusDto::name);
-    write_results(&batches, &statuses, columns, metadata)
+    write_results(batches, &statuses, columns, metadata)
         .map_err(|e| internal("writing an arrow stream", e))
 }
 
-fn batch<'a>(result: &MethodPoints<'a>) -> MethodBatch<'a> {
+/// The columns of `result` that `columns` writes.
+fn batch<'a>(
+    result: &MethodPoints<'a>,
+    columns: ResultColumns,
+) -> Result<MethodBatch<'a>, ApiError> {
     let points = result.points;
-    MethodBatch {
+    let len = points.len();
+    let mut batch = MethodBatch {
         method: result.method.0.id(),
-        rows: (0..points.len()).map(|i| row(points, i)).collect(),
+        positions: (0..len).map(|i| points.position(i)).collect(),
+        statuses: (0..len).map(|i| points.status(i) as i8).collect(),
+        ..MethodBatch::default()
+    };
+    if (0..len).any(|i| points.id(i).is_some()) {
+        batch.ids = (0..len).map(|i| points.id(i)).collect();
     }
-}
-
-fn row(points: &dyn PointResults, i: usize) -> PointRow<'_> {
-    PointRow {
-        point: u32::try_from(i).unwrap_or(u32::MAX),
-        id: points.id(i),
-        position: points.position(i),
-        status: points.status(i) as i8,
-        reprojection_errors_px: points.reprojection_errors_px(i),
-        angular_errors_deg: points.angular_errors_deg(i),
-        depths: points.depths(i),
-        parallax_deg: points.parallax_deg(i),
-        covariance: points.covariance(i).flatten(),
-        optimality: points.optimality(i).map(|o| OptimalityRow {
-            certificate: certificate(o.certificate),
-            cost: o.cost,
-            gap: o.gap,
-            starts: o.starts.map(|s| s as u64),
-            moved: o.moved,
-        }),
+    let lists = |e| internal("writing an arrow stream", e);
+    for i in 0..len {
+        if columns.reprojection_errors_px {
+            let errors = points.reprojection_errors_px(i);
+            batch.reprojection_errors_px.push(errors).map_err(lists)?;
+        }
+        if columns.angular_errors_deg {
+            let errors = points.angular_errors_deg(i);
+            batch.angular_errors_deg.push(errors).map_err(lists)?;
+        }
+        if columns.depths {
+            batch.depths.push(points.depths(i)).map_err(lists)?;
+        }
     }
+    if columns.parallax_deg {
+        batch.parallax_deg = (0..len).map(|i| points.parallax_deg(i)).collect();
+    }
+    if columns.covariance {
+        batch.covariances = (0..len).map(|i| points.covariance(i).flatten()).collect();
+    }
+    if columns.optimality {
+        batch.optimality = (0..len)
+            .map(|i| {
+                points.optimality(i).map(|o| OptimalityRow {
+                    certificate: certificate(o.certificate),
+                    cost: o.cost,
+                    gap: o.gap,
+                    starts: o.starts.map(|s| s as u64),
+                    moved: o.moved,
+                })
+            })
+            .collect();
+    }
+    Ok(batch)
 }
 
 /// The certificate as the JSON spells it.

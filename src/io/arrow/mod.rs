@@ -17,7 +17,7 @@ mod results;
 
 pub use error::ArrowReadError;
 pub use observations::{ObservationTable, read_observations, write_observations};
-pub use results::{MethodBatch, OptimalityRow, PointRow, ResultColumns, write_results};
+pub use results::{ListColumn, MethodBatch, OptimalityRow, ResultColumns, write_results};
 
 /// The media type of an Arrow IPC stream.
 pub const ARROW_STREAM: &str = "application/vnd.apache.arrow.stream";

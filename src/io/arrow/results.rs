@@ -15,12 +15,13 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use arrow_array::builder::{FixedSizeListBuilder, Float64Builder, ListBuilder};
+use arrow_array::builder::{FixedSizeListBuilder, Float64Builder};
 use arrow_array::types::{Int8Type, Int32Type};
 use arrow_array::{
-    ArrayRef, BooleanArray, DictionaryArray, Float64Array, Int8Array, Int32Array, RecordBatch,
-    StringArray, UInt32Array, UInt64Array,
+    ArrayRef, BooleanArray, DictionaryArray, Float64Array, Int8Array, Int32Array, ListArray,
+    RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
+use arrow_buffer::{OffsetBuffer, ScalarBuffer};
 use arrow_ipc::writer::StreamWriter;
 use arrow_schema::{DataType, Field, Schema};
 
@@ -34,28 +35,65 @@ pub struct OptimalityRow<'a> {
     pub moved: Option<bool>,
 }
 
-/// One point's result.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointRow<'a> {
-    /// The point's index in the request.
-    pub point: u32,
-    pub id: Option<&'a str>,
-    pub position: Option<[f64; 3]>,
-    /// Index into the statuses given to [`write_results`].
-    pub status: i8,
-    pub reprojection_errors_px: &'a [Option<f64>],
-    pub angular_errors_deg: &'a [f64],
-    pub depths: &'a [f64],
-    pub parallax_deg: Option<f64>,
-    pub covariance: Option<[[f64; 3]; 3]>,
-    pub optimality: Option<OptimalityRow<'a>>,
-}
-
-/// The points of one method.
-#[derive(Debug, Clone, PartialEq)]
+/// The points of one method, column by column: row `i` is the request's point `i`.
+///
+/// A column not written may be left empty.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct MethodBatch<'a> {
     pub method: &'a str,
-    pub rows: Vec<PointRow<'a>>,
+    /// One per point, or empty when no point has an id.
+    pub ids: Vec<Option<&'a str>>,
+    pub positions: Vec<Option<[f64; 3]>>,
+    /// Indices into the statuses given to [`write_results`].
+    pub statuses: Vec<i8>,
+    pub reprojection_errors_px: ListColumn<Option<f64>>,
+    pub angular_errors_deg: ListColumn<f64>,
+    pub depths: ListColumn<f64>,
+    pub parallax_deg: Vec<Option<f64>>,
+    pub covariances: Vec<Option<[[f64; 3]; 3]>>,
+    pub optimality: Vec<Option<OptimalityRow<'a>>>,
+}
+
+/// A list per point: the values of every point one after the other, those of point `i`
+/// being `values[offsets[i]..offsets[i + 1]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ListColumn<T> {
+    /// One more than the points, starting at 0.
+    pub offsets: Vec<i32>,
+    pub values: Vec<T>,
+}
+
+impl<T> Default for ListColumn<T> {
+    fn default() -> Self {
+        Self {
+            offsets: vec![0],
+            values: Vec::new(),
+        }
+    }
+}
+
+impl<T: Clone> ListColumn<T> {
+    /// Appends the next point's list.
+    ///
+    /// # Errors
+    /// More values than int32 offsets address.
+    pub fn push(&mut self, values: &[T]) -> Result<(), String> {
+        self.values.extend_from_slice(values);
+        let end = i32::try_from(self.values.len())
+            .map_err(|_| "more list values than int32 offsets address".to_owned())?;
+        self.offsets.push(end);
+        Ok(())
+    }
+}
+
+impl MethodBatch<'_> {
+    pub fn len(&self) -> usize {
+        self.statuses.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.statuses.is_empty()
+    }
 }
 
 /// The optional columns written (`id` is written when some point has one).
@@ -75,14 +113,12 @@ pub struct ResultColumns {
 /// # Errors
 /// Arrow's own (a status index outside `statuses`, more methods than int32 keys).
 pub fn write_results(
-    batches: &[MethodBatch],
+    batches: Vec<MethodBatch<'_>>,
     statuses: &[&str],
     columns: ResultColumns,
     metadata: HashMap<String, String>,
 ) -> Result<Vec<u8>, String> {
-    let ids = batches
-        .iter()
-        .any(|b| b.rows.iter().any(|row| row.id.is_some()));
+    let ids = batches.iter().any(|b| b.ids.iter().any(Option::is_some));
     let schema = Arc::new(Schema::new_with_metadata(
         schema_fields(ids, columns),
         metadata,
@@ -91,9 +127,10 @@ pub fn write_results(
         batches.iter().map(|b| b.method),
     ));
     let statuses: ArrayRef = Arc::new(StringArray::from_iter_values(statuses.iter().copied()));
-    let mut writer = StreamWriter::try_new(Vec::with_capacity(capacity(batches, columns)), &schema)
-        .map_err(|e| e.to_string())?;
-    for (k, batch) in batches.iter().enumerate() {
+    let mut writer =
+        StreamWriter::try_new(Vec::with_capacity(capacity(&batches, columns)), &schema)
+            .map_err(|e| e.to_string())?;
+    for (k, batch) in batches.into_iter().enumerate() {
         let key = i32::try_from(k).map_err(|e| e.to_string())?;
         let arrays = batch_columns(batch, key, &methods, &statuses, ids, columns)?;
         let batch = RecordBatch::try_new(Arc::clone(&schema), arrays).map_err(|e| e.to_string())?;
@@ -113,10 +150,9 @@ fn capacity(batches: &[MethodBatch], columns: ResultColumns) -> usize {
     let per_row = 4 + 1 + 4 + 3 * 9 + 9 + lists * 6 + 80 * usize::from(columns.covariance);
     let items: usize = batches
         .iter()
-        .flat_map(|b| &b.rows)
-        .map(|r| r.depths.len())
+        .map(|b| b.depths.values.len().max(b.angular_errors_deg.values.len()))
         .sum();
-    let rows: usize = batches.iter().map(|b| b.rows.len()).sum();
+    let rows: usize = batches.iter().map(MethodBatch::len).sum();
     rows * per_row + items * lists * 9 + 4096 * (batches.len() + 1)
 }
 
@@ -171,63 +207,69 @@ fn schema_fields(ids: bool, columns: ResultColumns) -> Vec<Field> {
     fields
 }
 
-fn batch_columns<'a>(
-    batch: &MethodBatch<'a>,
+fn batch_columns(
+    batch: MethodBatch<'_>,
     key: i32,
     methods: &ArrayRef,
     statuses: &ArrayRef,
     ids: bool,
     columns: ResultColumns,
 ) -> Result<Vec<ArrayRef>, String> {
-    let rows = &batch.rows;
+    let len = batch.len();
     let method = DictionaryArray::<Int32Type>::try_new(
-        Int32Array::from(vec![key; rows.len()]),
+        Int32Array::from(vec![key; len]),
         Arc::clone(methods),
     )
     .map_err(|e| e.to_string())?;
-    let status = DictionaryArray::<Int8Type>::try_new(
-        Int8Array::from_iter_values(rows.iter().map(|r| r.status)),
-        Arc::clone(statuses),
-    )
-    .map_err(|e| e.to_string())?;
+    let status =
+        DictionaryArray::<Int8Type>::try_new(Int8Array::from(batch.statuses), Arc::clone(statuses))
+            .map_err(|e| e.to_string())?;
+    let points = (0..len).map(|i| u32::try_from(i).unwrap_or(u32::MAX));
     let mut out: Vec<ArrayRef> = vec![
         Arc::new(method),
         Arc::new(status),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.point))),
+        Arc::new(UInt32Array::from_iter_values(points)),
     ];
     if ids {
-        out.push(Arc::new(StringArray::from_iter(rows.iter().map(|r| r.id))));
+        let id = |i: usize| batch.ids.get(i).copied().flatten();
+        out.push(Arc::new(StringArray::from_iter((0..len).map(id))));
     }
     for axis in 0..3 {
-        out.push(floats(rows.iter().map(|r| r.position.map(|p| p[axis]))));
+        out.push(floats(batch.positions.iter().map(|p| p.map(|p| p[axis]))));
     }
     if columns.reprojection_errors_px {
-        out.push(lists(rows, |r| r.reprojection_errors_px, |e| e));
+        let column = batch.reprojection_errors_px;
+        let values = Float64Array::from_iter(column.values.iter().copied());
+        out.push(list_column(batch.method, len, column.offsets, values)?);
     }
     if columns.angular_errors_deg {
-        out.push(lists(rows, |r| r.angular_errors_deg, Some));
+        let column = batch.angular_errors_deg;
+        let values = Float64Array::from(column.values);
+        out.push(list_column(batch.method, len, column.offsets, values)?);
     }
     if columns.depths {
-        out.push(lists(rows, |r| r.depths, Some));
+        let column = batch.depths;
+        let values = Float64Array::from(column.values);
+        out.push(list_column(batch.method, len, column.offsets, values)?);
     }
     if columns.parallax_deg {
-        out.push(floats(rows.iter().map(|r| r.parallax_deg)));
+        out.push(floats(batch.parallax_deg.iter().copied()));
     }
     if columns.covariance {
-        out.push(covariances(rows));
+        out.push(covariances(&batch.covariances, len));
     }
     if columns.optimality {
-        let o = |r: &PointRow<'a>| r.optimality;
+        let o = |i: usize| batch.optimality.get(i).copied().flatten();
         out.push(Arc::new(StringArray::from_iter(
-            rows.iter().map(|r| o(r).map(|o| o.certificate)),
+            (0..len).map(|i| o(i).map(|o| o.certificate)),
         )));
-        out.push(floats(rows.iter().map(|r| o(r).map(|o| o.cost))));
-        out.push(floats(rows.iter().map(|r| o(r).and_then(|o| o.gap))));
+        out.push(floats((0..len).map(|i| o(i).map(|o| o.cost))));
+        out.push(floats((0..len).map(|i| o(i).and_then(|o| o.gap))));
         out.push(Arc::new(UInt64Array::from_iter(
-            rows.iter().map(|r| o(r).and_then(|o| o.starts)),
+            (0..len).map(|i| o(i).and_then(|o| o.starts)),
         )));
         out.push(Arc::new(BooleanArray::from_iter(
-            rows.iter().map(|r| o(r).and_then(|o| o.moved)),
+            (0..len).map(|i| o(i).and_then(|o| o.moved)),
         )));
     }
     Ok(out)
@@ -237,35 +279,36 @@ fn floats(values: impl Iterator<Item = Option<f64>>) -> ArrayRef {
     Arc::new(Float64Array::from_iter(values))
 }
 
-/// A list column: `values` of each row, each item through `item`.
-fn lists<'a, T: Copy + 'a>(
-    rows: &[PointRow<'a>],
-    values: impl Fn(&PointRow<'a>) -> &'a [T],
-    item: fn(T) -> Option<f64>,
-) -> ArrayRef {
-    let items: usize = rows.iter().map(|r| values(r).len()).sum();
-    let mut builder = ListBuilder::with_capacity(Float64Builder::with_capacity(items), rows.len());
-    for row in rows {
-        for value in values(row) {
-            builder.values().append_option(item(*value));
-        }
-        builder.append(true);
+/// A list column of `len` rows, row `i` being `values[offsets[i]..offsets[i + 1]]`.
+fn list_column(
+    method: &str,
+    len: usize,
+    offsets: Vec<i32>,
+    values: Float64Array,
+) -> Result<ArrayRef, String> {
+    let valid =
+        offsets.len() == len + 1 && offsets[0] == 0 && offsets.windows(2).all(|w| w[0] <= w[1]);
+    if !valid {
+        return Err(format!(
+            "the list offsets of method '{method}' are not {} increasing offsets from 0",
+            len + 1
+        ));
     }
-    Arc::new(builder.finish())
+    let offsets = OffsetBuffer::new(ScalarBuffer::from(offsets));
+    let item = Arc::new(Field::new_list_field(DataType::Float64, true));
+    ListArray::try_new(item, offsets, Arc::new(values), None)
+        .map(|list| Arc::new(list) as ArrayRef)
+        .map_err(|e| e.to_string())
 }
 
-fn covariances(rows: &[PointRow]) -> ArrayRef {
-    let mut builder = FixedSizeListBuilder::with_capacity(
-        Float64Builder::with_capacity(9 * rows.len()),
-        9,
-        rows.len(),
-    );
-    for row in rows {
-        match row.covariance {
+/// The covariance column of `len` rows (`covariances` empty: every row null).
+fn covariances(covariances: &[Option<[[f64; 3]; 3]>], len: usize) -> ArrayRef {
+    let mut builder =
+        FixedSizeListBuilder::with_capacity(Float64Builder::with_capacity(9 * len), 9, len);
+    for i in 0..len {
+        match covariances.get(i).copied().flatten() {
             Some(c) => {
-                for value in c.iter().flatten() {
-                    builder.values().append_value(*value);
-                }
+                builder.values().append_slice(c.as_flattened());
                 builder.append(true);
             }
             None => {
