@@ -100,9 +100,10 @@ pub fn triangulate_tracks_with_uncertainty(
     })
 }
 
-/// [`triangulate_tracks_with_uncertainty`] into columns, for callers that need every track
-/// to succeed: the points with their diagnostics, or the first track (in input order) with
-/// an input error and that error.
+/// [`triangulate_tracks_with_uncertainty`] appended to `columns`, for callers that need
+/// every track to succeed: the points with their diagnostics, or the first track (in input
+/// order) with an input error and that error (`columns` then holds an unspecified part of
+/// the batch).
 ///
 /// Above [`PARALLEL_THRESHOLD`] tracks, runs of half that many are triangulated on rayon's
 /// pool into columns of their own, then appended in order: a run's results stay in its
@@ -113,11 +114,10 @@ pub fn try_triangulate_tracks_into_columns(
     uncertainty: &BatchUncertainty<'_>,
     method: Method,
     options: &TriangulationOptions,
-) -> Result<PointColumns, (usize, TriangulationError)> {
+    columns: &mut PointColumns,
+) -> Result<(), (usize, TriangulationError)> {
     let attach = !uncertainty.is_empty();
-    let run = |first: usize, run: &[Track]| {
-        let views_per_point = run.first().map_or(0, |t| t.observations.len());
-        let mut columns = PointColumns::with_capacity(run.len(), views_per_point);
+    let run = |first: usize, run: &[Track], columns: &mut PointColumns| {
         let mut views = Vec::new();
         for (k, track) in run.iter().enumerate() {
             let index = first + k;
@@ -130,23 +130,25 @@ pub fn try_triangulate_tracks_into_columns(
                 })
                 .map_err(|error| (index, error))?;
         }
-        Ok(columns)
+        Ok(())
     };
     if tracks.len() < PARALLEL_THRESHOLD {
-        return run(0, tracks);
+        return run(0, tracks, columns);
     }
     let size = PARALLEL_THRESHOLD / 2;
     let parts: Vec<_> = tracks
         .par_chunks(size)
         .enumerate()
-        .map(|(i, chunk)| run(i * size, chunk))
+        .map(|(i, chunk)| {
+            let views = chunk[0].observations.len();
+            let mut part = PointColumns::with_capacity(chunk.len(), views);
+            run(i * size, chunk, &mut part).map(|()| part)
+        })
         .collect();
-    let views_per_point = tracks[0].observations.len();
-    let mut columns = PointColumns::with_capacity(tracks.len(), views_per_point);
     for part in parts {
         columns.append(&part?);
     }
-    Ok(columns)
+    Ok(())
 }
 
 /// Like [`triangulate_tracks`] but without the per-point diagnostics: the method's
@@ -441,12 +443,14 @@ mod tests {
                 .into_iter()
                 .map(Result::unwrap)
                 .collect();
-                let columns = try_triangulate_tracks_into_columns(
+                let mut columns = PointColumns::default();
+                try_triangulate_tracks_into_columns(
                     &cameras,
                     batch,
                     uncertainty,
                     method,
                     &options,
+                    &mut columns,
                 )
                 .unwrap();
                 assert_eq!(columns, expected, "{method:?}, {count} tracks");
@@ -474,6 +478,7 @@ mod tests {
                     uncertainty,
                     method,
                     &options,
+                    &mut PointColumns::default(),
                 )
                 .unwrap_err();
                 assert_eq!(error.0, count / 2 + 1, "{method:?}, {count} tracks");

@@ -92,7 +92,8 @@ pub fn triangulate(
         .methods
         .iter()
         .map(|&method| {
-            let mut points = PointColumns::default();
+            let views = prepared.tracks.first().map_or(0, |t| t.observations.len());
+            let mut points = PointColumns::with_capacity(total, views);
             for start in (0..total).step_by(DEADLINE_CHUNK_POINTS) {
                 if let Some((at, budget)) = deadline
                     && Instant::now() > at
@@ -103,13 +104,7 @@ pub fn triangulate(
                     });
                 }
                 let end = (start + DEADLINE_CHUNK_POINTS).min(total);
-                let chunk = prepared.columns(method, start..end)?;
-                // The first chunk is kept as it is: no copy when it is the whole request.
-                if points.is_empty() {
-                    points = chunk;
-                } else {
-                    points.append(&chunk);
-                }
+                prepared.append_columns(method, start..end, &mut points)?;
             }
             Ok(MethodColumns::new(
                 method,
@@ -176,8 +171,25 @@ impl Prepared<'_> {
     /// # Errors
     /// As [`Self::points`].
     pub fn columns(&self, method: MethodId, range: Range<usize>) -> Result<PointColumns, ApiError> {
+        let views = self
+            .tracks
+            .get(range.start)
+            .map_or(0, |t| t.observations.len());
+        let mut columns = PointColumns::with_capacity(range.len(), views);
+        self.append_columns(method, range, &mut columns)?;
+        Ok(columns)
+    }
+
+    /// [`Self::columns`] appended to `columns`.
+    fn append_columns(
+        &self,
+        method: MethodId,
+        range: Range<usize>,
+        columns: &mut PointColumns,
+    ) -> Result<(), ApiError> {
         if self.distorted {
-            return Ok(self.results(method, range)?.into_iter().collect());
+            columns.append(&self.results(method, range)?.into_iter().collect());
+            return Ok(());
         }
         let first = range.start;
         let uncertainty = self.uncertainties.batch(first, range.len());
@@ -187,6 +199,7 @@ impl Prepared<'_> {
             &uncertainty,
             method.0,
             &self.options,
+            columns,
         )
         .map_err(|(k, error)| point_error(first + k, error))
     }
