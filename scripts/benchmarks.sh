@@ -41,7 +41,9 @@ rm -f "$out/opencv.json" "$out/scale-out.json" "$out/load-test.txt" "$out/soak.j
 load=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "load average before: $load"
 
-# Criterion writes target/criterion/<group>/<bench>/new/{benchmark,estimates}.json.
+# Criterion writes target/criterion/<group>/<bench>/new/{benchmark,estimates}.json. Results
+# of earlier runs go first, so that a benchmark since removed or renamed leaves the page.
+rm -rf target/criterion
 cargo bench --all-features --locked "${cargo_args[@]}" -- "${quick[@]}"
 
 page_args=()

@@ -111,7 +111,8 @@ pub struct ResultColumns {
 /// the schema's.
 ///
 /// # Errors
-/// Arrow's own (a status index outside `statuses`, more methods than int32 keys).
+/// Arrow's own (a status index outside `statuses`, more methods than int32 keys), and a
+/// list column whose offsets are not one more than the points, increasing from 0.
 pub fn write_results(
     batches: Vec<MethodBatch<'_>>,
     statuses: &[&str],
@@ -150,7 +151,14 @@ fn capacity(batches: &[MethodBatch], columns: ResultColumns) -> usize {
     let per_row = 4 + 1 + 4 + 3 * 9 + 9 + lists * 6 + 80 * usize::from(columns.covariance);
     let items: usize = batches
         .iter()
-        .map(|b| b.depths.values.len().max(b.angular_errors_deg.values.len()))
+        .map(|b| {
+            let lens = [
+                b.reprojection_errors_px.values.len(),
+                b.angular_errors_deg.values.len(),
+                b.depths.values.len(),
+            ];
+            lens.into_iter().max().unwrap_or(0)
+        })
         .sum();
     let rows: usize = batches.iter().map(MethodBatch::len).sum();
     rows * per_row + items * lists * 9 + 4096 * (batches.len() + 1)
@@ -318,4 +326,48 @@ fn covariances(covariances: &[Option<[[f64; 3]; 3]>], len: usize) -> ArrayRef {
         }
     }
     Arc::new(builder.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn batch(depths: ListColumn<f64>) -> MethodBatch<'static> {
+        MethodBatch {
+            method: "midpoint",
+            positions: vec![Some([1.0, 2.0, 3.0]), None],
+            statuses: vec![0, 1],
+            depths,
+            ..MethodBatch::default()
+        }
+    }
+
+    #[test]
+    fn list_offsets_that_do_not_fit_the_points_are_an_error_not_a_panic() {
+        let columns = ResultColumns {
+            depths: true,
+            ..ResultColumns::default()
+        };
+        let write = |depths| {
+            write_results(
+                vec![batch(depths)],
+                &["ok", "degenerate"],
+                columns,
+                HashMap::new(),
+            )
+        };
+        let mut fitting = ListColumn::default();
+        fitting.push(&[4.0, 5.0]).unwrap();
+        fitting.push(&[]).unwrap();
+        assert!(write(fitting).is_ok());
+        for (offsets, values) in [
+            (vec![0, 2], vec![4.0, 5.0]),
+            (vec![1, 2, 2], vec![4.0, 5.0]),
+            (vec![0, 2, 1], vec![4.0, 5.0]),
+            (vec![0, 2, 3], vec![4.0, 5.0]),
+        ] {
+            let error = write(ListColumn { offsets, values }).unwrap_err();
+            assert!(!error.is_empty());
+        }
+    }
 }
