@@ -10,7 +10,6 @@ use crate::api::error::ApiError;
 use crate::api::usecase::triangulate::prepare;
 use crate::api::usecase::triangulation_documents::{read_request, result_document};
 use crate::jobs::{Document, JobFailure, JobKind, JobOutput, JobProgress};
-use crate::triangulation::PointColumns;
 
 /// Points triangulated between two progress reports and cancellation checks.
 pub const CHUNK: usize = 1024;
@@ -51,14 +50,16 @@ impl JobKind for TriangulationJob {
         let ids = prepared.ids();
         let mut results = Vec::with_capacity(request.methods.len());
         for &method in &request.methods {
-            let mut points = PointColumns::default();
+            let mut points = prepared.empty_columns();
             for first in (0..count).step_by(CHUNK) {
                 if progress.is_cancelled() {
                     return Err(JobFailure::Cancelled);
                 }
                 let chunk = first..count.min(first + CHUNK);
                 let done = chunk.len() as u64;
-                points.append(&prepared.columns(method, chunk).map_err(failed)?);
+                prepared
+                    .append_columns(method, chunk, &mut points)
+                    .map_err(failed)?;
                 progress.advance(done);
             }
             results.push(MethodColumns::new(method, points, &ids, covariance));

@@ -92,8 +92,7 @@ pub fn triangulate(
         .methods
         .iter()
         .map(|&method| {
-            let views = prepared.tracks.first().map_or(0, |t| t.observations.len());
-            let mut points = PointColumns::with_capacity(total, views);
+            let mut points = prepared.empty_columns();
             for start in (0..total).step_by(DEADLINE_CHUNK_POINTS) {
                 if let Some((at, budget)) = deadline
                     && Instant::now() > at
@@ -165,23 +164,18 @@ impl Prepared<'_> {
         })
     }
 
-    /// The results of the points in `range` with `method`, column by column (a large range
-    /// on rayon's pool, without a vector per point).
+    /// Columns with room for every point of the request (as many views each as the first).
+    pub fn empty_columns(&self) -> PointColumns {
+        let views = self.tracks.first().map_or(0, |t| t.observations.len());
+        PointColumns::with_capacity(self.tracks.len(), views)
+    }
+
+    /// The results of the points in `range` with `method`, appended to `columns` column by
+    /// column (a large range on rayon's pool, without a vector per point).
     ///
     /// # Errors
     /// As [`Self::points`].
-    pub fn columns(&self, method: MethodId, range: Range<usize>) -> Result<PointColumns, ApiError> {
-        let views = self
-            .tracks
-            .get(range.start)
-            .map_or(0, |t| t.observations.len());
-        let mut columns = PointColumns::with_capacity(range.len(), views);
-        self.append_columns(method, range, &mut columns)?;
-        Ok(columns)
-    }
-
-    /// [`Self::columns`] appended to `columns`.
-    fn append_columns(
+    pub fn append_columns(
         &self,
         method: MethodId,
         range: Range<usize>,
